@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.25)
+project(quadsim VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the Monte-Carlo study is the product and it must be fast.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(QUADSIM_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(QUADSIM_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(QUADSIM_FUZZ "Build the libFuzzer target (needs clang)" OFF)
+set(QUADSIM_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined or thread")
+
+if(QUADSIM_SANITIZE)
+  add_compile_options(-fsanitize=${QUADSIM_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${QUADSIM_SANITIZE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# The simulator core: every module under src/ except the CLI.
+file(GLOB_RECURSE QUADSIM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+list(FILTER QUADSIM_CORE_SOURCES EXCLUDE REGEX "/src/cli/")
+add_library(quadsim_core STATIC ${QUADSIM_CORE_SOURCES})
+target_include_directories(quadsim_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_compile_options(quadsim_core PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(quadsim_core PUBLIC QUADSIM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(quadsim_core PUBLIC
+  Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
+  SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
+  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
+  SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared)
+
+file(GLOB QUADSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(quadsim ${QUADSIM_CLI_SOURCES})
+target_link_libraries(quadsim PRIVATE quadsim_core CLI11::CLI11)
+target_compile_options(quadsim PRIVATE -Wall -Wextra)
+
+if(QUADSIM_BUILD_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+if(QUADSIM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(QUADSIM_FUZZ AND EXISTS ${PROJECT_SOURCE_DIR}/tests/fuzz/CMakeLists.txt)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -1,0 +1,104 @@
+// Quaternion helpers — SPEC.md §0.
+//
+// Convention: Hamilton product, scalar first, unit quaternions only. A vehicle attitude q_WB maps
+// body-frame (B) coordinates to the inertial frame (W, z up): v_W = R(q_WB) v_B.
+//
+// We use Eigen::Quaterniond as the storage type because its product is the Hamilton product and its
+// toRotationMatrix() is R(q) of SPEC §0. Never construct one from a Vector4d or a raw pointer: Eigen's
+// storage order is (x, y, z, w). Construct with Quat(w, x, y, z) or quadsim::math::quat(w, x, y, z),
+// and read with w(), x(), y(), z().
+#pragma once
+
+#include <Eigen/Dense>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+namespace quadsim::math {
+
+using Quat = Eigen::Quaterniond;
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using Eigen::Vector4d;
+
+inline constexpr double kPi = 3.14159265358979323846;
+
+inline Vector3d e_z() { return Vector3d::UnitZ(); }
+
+/// Quaternion from its scalar-first components (the only sanctioned way to build one from numbers).
+inline Quat quat(double w, double x, double y, double z) { return Quat(w, x, y, z); }
+
+/// Pure quaternion [0; v].
+inline Quat pure(const Vector3d& v) { return Quat(0.0, v.x(), v.y(), v.z()); }
+
+/// Scalar-first 4-vector [w, x, y, z] (for output and tests; never feed it back to Eigen's Quaternion).
+inline Vector4d to_wxyz(const Quat& q) { return Vector4d(q.w(), q.x(), q.y(), q.z()); }
+
+/// R(q) of SPEC §0, written out (valid for unit q). Equal to q.toRotationMatrix() for unit q.
+inline Matrix3d rotation(const Quat& q) {
+  const double q0 = q.w(), q1 = q.x(), q2 = q.y(), q3 = q.z();
+  Matrix3d R;
+  R << 1 - 2 * (q2 * q2 + q3 * q3), 2 * (q1 * q2 - q0 * q3), 2 * (q1 * q3 + q0 * q2),
+      2 * (q1 * q2 + q0 * q3), 1 - 2 * (q1 * q1 + q3 * q3), 2 * (q2 * q3 - q0 * q1),
+      2 * (q1 * q3 - q0 * q2), 2 * (q2 * q3 + q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2);
+  return R;
+}
+
+/// Third column of R(q): the body z axis (thrust direction) in inertial coordinates.
+inline Vector3d body_z(const Quat& q) {
+  const double q0 = q.w(), q1 = q.x(), q2 = q.y(), q3 = q.z();
+  return Vector3d(2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2));
+}
+
+/// q_axis(a, θ) = [cos(θ/2); sin(θ/2) a], a a unit vector, θ in rad.
+inline Quat q_axis(const Vector3d& a, double theta) {
+  const double s = std::sin(0.5 * theta);
+  return Quat(std::cos(0.5 * theta), s * a.x(), s * a.y(), s * a.z());
+}
+
+/// q_z(ψ): rotation by ψ [rad] about the inertial z axis.
+inline Quat q_z(double psi) { return Quat(std::cos(0.5 * psi), 0.0, 0.0, std::sin(0.5 * psi)); }
+
+/// p_between(a, b): the minimal rotation taking unit a to unit b (R(p) a = b).
+/// Precondition: a·b > −1 (undefined for antiparallel vectors).
+inline Quat p_between(const Vector3d& a, const Vector3d& b) {
+  const double c = a.dot(b);
+  const Vector3d axis = a.cross(b);
+  const double k = 1.0 / std::sqrt(2.0 * (1.0 + c));
+  return Quat((1.0 + c) * k, axis.x() * k, axis.y() * k, axis.z() * k);
+}
+
+/// p_min(n) = p_between(e_z, n) = [1+n_z, −n_y, n_x, 0]/sqrt(2(1+n_z)) — paper (32). Precondition n_z > −1.
+inline Quat p_min(const Vector3d& n) {
+  const double k = 1.0 / std::sqrt(2.0 * (1.0 + n.z()));
+  return Quat((1.0 + n.z()) * k, -n.y() * k, n.x() * k, 0.0);
+}
+
+/// wrap(α) = α − 2π floor((α + π)/(2π)) ∈ [−π, π).
+inline double wrap(double alpha) {
+  return alpha - 2.0 * kPi * std::floor((alpha + kPi) / (2.0 * kPi));
+}
+
+/// heading(q) = 2 atan2(q3, q0): the twist of q about inertial z (not the ZYX yaw); range (−2π, 2π].
+inline double heading(const Quat& q) { return 2.0 * std::atan2(q.z(), q.w()); }
+
+/// Rotation angle of a unit quaternion in [0, π] (sign-invariant: q and −q give the same angle).
+inline double rotation_angle(const Quat& q) {
+  const double v = q.vec().norm();
+  return 2.0 * std::atan2(v, std::abs(q.w()));
+}
+
+/// Tilt of the body z axis from inertial z, in [0, π] rad.
+inline double tilt_angle(const Quat& q) {
+  const double c = body_z(q).z();
+  return std::acos(std::clamp(c, -1.0, 1.0));
+}
+
+/// Skew-symmetric cross-product matrix [v]× (so [v]× w = v × w).
+inline Matrix3d skew(const Vector3d& v) {
+  Matrix3d S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+}  // namespace quadsim::math

@@ -1,0 +1,53 @@
+// Vehicle parameters and the rotor mixer M — SPEC.md §1, §2 (paper (10), (11); D3, D4).
+//
+// Rotor layout implied by M ("+" frame, body axes): rotor 1 at (−l,0,0) (rear), 2 at (0,+l,0) (left),
+// 3 at (+l,0,0) (front), 4 at (0,−l,0) (right). Rotor i spins with angular velocity s_i Ω_i e_z,
+// s = (−1, +1, −1, +1): rotors 1 and 3 clockwise seen from above, 2 and 4 counter-clockwise.
+// Thrust b Ω_i² along +z_B; reaction torque −s_i κ Ω_i² e_z.
+#pragma once
+
+#include <Eigen/Dense>
+#include <array>
+
+namespace quadsim::model {
+
+/// Physical parameters; SI units. Immutable once built.
+struct VehicleParams {
+  double mass = 0.0;                                    ///< m [kg]
+  Eigen::Vector3d inertia = Eigen::Vector3d::Zero();    ///< I_f diagonal [kg m²]
+  double gravity = 9.806;                               ///< g [m/s²]
+  double arm_length = 0.0;                              ///< l [m]
+  double thrust_coefficient = 0.0;                      ///< b [N s²/rad²]
+  double torque_coefficient = 0.0;                      ///< κ [N m s²/rad²]
+  double rotor_inertia = 0.0;                           ///< I_r [kg m²]
+  double max_rotor_speed = 0.0;                         ///< Ω_max [rad/s] (saturated actuator)
+
+  /// Hover rotor speed Ω_h = sqrt(m g / (4 b)) [rad/s].
+  double hover_rotor_speed() const;
+};
+
+/// Rotor spin signs s_i of SPEC §2 (D3): s_i = (−1)^i.
+inline constexpr std::array<double, 4> kRotorSpin = {-1.0, +1.0, -1.0, +1.0};
+
+/// The mixer M of (11) and its inverse. Holds parameters only.
+class Mixer {
+ public:
+  explicit Mixer(const VehicleParams& vehicle);
+
+  /// [τ_B (3); f_t] = M Ω², with Ω² the element-wise squared rotor speeds [rad²/s²].
+  Eigen::Vector4d wrench(const Eigen::Vector4d& rotor_speed_sq) const;
+
+  /// Ω² = M⁻¹ [τ_B; f_t] (SPEC §4 step 11). Entries may be negative (the ideal actuator allows it).
+  Eigen::Vector4d rotor_speed_sq(const Eigen::Vector3d& tau_B, double f_t) const;
+
+  const Eigen::Matrix4d& matrix() const { return M_; }
+
+ private:
+  double b_, bl_, kappa_;
+  Eigen::Matrix4d M_;
+};
+
+/// Rotor angular momentum magnitude along z_B, h_r = I_r Σ s_i Ω_i [kg m²/s]; G_a = ω × (h_r e_z).
+double rotor_momentum(const VehicleParams& vehicle, const Eigen::Vector4d& rotor_speed);
+
+}  // namespace quadsim::model

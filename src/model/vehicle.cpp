@@ -1,0 +1,37 @@
+// SPEC.md §2: mixer (11) and its closed-form inverse (§4 step 11).
+#include "quadsim/model/vehicle.hpp"
+
+#include <cmath>
+
+namespace quadsim::model {
+
+double VehicleParams::hover_rotor_speed() const {
+  return std::sqrt(mass * gravity / (4.0 * thrust_coefficient));
+}
+
+Mixer::Mixer(const VehicleParams& v)
+    : b_(v.thrust_coefficient), bl_(v.thrust_coefficient * v.arm_length), kappa_(v.torque_coefficient) {
+  // (11) with D4: rows τ_x, τ_y, τ_z, f_t; columns rotors 1..4.
+  M_ << 0.0, bl_, 0.0, -bl_,
+        bl_, 0.0, -bl_, 0.0,
+        kappa_, -kappa_, kappa_, -kappa_,
+        b_, b_, b_, b_;
+}
+
+Eigen::Vector4d Mixer::wrench(const Eigen::Vector4d& w2) const { return M_ * w2; }
+
+Eigen::Vector4d Mixer::rotor_speed_sq(const Eigen::Vector3d& tau, double f_t) const {
+  const double f = f_t / (4.0 * b_);
+  const double x = tau.x() / (2.0 * bl_);
+  const double y = tau.y() / (2.0 * bl_);
+  const double z = tau.z() / (4.0 * kappa_);
+  return Eigen::Vector4d(f + y + z, f + x - z, f - y + z, f - x - z);
+}
+
+double rotor_momentum(const VehicleParams& v, const Eigen::Vector4d& w) {
+  double sum = 0.0;
+  for (int i = 0; i < 4; ++i) sum += kRotorSpin[i] * w[i];
+  return v.rotor_inertia * sum;
+}
+
+}  // namespace quadsim::model

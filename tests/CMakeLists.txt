@@ -1,0 +1,32 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+add_library(quadsim_catch_main OBJECT catch_main.cpp)
+target_link_libraries(quadsim_catch_main PUBLIC Catch2::Catch2)
+
+# One executable per module folder tests/<module>/ (mirrors src/<module>/), one ctest per
+# TEST_CASE, labelled with the module name. Folder "stability" carries the ctest label
+# "stability" (the stability-proof regression of the default run).
+file(GLOB QUADSIM_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(dir ${QUADSIM_TEST_DIRS})
+  if(NOT IS_DIRECTORY ${dir})
+    continue()
+  endif()
+  get_filename_component(module ${dir} NAME)
+  if(module STREQUAL "fuzz" OR module STREQUAL "data")
+    continue()
+  endif()
+  file(GLOB sources CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  add_executable(test_${module} ${sources} $<TARGET_OBJECTS:quadsim_catch_main>)
+  target_link_libraries(test_${module} PRIVATE quadsim_core Catch2::Catch2)
+  target_compile_definitions(test_${module} PRIVATE
+    QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    QUADSIM_BINARY="$<TARGET_FILE:quadsim>")
+  add_dependencies(test_${module} quadsim)
+  catch_discover_tests(test_${module}
+    TEST_PREFIX "${module}: "
+    PROPERTIES LABELS ${module} TIMEOUT 900)
+endforeach()

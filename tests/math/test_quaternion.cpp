@@ -1,0 +1,77 @@
+// Tests for SPEC.md §0 quaternion helpers, against independent formulas.
+#include <catch2/catch.hpp>
+
+#include "quadsim/math/quaternion.hpp"
+
+using namespace quadsim::math;
+
+namespace {
+Quat random_unit(unsigned seed) {
+  srand(seed);
+  Vector4d v = Vector4d::Random();
+  v.normalize();
+  return quat(v[0], v[1], v[2], v[3]);
+}
+}  // namespace
+
+TEST_CASE("R(q) matches the sandwich product q [0;v] q*", "[math][quaternion]") {
+  for (unsigned s = 1; s < 20; ++s) {
+    const Quat q = random_unit(s);
+    const Vector3d v(0.3, -1.2, 2.5);
+    const Vector3d sandwich = (q * pure(v) * q.conjugate()).vec();
+    CHECK((rotation(q) * v - sandwich).norm() < 1e-14);
+    CHECK((rotation(q) - q.toRotationMatrix()).norm() < 1e-14);
+    CHECK((body_z(q) - rotation(q).col(2)).norm() < 1e-15);
+    // Sign flip: q and -q are the same rotation.
+    const Quat mq = quat(-q.w(), -q.x(), -q.y(), -q.z());
+    CHECK((rotation(mq) - rotation(q)).norm() < 1e-15);
+  }
+}
+
+TEST_CASE("Hamilton product written out", "[math][quaternion]") {
+  const Quat a = random_unit(3), b = random_unit(4);
+  const Quat p = a * b;
+  // [a0 b0 − a·b ; a0 b + b0 a + a × b]
+  CHECK(p.w() == Approx(a.w() * b.w() - a.vec().dot(b.vec())).margin(1e-15));
+  CHECK((p.vec() - (a.w() * b.vec() + b.w() * a.vec() + a.vec().cross(b.vec()))).norm() < 1e-15);
+  // i * j = k (Hamilton), not -k (JPL).
+  const Quat k = quat(0, 1, 0, 0) * quat(0, 0, 1, 0);
+  CHECK(k.z() == Approx(1.0));
+}
+
+TEST_CASE("p_between and p_min rotate a onto b minimally", "[math][quaternion]") {
+  const Vector3d a = Vector3d(0.2, -0.5, 0.8).normalized();
+  const Vector3d b = Vector3d(-0.7, 0.1, -0.3).normalized();
+  const Quat p = p_between(a, b);
+  CHECK(std::abs(p.norm() - 1.0) < 1e-15);
+  CHECK((rotation(p) * a - b).norm() < 1e-14);
+  // Minimal: the rotation angle equals the angle between the vectors; axis ⟂ both.
+  CHECK(rotation_angle(p) == Approx(std::acos(a.dot(b))).epsilon(1e-12));
+  CHECK(std::abs(p.vec().dot(a)) < 1e-14);
+  const Quat pm = p_min(b);
+  CHECK((rotation(pm) * e_z() - b).norm() < 1e-14);
+  CHECK((to_wxyz(pm) - to_wxyz(p_between(e_z(), b))).norm() < 1e-14);
+}
+
+TEST_CASE("heading is the twist about inertial z", "[math][quaternion]") {
+  // GIVEN q = p_min(n) ⊗ q_z(ψ), WHEN heading is taken, THEN it returns ψ (wrapped).
+  for (double psi : {-3.0, -1.0, 0.0, 0.5, 2.9}) {
+    const Vector3d n = Vector3d(0.3, 0.4, 0.5).normalized();
+    const Quat q = p_min(n) * q_z(psi);
+    CHECK(wrap(heading(q)) == Approx(psi).margin(1e-12));
+    const Quat mq = quat(-q.w(), -q.x(), -q.y(), -q.z());
+    CHECK(wrap(heading(mq)) == Approx(psi).margin(1e-12));
+  }
+  CHECK(wrap(kPi) == Approx(-kPi));
+  CHECK(wrap(-kPi) == Approx(-kPi));
+  CHECK(wrap(7.0) == Approx(7.0 - 2 * kPi));
+}
+
+TEST_CASE("q_axis and skew", "[math][quaternion]") {
+  const Vector3d a = Vector3d(1, 2, 3).normalized();
+  const Quat q = q_axis(a, 0.7);
+  CHECK((q.toRotationMatrix() - Eigen::AngleAxisd(0.7, a).toRotationMatrix()).norm() < 1e-14);
+  const Vector3d v(0.4, -2, 1), w(3, 1, -1);
+  CHECK((skew(v) * w - v.cross(w)).norm() < 1e-15);
+  CHECK(tilt_angle(q_axis(Vector3d::UnitX(), 0.5)) == Approx(0.5));
+}
