@@ -1,0 +1,80 @@
+// The run configuration: JSON → validated, immutable structs (the key names are a contract).
+//
+// Top-level sections: vehicle, initial_state, simulation, controller, reference, checks, montecarlo.
+// Every error names the JSON path, the rule and the value (ConfigError). Unknown keys are rejected.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadsim/control/kang_params.hpp"
+#include "quadsim/io/json_reader.hpp"
+#include "quadsim/math/quaternion.hpp"
+#include "quadsim/model/vehicle.hpp"
+#include "quadsim/sim/integrator.hpp"
+
+namespace quadsim::io {
+
+struct InitialStateConfig {
+  Eigen::Vector3d position_W = Eigen::Vector3d::Zero();  ///< [m]
+  Eigen::Vector3d velocity_W = Eigen::Vector3d::Zero();  ///< [m/s]
+  Eigen::Vector3d body_rate_B = Eigen::Vector3d::Zero(); ///< [rad/s]
+  math::Quat attitude_WB = math::Quat::Identity();
+};
+
+struct IntegratorConfig {
+  enum class Type { Cvode, Rk4 };
+  Type type = Type::Cvode;
+  sim::CvodeSettings cvode;
+  int rk4_substeps = 1;
+};
+
+/// A flight is declared diverged when the state leaves these bounds (or is not finite).
+struct DivergenceLimits {
+  double max_position = 1e4;    ///< |x| [m]
+  double max_velocity = 1e3;    ///< |v| [m/s]
+  double max_body_rate = 1e4;   ///< |ω| [rad/s]
+};
+
+struct SimulationConfig {
+  double duration = 10.0;         ///< [s]
+  double output_rate_hz = 100.0;  ///< trajectory.csv rate; must divide controller.rate_hz
+  IntegratorConfig integrator;
+  DivergenceLimits divergence;
+  long max_total_steps = 20'000'000;  ///< integrator step budget for one flight
+};
+
+struct ControllerConfig {
+  enum class Type { OpenLoop, Kang };
+  Type type = Type::Kang;
+  double rate_hz = 400.0;                                 ///< controller sample rate [Hz]
+  Eigen::Vector4d rotor_speeds = Eigen::Vector4d::Zero(); ///< open loop: held Ω_i [rad/s]
+  control::KangParams kang;
+};
+
+struct Config {
+  std::string source;  ///< file name (for messages) or "<embedded>"
+  model::VehicleParams vehicle;
+  InitialStateConfig initial_state;
+  SimulationConfig simulation;
+  ControllerConfig controller;
+  std::vector<std::string> notes;  ///< non-fatal remarks (e.g. a near-unit quaternion was normalised)
+
+  long samples() const;            ///< controller samples in the flight
+  long output_every() const;       ///< controller samples per output row
+};
+
+/// Parses and validates a configuration document. Throws ConfigError naming the offending path.
+Config parse_config(const nlohmann::json& document, const std::string& source = "<config>");
+
+/// Reads and parses a file; I/O and syntax problems are ConfigError too.
+Config load_config(const std::string& path);
+
+/// The fully resolved configuration (defaults filled in): parse_config(to_json(c)) reproduces c.
+nlohmann::json to_json(const Config& config);
+
+/// Reads a text file; throws ConfigError(path, "cannot read ...") on failure.
+std::string read_text_file(const std::string& path);
+
+}  // namespace quadsim::io

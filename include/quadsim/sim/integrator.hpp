@@ -1,0 +1,91 @@
+// Integrators for one zero-order-hold period — SPEC.md §2 "Sampling".
+//
+// Both integrators advance the plant state over [t0, t1] with the input held constant. The caller
+// normalises the quaternion at every sample; the integrators do not touch it inside the period.
+//
+//  * CvodeIntegrator: SUNDIALS CVODE, restarted with CVodeReInit at every sample because the held input
+//    jumps there (a multistep method must not carry history across the jump); stop time set to t1.
+//    Adams + fixed-point iteration by default (CVodeInit attaches a Newton solver even for Adams, so
+//    we replace it explicitly); BDF + Newton + dense direct linear solver as an option. RAII owns the
+//    SUNContext, the vector, the (non)linear solvers and the CVODE memory: one set per object, never
+//    shared between threads. No heap allocation per period.
+//  * Rk4Integrator: classical fixed-step RK4 with a configurable number of substeps per period; an
+//    independent cross-check for CVODE and a fast path.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "quadsim/model/plant.hpp"
+
+namespace quadsim::sim {
+
+/// Work counters accumulated over a flight.
+struct IntegratorStats {
+  long steps = 0;           ///< accepted internal steps
+  long rhs_evals = 0;       ///< right-hand-side evaluations
+  long error_test_fails = 0;
+  long nonlinear_conv_fails = 0;
+  long periods = 0;         ///< hold periods integrated
+};
+
+/// Outcome of integrating one period.
+struct StepResult {
+  bool ok = true;
+  int flag = 0;             ///< the solver's return flag (CVODE's CV_*; 0 for RK4)
+};
+
+struct CvodeSettings {
+  enum class Method { Adams, Bdf };
+  Method method = Method::Adams;
+  double rtol = 1e-8;
+  double atol = 1e-10;
+  long max_steps_per_period = 5000;  ///< CVodeSetMaxNumSteps: a period needing more is a failure
+  double initial_step = 0.0;         ///< CVodeSetInitStep (0: CVODE's own estimate)
+  int max_order = 0;                 ///< CVodeSetMaxOrd (0: method default, 12 Adams / 5 BDF)
+};
+
+/// Human-readable text of a CVODE return flag (e.g. CV_TOO_MUCH_WORK).
+std::string cvode_flag_message(int flag);
+
+class CvodeIntegrator {
+ public:
+  /// `plant` must outlive the integrator.
+  CvodeIntegrator(const model::QuadrotorPlant& plant, const CvodeSettings& settings);
+  ~CvodeIntegrator();
+  CvodeIntegrator(const CvodeIntegrator&) = delete;
+  CvodeIntegrator& operator=(const CvodeIntegrator&) = delete;
+  CvodeIntegrator(CvodeIntegrator&&) noexcept;
+  CvodeIntegrator& operator=(CvodeIntegrator&&) noexcept;
+
+  /// Integrates x from t0 to t1 under the held input u (in place). On failure x holds the last
+  /// state CVODE reached and the result carries CVODE's flag.
+  StepResult advance(model::StateVector& x, const model::PlantInput& u, double t0, double t1);
+
+  const IntegratorStats& stats() const;
+  void reset_stats();
+  /// The last error text reported by CVODE's error handler (empty if none).
+  std::string last_error() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class Rk4Integrator {
+ public:
+  Rk4Integrator(const model::QuadrotorPlant& plant, int substeps);
+
+  StepResult advance(model::StateVector& x, const model::PlantInput& u, double t0, double t1);
+
+  const IntegratorStats& stats() const { return stats_; }
+  void reset_stats() { stats_ = {}; }
+  std::string last_error() const { return {}; }
+
+ private:
+  const model::QuadrotorPlant* plant_;
+  int substeps_;
+  IntegratorStats stats_;
+};
+
+}  // namespace quadsim::sim

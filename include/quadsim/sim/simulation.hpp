@@ -1,0 +1,66 @@
+// The sampled-data loop — SPEC.md §2 "Sampling", §4.
+//
+// At every controller sample t_k = k T: normalise q, check divergence, evaluate the controller,
+// observe (monitor, log), then integrate the plant over [t_k, t_{k+1}] with the command held (ZOH).
+//
+// FlightModel holds everything immutable (config, plant, controller) and is shared by all threads;
+// a Simulator owns one integrator (one CVODE memory) and must be used by one thread at a time.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <variant>
+
+#include "quadsim/control/open_loop.hpp"
+#include "quadsim/io/config.hpp"
+#include "quadsim/sim/integrator.hpp"
+#include "quadsim/sim/trajectory_log.hpp"
+
+namespace quadsim::sim {
+
+enum class FlightStatus { Ok, Diverged, SolverFailure, ControllerFailure };
+const char* to_string(FlightStatus s);
+
+struct FlightResult {
+  FlightStatus status = FlightStatus::Ok;
+  std::string message;              ///< empty when ok
+  double t_end = 0.0;               ///< time reached [s]
+  long samples = 0;                 ///< controller samples evaluated
+  model::StateVector final_state = model::StateVector::Zero();
+  control::Diagnostics final_diagnostics;  ///< controller internals at the last sample
+  IntegratorStats integrator;
+};
+
+using ControllerVariant = std::variant<control::OpenLoopController>;
+
+/// Immutable description of a flight: built once per configuration, shared between threads.
+class FlightModel {
+ public:
+  explicit FlightModel(io::Config config);
+
+  const io::Config& config() const { return config_; }
+  const model::QuadrotorPlant& plant() const { return plant_; }
+  const ControllerVariant& controller() const { return controller_; }
+
+ private:
+  io::Config config_;
+  model::QuadrotorPlant plant_;
+  ControllerVariant controller_;
+};
+
+class Simulator {
+ public:
+  explicit Simulator(std::shared_ptr<const FlightModel> model);
+
+  /// Flies from `x0` for config.simulation.duration. `log` (optional) receives a row every
+  /// output period and at the end.
+  FlightResult fly(const io::InitialStateConfig& x0, TrajectoryLog* log = nullptr);
+
+  const FlightModel& model() const { return *model_; }
+
+ private:
+  std::shared_ptr<const FlightModel> model_;
+  std::variant<CvodeIntegrator, Rk4Integrator> integrator_;
+};
+
+}  // namespace quadsim::sim

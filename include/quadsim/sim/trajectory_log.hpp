@@ -1,0 +1,37 @@
+// Fixed-width rows of a flight's time series (trajectory.csv). Rows are reserved before the flight,
+// so appending inside the sample loop does not allocate.
+#pragma once
+
+#include <array>
+#include <ostream>
+#include <vector>
+
+#include "quadsim/control/controller_io.hpp"
+#include "quadsim/model/state.hpp"
+
+namespace quadsim::sim {
+
+class TrajectoryLog {
+ public:
+  static constexpr int kColumns = 40;
+  using Row = std::array<double, kColumns>;
+
+  /// Column names, in order (the CSV header). Contract: t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz,
+  /// rotor1..rotor4, xd,yd,zd,vxd,vyd,vzd, ud_norm, qtilde0..qtilde3, f_t, tau_x,tau_y,tau_z, ...
+  static const std::array<const char*, kColumns>& columns();
+
+  void reserve(std::size_t rows) { rows_.reserve(rows); }
+  void clear() { rows_.clear(); }
+
+  /// Appends one row. `V` is the Lyapunov function value (NaN when not monitored).
+  void append(double t, const model::StateVector& x, const control::ControlOutput& out,
+              const control::Diagnostics& diag, double V);
+
+  const std::vector<Row>& rows() const { return rows_; }
+  void write_csv(std::ostream& os) const;
+
+ private:
+  std::vector<Row> rows_;
+};
+
+}  // namespace quadsim::sim

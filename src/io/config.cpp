@@ -1,0 +1,283 @@
+// Configuration parsing and validation (the key names are the contract of issues 2–5).
+#include "quadsim/io/config.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace quadsim::io {
+
+using nlohmann::json;
+
+namespace {
+
+std::string fmt(double x) {
+  std::ostringstream o;
+  o.precision(10);
+  o << x;
+  return o.str();
+}
+
+model::VehicleParams parse_vehicle(const JsonObject& o) {
+  model::VehicleParams v;
+  o.accept("description");
+  v.mass = o.positive("mass");
+  v.inertia = o.positive_vec3("inertia");
+  v.gravity = o.positive("gravity", 9.806);
+  v.arm_length = o.positive("arm_length");
+  v.thrust_coefficient = o.positive("thrust_coefficient");
+  v.torque_coefficient = o.positive("torque_coefficient");
+  v.rotor_inertia = o.nonnegative("rotor_inertia", 0.0);
+  // Optional: only the saturated actuator needs it (0 = not given).
+  if (o.has("max_rotor_speed")) v.max_rotor_speed = o.positive("max_rotor_speed");
+  o.finish();
+  return v;
+}
+
+math::Quat parse_attitude(const JsonObject& o, std::vector<std::string>& notes) {
+  const bool has_q = o.has("quaternion"), has_aa = o.has("axis_angle");
+  if (has_q == has_aa) o.fail("", "give exactly one of \"quaternion\" [w,x,y,z] or \"axis_angle\" {axis, angle_deg}");
+  if (has_q) {
+    const Eigen::VectorXd q = o.vector("quaternion", 4);
+    const double norm = q.norm();
+    if (!(norm > 1e-9)) o.fail("quaternion", "must be a unit quaternion [w,x,y,z] (got a zero quaternion)");
+    if (std::abs(norm - 1.0) > 1e-2)
+      o.fail("quaternion", "must be a unit quaternion [w,x,y,z] (got norm " + fmt(norm) + ")");
+    if (std::abs(norm - 1.0) > 1e-12)
+      notes.push_back(o.child_path("quaternion") + ": norm " + fmt(norm) + " normalised to 1");
+    o.finish();
+    return math::quat(q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm);
+  }
+  const JsonObject aa = o.object("axis_angle");
+  const Eigen::Vector3d axis = aa.vec3("axis");
+  if (!(axis.norm() > 1e-9)) aa.fail("axis", "must be a non-zero vector (got [0,0,0])");
+  const double angle = aa.number("angle_deg") * math::kPi / 180.0;
+  aa.finish();
+  o.finish();
+  return math::q_axis(axis.normalized(), angle);
+}
+
+InitialStateConfig parse_initial_state(const JsonObject& o, std::vector<std::string>& notes) {
+  InitialStateConfig s;
+  s.position_W = o.vec3("position", Eigen::Vector3d::Zero());
+  s.velocity_W = o.vec3("velocity", Eigen::Vector3d::Zero());
+  s.body_rate_B = o.vec3("body_rate", Eigen::Vector3d::Zero());
+  if (auto a = o.optional_object("attitude")) s.attitude_WB = parse_attitude(*a, notes);
+  o.finish();
+  return s;
+}
+
+IntegratorConfig parse_integrator(const JsonObject& o) {
+  IntegratorConfig c;
+  const std::string type = o.choice("type", {"cvode", "rk4"}, std::string("cvode"));
+  if (type == "cvode") {
+    c.type = IntegratorConfig::Type::Cvode;
+    const std::string m = o.choice("method", {"adams", "bdf"}, std::string("adams"));
+    c.cvode.method = m == "adams" ? sim::CvodeSettings::Method::Adams : sim::CvodeSettings::Method::Bdf;
+    c.cvode.rtol = o.number("rtol", c.cvode.rtol);
+    if (!(c.cvode.rtol >= 1e-14 && c.cvode.rtol <= 1e-2))
+      o.fail("rtol", "must be in [1e-14, 1e-2] (got " + fmt(c.cvode.rtol) + ")");
+    c.cvode.atol = o.number("atol", c.cvode.atol);
+    if (!(c.cvode.atol >= 1e-16 && c.cvode.atol <= 1.0))
+      o.fail("atol", "must be in [1e-16, 1] (got " + fmt(c.cvode.atol) + ")");
+    c.cvode.max_steps_per_period = o.integer("max_steps_per_period", c.cvode.max_steps_per_period, 10, 10'000'000);
+    c.cvode.initial_step = o.nonnegative("initial_step", c.cvode.initial_step);
+    c.cvode.max_order = static_cast<int>(o.integer("max_order", 0, 0, m == "adams" ? 12 : 5));
+  } else {
+    c.type = IntegratorConfig::Type::Rk4;
+    c.rk4_substeps = static_cast<int>(o.integer("substeps", 1, 1, 100000));
+  }
+  o.finish();
+  return c;
+}
+
+SimulationConfig parse_simulation(const JsonObject& o) {
+  SimulationConfig s;
+  s.duration = o.positive("duration", s.duration);
+  if (s.duration > 1e5) o.fail("duration", "must be <= 1e5 s (got " + fmt(s.duration) + ")");
+  s.output_rate_hz = o.positive("output_rate_hz", s.output_rate_hz);
+  if (auto i = o.optional_object("integrator")) s.integrator = parse_integrator(*i);
+  if (auto d = o.optional_object("divergence")) {
+    s.divergence.max_position = d->positive("max_position", s.divergence.max_position);
+    s.divergence.max_velocity = d->positive("max_velocity", s.divergence.max_velocity);
+    s.divergence.max_body_rate = d->positive("max_body_rate", s.divergence.max_body_rate);
+    d->finish();
+  }
+  s.max_total_steps = o.integer("max_total_steps", s.max_total_steps, 1, 1'000'000'000'000L);
+  o.finish();
+  return s;
+}
+
+control::KangParams parse_kang(const JsonObject& o) {
+  control::KangParams k;
+  const std::string mode = o.choice("attitude_mode", {"transport", "explicit", "paper"}, std::string("transport"));
+  k.attitude_mode = mode == "transport" ? control::AttitudeMode::Transport
+                    : mode == "explicit" ? control::AttitudeMode::Explicit
+                                         : control::AttitudeMode::Paper;
+  k.K_v = o.vec3("K_v", k.K_v);
+  k.K_x = o.vec3("K_x", k.K_x);
+  k.K_i = o.vec3("K_i", k.K_i);
+  k.k_q = o.number("k_q", k.k_q);
+  k.K_omega = o.vec3("K_omega", k.K_omega);
+  k.lambda_q = o.number("lambda_q", k.lambda_q);
+  k.lambda_u = o.number("lambda_u", k.lambda_u);
+  k.k_psi = o.nonnegative("k_psi", k.k_psi);
+  const std::string act = o.choice("actuator", {"ideal", "saturated"}, std::string("ideal"));
+  k.actuator = act == "ideal" ? control::Actuator::Ideal : control::Actuator::Saturated;
+  return k;
+}
+
+ControllerConfig parse_controller(const JsonObject& o, const model::VehicleParams& vehicle) {
+  ControllerConfig c;
+  const std::string type = o.choice("type", {"open_loop", "kang"});
+  c.rate_hz = o.positive("rate_hz", c.rate_hz);
+  if (c.rate_hz > 1e5) o.fail("rate_hz", "must be <= 1e5 Hz (got " + fmt(c.rate_hz) + ")");
+  if (type == "open_loop") {
+    c.type = ControllerConfig::Type::OpenLoop;
+    c.rotor_speeds = o.vector("rotor_speeds", 4);
+    for (int i = 0; i < 4; ++i)
+      if (c.rotor_speeds[i] < 0)
+        throw ConfigError(o.child_path("rotor_speeds") + "[" + std::to_string(i) + "]",
+                          "must be >= 0 rad/s (got " + fmt(c.rotor_speeds[i]) + ")");
+  } else {
+    c.type = ControllerConfig::Type::Kang;
+    c.kang = parse_kang(o);
+    if (c.kang.actuator == control::Actuator::Saturated && !(vehicle.max_rotor_speed > 0))
+      o.fail("actuator", "\"saturated\" needs vehicle.max_rotor_speed > 0");
+  }
+  o.finish();
+  return c;
+}
+
+bool near_integer(double x, double tol) { return std::abs(x - std::round(x)) <= tol * std::max(1.0, std::abs(x)); }
+
+}  // namespace
+
+long Config::samples() const { return std::lround(simulation.duration * controller.rate_hz); }
+long Config::output_every() const { return std::lround(controller.rate_hz / simulation.output_rate_hz); }
+
+Config parse_config(const json& document, const std::string& source) {
+  Config c;
+  c.source = source;
+  const JsonObject root(document, "");
+  root.accept("description");  // free text for humans
+  root.accept("$schema");
+  c.vehicle = parse_vehicle(root.object("vehicle"));
+  if (auto s = root.optional_object("initial_state")) c.initial_state = parse_initial_state(*s, c.notes);
+  if (auto s = root.optional_object("simulation")) c.simulation = parse_simulation(*s);
+  c.controller = parse_controller(root.object("controller"), c.vehicle);
+
+  // Cross-field rules.
+  const double per_output = c.controller.rate_hz / c.simulation.output_rate_hz;
+  if (!(per_output >= 1.0 - 1e-9) || !near_integer(per_output, 1e-9))
+    throw ConfigError("simulation.output_rate_hz",
+                      "must divide controller.rate_hz = " + fmt(c.controller.rate_hz) + " Hz by an integer (got " +
+                          fmt(c.simulation.output_rate_hz) + " Hz)");
+  const double n = c.simulation.duration * c.controller.rate_hz;
+  if (!near_integer(n, 1e-9) || n < 1)
+    throw ConfigError("simulation.duration", "must be a whole number of controller periods 1/" +
+                                                 fmt(c.controller.rate_hz) + " s (got " + fmt(c.simulation.duration) + " s)");
+  root.finish();
+  return c;
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError("", std::string("cannot read: ") + std::strerror(errno));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw ConfigError("", "cannot read " + path);
+  return ss.str();
+}
+
+Config load_config(const std::string& path) {
+  json doc = parse_json_text(read_text_file(path));
+  // "vehicle": "FILE" includes a vehicle section from a file (path relative to this config).
+  if (doc.is_object() && doc.contains("vehicle") && doc["vehicle"].is_string()) {
+    namespace fs = std::filesystem;
+    const fs::path inc = fs::path(path).parent_path() / doc["vehicle"].get<std::string>();
+    json v;
+    try {
+      v = parse_json_text(read_text_file(inc.string()));
+    } catch (const ConfigError& e) {
+      throw ConfigError("vehicle", "included file " + inc.string() + ": " + e.what());
+    }
+    doc["vehicle"] = v.contains("vehicle") ? v["vehicle"] : v;
+  }
+  return parse_config(doc, path);
+}
+
+namespace {
+json vec(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+}  // namespace
+
+json to_json(const Config& c) {
+  json j;
+  const auto& v = c.vehicle;
+  j["vehicle"] = {{"mass", v.mass},
+                  {"inertia", vec(v.inertia)},
+                  {"gravity", v.gravity},
+                  {"arm_length", v.arm_length},
+                  {"thrust_coefficient", v.thrust_coefficient},
+                  {"torque_coefficient", v.torque_coefficient},
+                  {"rotor_inertia", v.rotor_inertia}};
+  if (v.max_rotor_speed > 0) j["vehicle"]["max_rotor_speed"] = v.max_rotor_speed;
+  const auto& s = c.initial_state;
+  j["initial_state"] = {{"position", vec(s.position_W)},
+                        {"velocity", vec(s.velocity_W)},
+                        {"body_rate", vec(s.body_rate_B)},
+                        {"attitude", {{"quaternion", vec(math::to_wxyz(s.attitude_WB))}}}};
+  const auto& sim = c.simulation;
+  json integ;
+  if (sim.integrator.type == IntegratorConfig::Type::Cvode) {
+    const auto& cv = sim.integrator.cvode;
+    integ = {{"type", "cvode"},
+             {"method", cv.method == sim::CvodeSettings::Method::Adams ? "adams" : "bdf"},
+             {"rtol", cv.rtol},
+             {"atol", cv.atol},
+             {"max_steps_per_period", cv.max_steps_per_period},
+             {"initial_step", cv.initial_step},
+             {"max_order", cv.max_order}};
+  } else {
+    integ = {{"type", "rk4"}, {"substeps", sim.integrator.rk4_substeps}};
+  }
+  j["simulation"] = {{"duration", sim.duration},
+                     {"output_rate_hz", sim.output_rate_hz},
+                     {"integrator", integ},
+                     {"divergence",
+                      {{"max_position", sim.divergence.max_position},
+                       {"max_velocity", sim.divergence.max_velocity},
+                       {"max_body_rate", sim.divergence.max_body_rate}}},
+                     {"max_total_steps", sim.max_total_steps}};
+  const auto& ctl = c.controller;
+  if (ctl.type == ControllerConfig::Type::OpenLoop) {
+    j["controller"] = {{"type", "open_loop"}, {"rate_hz", ctl.rate_hz}, {"rotor_speeds", vec(ctl.rotor_speeds)}};
+  } else {
+    const auto& k = ctl.kang;
+    const char* mode = k.attitude_mode == control::AttitudeMode::Transport ? "transport"
+                       : k.attitude_mode == control::AttitudeMode::Explicit ? "explicit"
+                                                                            : "paper";
+    j["controller"] = {{"type", "kang"},
+                       {"rate_hz", ctl.rate_hz},
+                       {"attitude_mode", mode},
+                       {"K_v", vec(k.K_v)},
+                       {"K_x", vec(k.K_x)},
+                       {"K_i", vec(k.K_i)},
+                       {"k_q", k.k_q},
+                       {"K_omega", vec(k.K_omega)},
+                       {"lambda_q", k.lambda_q},
+                       {"lambda_u", k.lambda_u},
+                       {"k_psi", k.k_psi},
+                       {"actuator", k.actuator == control::Actuator::Ideal ? "ideal" : "saturated"}};
+  }
+  return j;
+}
+
+}  // namespace quadsim::io

@@ -1,0 +1,196 @@
+// SPEC.md §2 "Sampling": CVODE restarted at every sample, and fixed-step RK4.
+#include "quadsim/sim/integrator.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+#include <sunnonlinsol/sunnonlinsol_newton.h>
+
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+namespace quadsim::sim {
+
+std::string cvode_flag_message(int flag) {
+  switch (flag) {
+    case CV_SUCCESS: return "CV_SUCCESS: success";
+    case CV_TSTOP_RETURN: return "CV_TSTOP_RETURN: reached the stop time";
+    case CV_TOO_MUCH_WORK: return "CV_TOO_MUCH_WORK: step budget per period exhausted before the sample time";
+    case CV_TOO_MUCH_ACC: return "CV_TOO_MUCH_ACC: the requested accuracy cannot be met";
+    case CV_ERR_FAILURE: return "CV_ERR_FAILURE: error test failed repeatedly or with |h| = hmin";
+    case CV_CONV_FAILURE: return "CV_CONV_FAILURE: nonlinear solver failed to converge repeatedly or with |h| = hmin";
+    case CV_LINIT_FAIL: return "CV_LINIT_FAIL: linear solver initialisation failed";
+    case CV_LSETUP_FAIL: return "CV_LSETUP_FAIL: linear solver setup failed";
+    case CV_LSOLVE_FAIL: return "CV_LSOLVE_FAIL: linear solve failed";
+    case CV_RHSFUNC_FAIL: return "CV_RHSFUNC_FAIL: the right-hand side failed unrecoverably";
+    case CV_FIRST_RHSFUNC_ERR: return "CV_FIRST_RHSFUNC_ERR: the right-hand side failed at the first call";
+    case CV_REPTD_RHSFUNC_ERR: return "CV_REPTD_RHSFUNC_ERR: repeated recoverable right-hand-side errors";
+    case CV_UNREC_RHSFUNC_ERR: return "CV_UNREC_RHSFUNC_ERR: unrecoverable right-hand-side error";
+    case CV_NLS_INIT_FAIL: return "CV_NLS_INIT_FAIL: nonlinear solver initialisation failed";
+    case CV_NLS_SETUP_FAIL: return "CV_NLS_SETUP_FAIL: nonlinear solver setup failed";
+    case CV_NLS_FAIL: return "CV_NLS_FAIL: nonlinear solver failed";
+    case CV_MEM_FAIL: return "CV_MEM_FAIL: memory allocation failed";
+    case CV_MEM_NULL: return "CV_MEM_NULL: CVODE memory is null";
+    case CV_ILL_INPUT: return "CV_ILL_INPUT: illegal input to CVODE";
+    case CV_NO_MALLOC: return "CV_NO_MALLOC: CVODE memory not initialised";
+    case CV_BAD_T: return "CV_BAD_T: time out of range";
+    case CV_TOO_CLOSE: return "CV_TOO_CLOSE: output time too close to the start time";
+    case CV_VECTOROP_ERR: return "CV_VECTOROP_ERR: a vector operation failed";
+    case CV_CONTEXT_ERR: return "CV_CONTEXT_ERR: SUNContext error";
+    default: return "CVODE flag " + std::to_string(flag);
+  }
+}
+
+namespace {
+
+// The state's right-hand side: CVODE's callback; user_data is the Impl.
+struct RhsData {
+  const model::QuadrotorPlant* plant = nullptr;
+  const model::PlantInput* input = nullptr;
+};
+
+int rhs(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
+  const auto* d = static_cast<const RhsData*>(user_data);
+  d->plant->derivatives(N_VGetArrayPointer(y), *d->input, N_VGetArrayPointer(ydot));
+  return 0;
+}
+
+void check(int flag, const char* what) {
+  if (flag < 0) throw std::runtime_error(std::string("CVODE set-up failed in ") + what + ": " + cvode_flag_message(flag));
+}
+
+}  // namespace
+
+struct CvodeIntegrator::Impl {
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  SUNNonlinearSolver NLS = nullptr;
+  void* mem = nullptr;
+  RhsData data;
+  IntegratorStats stats;
+  char error[512] = {0};  // filled by the error handler; fixed size, no allocation on the hot path
+
+  static void error_handler(int /*code*/, const char* module, const char* function, char* msg, void* self) {
+    auto* impl = static_cast<Impl*>(self);
+    std::snprintf(impl->error, sizeof(impl->error), "[%s] %s: %s", module, function, msg);
+  }
+
+  Impl(const model::QuadrotorPlant& plant, const CvodeSettings& s) {
+    data.plant = &plant;
+    try {
+      check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
+      y = N_VNew_Serial(model::kStateSize, ctx);
+      if (!y) throw std::runtime_error("CVODE set-up failed: N_VNew_Serial");
+      N_VConst(0.0, y);
+      // A unit quaternion keeps the first call's state admissible; the real state comes with ReInit.
+      N_VGetArrayPointer(y)[model::StateIndex::kQuaternion] = 1.0;
+      const int lmm = s.method == CvodeSettings::Method::Adams ? CV_ADAMS : CV_BDF;
+      mem = CVodeCreate(lmm, ctx);
+      if (!mem) throw std::runtime_error("CVODE set-up failed: CVodeCreate");
+      check(CVodeSetErrHandlerFn(mem, &Impl::error_handler, this), "CVodeSetErrHandlerFn");
+      check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");
+      check(CVodeSetUserData(mem, &data), "CVodeSetUserData");
+      check(CVodeSStolerances(mem, s.rtol, s.atol), "CVodeSStolerances");
+      check(CVodeSetMaxNumSteps(mem, s.max_steps_per_period), "CVodeSetMaxNumSteps");
+      if (s.initial_step > 0) check(CVodeSetInitStep(mem, s.initial_step), "CVodeSetInitStep");
+      if (s.max_order > 0) check(CVodeSetMaxOrd(mem, s.max_order), "CVodeSetMaxOrd");
+      if (s.method == CvodeSettings::Method::Adams) {
+        // CVodeInit attached a Newton solver; the non-stiff Adams default is fixed-point iteration.
+        NLS = SUNNonlinSol_FixedPoint(y, 0, ctx);
+        if (!NLS) throw std::runtime_error("CVODE set-up failed: SUNNonlinSol_FixedPoint");
+        check(CVodeSetNonlinearSolver(mem, NLS), "CVodeSetNonlinearSolver");
+      } else {
+        NLS = SUNNonlinSol_Newton(y, ctx);
+        if (!NLS) throw std::runtime_error("CVODE set-up failed: SUNNonlinSol_Newton");
+        check(CVodeSetNonlinearSolver(mem, NLS), "CVodeSetNonlinearSolver");
+        A = SUNDenseMatrix(model::kStateSize, model::kStateSize, ctx);
+        LS = SUNLinSol_Dense(y, A, ctx);
+        if (!A || !LS) throw std::runtime_error("CVODE set-up failed: dense linear solver");
+        check(CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver");
+      }
+    } catch (...) {
+      release();
+      throw;
+    }
+  }
+  ~Impl() { release(); }
+
+  void release() {
+    if (mem) CVodeFree(&mem);
+    if (NLS) SUNNonlinSolFree(NLS);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+    mem = nullptr; NLS = nullptr; LS = nullptr; A = nullptr; y = nullptr; ctx = nullptr;
+  }
+};
+
+CvodeIntegrator::CvodeIntegrator(const model::QuadrotorPlant& plant, const CvodeSettings& settings)
+    : impl_(std::make_unique<Impl>(plant, settings)) {}
+CvodeIntegrator::~CvodeIntegrator() = default;
+CvodeIntegrator::CvodeIntegrator(CvodeIntegrator&&) noexcept = default;
+CvodeIntegrator& CvodeIntegrator::operator=(CvodeIntegrator&&) noexcept = default;
+
+StepResult CvodeIntegrator::advance(model::StateVector& x, const model::PlantInput& u, double t0, double t1) {
+  Impl& m = *impl_;
+  m.data.input = &u;
+  double* y = N_VGetArrayPointer(m.y);
+  std::memcpy(y, x.data(), sizeof(double) * model::kStateSize);
+  StepResult r;
+  // The held input jumps at t0: restart the multistep history (SPEC §2).
+  int flag = CVodeReInit(m.mem, t0, m.y);
+  if (flag >= 0) flag = CVodeSetStopTime(m.mem, t1);
+  sunrealtype tret = t0;
+  if (flag >= 0) flag = CVode(m.mem, t1, m.y, &tret, CV_NORMAL);
+  long nst = 0, nfe = 0, netf = 0, nncf = 0;
+  CVodeGetNumSteps(m.mem, &nst);
+  CVodeGetNumRhsEvals(m.mem, &nfe);
+  CVodeGetNumErrTestFails(m.mem, &netf);
+  CVodeGetNumNonlinSolvConvFails(m.mem, &nncf);
+  m.stats.steps += nst;
+  m.stats.rhs_evals += nfe;
+  m.stats.error_test_fails += netf;
+  m.stats.nonlinear_conv_fails += nncf;
+  m.stats.periods += 1;
+  std::memcpy(x.data(), y, sizeof(double) * model::kStateSize);
+  r.flag = flag;
+  r.ok = flag >= 0;
+  return r;
+}
+
+const IntegratorStats& CvodeIntegrator::stats() const { return impl_->stats; }
+void CvodeIntegrator::reset_stats() { impl_->stats = {}; impl_->error[0] = 0; }
+std::string CvodeIntegrator::last_error() const { return impl_->error; }
+
+Rk4Integrator::Rk4Integrator(const model::QuadrotorPlant& plant, int substeps)
+    : plant_(&plant), substeps_(substeps) {
+  if (substeps < 1) throw std::invalid_argument("RK4 substeps must be >= 1");
+}
+
+StepResult Rk4Integrator::advance(model::StateVector& x, const model::PlantInput& u, double t0, double t1) {
+  const double h = (t1 - t0) / substeps_;
+  model::StateVector k1, k2, k3, k4, tmp;
+  for (int i = 0; i < substeps_; ++i) {
+    plant_->derivatives(x.data(), u, k1.data());
+    tmp = x + 0.5 * h * k1;
+    plant_->derivatives(tmp.data(), u, k2.data());
+    tmp = x + 0.5 * h * k2;
+    plant_->derivatives(tmp.data(), u, k3.data());
+    tmp = x + h * k3;
+    plant_->derivatives(tmp.data(), u, k4.data());
+    x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  }
+  stats_.steps += substeps_;
+  stats_.rhs_evals += 4L * substeps_;
+  stats_.periods += 1;
+  return {};
+}
+
+}  // namespace quadsim::sim

@@ -1,0 +1,61 @@
+#include "quadsim/sim/summary.hpp"
+
+#include <cmath>
+
+namespace quadsim::sim {
+
+using nlohmann::json;
+
+namespace {
+json vec(const Eigen::VectorXd& v) {
+  json a = json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+}  // namespace
+
+FinalErrors final_errors(const FlightResult& r) {
+  FinalErrors e;
+  const auto& d = r.final_diagnostics;
+  if (!d.has_law) {
+    e.position_error = e.velocity_error = e.attitude_error_deg = std::nan("");
+    return e;
+  }
+  e.position_error = (model::position_W(r.final_state) - d.x_d_W).norm();
+  e.velocity_error = (model::velocity_W(r.final_state) - d.v_d_W).norm();
+  e.attitude_error_deg = math::rotation_angle(d.q_tilde) * 180.0 / math::kPi;
+  return e;
+}
+
+json flight_summary(const FlightResult& r, const io::Config& config) {
+  json j;
+  j["schema"] = "quadsim.run/1";
+  j["status"] = to_string(r.status);
+  j["message"] = r.message;
+  j["t_end"] = r.t_end;
+  j["samples"] = r.samples;
+  const model::StateVector& x = r.final_state;
+  const FinalErrors fe = final_errors(r);
+  j["final"] = {{"time", r.t_end},
+                {"position", vec(model::position_W(x))},
+                {"velocity", vec(model::velocity_W(x))},
+                {"attitude", vec(math::to_wxyz(model::attitude_WB(x)))},
+                {"body_rate", vec(model::body_rate_B(x))},
+                {"tilt_deg", math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi},
+                {"position_error", num(fe.position_error)},
+                {"velocity_error", num(fe.velocity_error)},
+                {"attitude_error_deg", num(fe.attitude_error_deg)}};
+  const auto& ic = config.simulation.integrator;
+  j["integrator"] = {{"type", ic.type == io::IntegratorConfig::Type::Cvode ? "cvode" : "rk4"},
+                     {"steps", r.integrator.steps},
+                     {"rhs_evals", r.integrator.rhs_evals},
+                     {"error_test_fails", r.integrator.error_test_fails},
+                     {"nonlinear_conv_fails", r.integrator.nonlinear_conv_fails},
+                     {"periods", r.integrator.periods}};
+  j["notes"] = config.notes;
+  j["config"] = io::to_json(config);
+  return j;
+}
+
+}  // namespace quadsim::sim
