@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
+#include <variant>
 
 namespace quadsim::io {
 
@@ -130,6 +132,30 @@ control::KangParams parse_kang(const JsonObject& o) {
   return k;
 }
 
+void check_kang_gains(const JsonObject& o, const control::KangParams& k) {
+  auto positive3 = [&](const char* key, const Eigen::Vector3d& v) {
+    for (int i = 0; i < 3; ++i)
+      if (!(v[i] > 0))
+        throw ConfigError(o.child_path(key) + "[" + std::to_string(i) + "]", "must be > 0 (got " + fmt(v[i]) + ")");
+  };
+  positive3("K_v", k.K_v);
+  positive3("K_x", k.K_x);
+  positive3("K_omega", k.K_omega);
+  if (!(k.k_q > 0)) o.fail("k_q", "must be > 0 (got " + fmt(k.k_q) + ")");
+  if (!(k.lambda_q > 0)) o.fail("lambda_q", "must be > 0 (got " + fmt(k.lambda_q) + ")");
+  if (!(k.lambda_u >= 0)) o.fail("lambda_u", "must be >= 0 (got " + fmt(k.lambda_u) + ")");
+  if (k.position_mode()) {
+    // Hurwitz per axis of s³ + k_v s² + k_x s + k_i: 0 < k_i < k_v k_x; a partly zero K_i is no mode.
+    for (int i = 0; i < 3; ++i) {
+      const double lim = k.K_v[i] * k.K_x[i];
+      if (!(k.K_i[i] > 0 && k.K_i[i] < lim))
+        throw ConfigError(o.child_path("K_i") + "[" + std::to_string(i) + "]",
+                          "must satisfy 0 < k_i < k_v*k_x = " + fmt(lim) + " for a Hurwitz position loop (got " +
+                              fmt(k.K_i[i]) + "; all zero selects velocity mode)");
+    }
+  }
+}
+
 ControllerConfig parse_controller(const JsonObject& o, const model::VehicleParams& vehicle) {
   ControllerConfig c;
   const std::string type = o.choice("type", {"open_loop", "kang"});
@@ -145,11 +171,73 @@ ControllerConfig parse_controller(const JsonObject& o, const model::VehicleParam
   } else {
     c.type = ControllerConfig::Type::Kang;
     c.kang = parse_kang(o);
+    check_kang_gains(o, c.kang);
     if (c.kang.actuator == control::Actuator::Saturated && !(vehicle.max_rotor_speed > 0))
       o.fail("actuator", "\"saturated\" needs vehicle.max_rotor_speed > 0");
   }
   o.finish();
   return c;
+}
+
+/// reference: {type, ...generator keys..., heading: {psi0, rate}, dt_shaping: {...}}.
+void parse_reference(const JsonObject& o, const Eigen::Vector3d& x0, control::Reference& ref,
+                     control::DtShapingParams& dt, double gravity) {
+  const std::string type = o.choice("type", {"hover", "velocity_steps", "sine_velocity", "circle"}, std::string("hover"));
+  control::PositionReference pos;
+  if (type == "hover") {
+    pos = control::HoverReference{o.vec3("position", x0)};
+  } else if (type == "velocity_steps") {
+    control::VelocityStepsReference r;
+    r.x0 = o.vec3("start_position", x0);
+    r.levels = o.vec3_list("levels", 1);
+    r.switch_times = o.has("switch_times") ? o.number_list("switch_times", 0) : std::vector<double>{};
+    if (!o.has("switch_times")) o.accept("switch_times");
+    if (r.switch_times.size() + 1 != r.levels.size())
+      o.fail("switch_times", "must have one entry fewer than levels (" + std::to_string(r.levels.size() - 1) +
+                                 "; got " + std::to_string(r.switch_times.size()) + ")");
+    for (std::size_t i = 0; i < r.switch_times.size(); ++i) {
+      const double lo = i == 0 ? 0.0 : r.switch_times[i - 1];
+      if (!(r.switch_times[i] > lo) && !(i == 0 && r.switch_times[i] >= 0.0))
+        throw ConfigError(o.child_path("switch_times") + "[" + std::to_string(i) + "]",
+                          "must be increasing and >= 0 (got " + fmt(r.switch_times[i]) + ")");
+    }
+    r.rise_time = o.nonnegative("rise_time", 0.0);
+    pos = r;
+  } else if (type == "sine_velocity") {
+    control::SineVelocityReference r;
+    r.x0 = o.vec3("start_position", x0);
+    r.amplitude = o.vec3("amplitude");
+    r.frequency_hz = o.positive("frequency_hz");
+    r.phase_rad = o.number("phase_rad", 0.0);
+    pos = r;
+  } else {
+    control::CircleReference r;
+    r.x0 = o.vec3("start_position", x0);
+    r.radius = o.nonnegative("radius");
+    r.angular_rate = o.number("angular_rate");
+    pos = r;
+  }
+  control::HeadingReference heading;
+  if (auto h = o.optional_object("heading")) {
+    heading.psi0 = h->number("psi0", 0.0);
+    heading.rate = h->number("rate", 0.0);
+    h->finish();
+  }
+  if (auto d = o.optional_object("dt_shaping")) {
+    dt.enabled = d->boolean("enabled", dt.enabled);
+    dt.a = d->positive("a", dt.a);
+    dt.s0 = d->positive("s0", gravity);
+    dt.rate_matched = d->boolean("rate_matched", dt.rate_matched);
+    d->finish();
+  } else {
+    dt.s0 = gravity;
+  }
+  o.finish();
+  try {
+    ref = control::Reference(pos, heading);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(o.path(), e.what());
+  }
 }
 
 bool near_integer(double x, double tol) { return std::abs(x - std::round(x)) <= tol * std::max(1.0, std::abs(x)); }
@@ -169,6 +257,13 @@ Config parse_config(const json& document, const std::string& source) {
   if (auto s = root.optional_object("initial_state")) c.initial_state = parse_initial_state(*s, c.notes);
   if (auto s = root.optional_object("simulation")) c.simulation = parse_simulation(*s);
   c.controller = parse_controller(root.object("controller"), c.vehicle);
+  if (auto r = root.optional_object("reference")) {
+    if (c.controller.type != ControllerConfig::Type::Kang) r->fail("", "a reference needs controller.type \"kang\"");
+    parse_reference(*r, c.initial_state.position_W, c.reference, c.dt_shaping, c.vehicle.gravity);
+  } else {
+    c.reference = control::Reference(control::HoverReference{c.initial_state.position_W});
+    c.dt_shaping.s0 = c.vehicle.gravity;
+  }
 
   // Cross-field rules.
   const double per_output = c.controller.rate_hz / c.simulation.output_rate_hz;
@@ -276,6 +371,30 @@ json to_json(const Config& c) {
                        {"lambda_u", k.lambda_u},
                        {"k_psi", k.k_psi},
                        {"actuator", k.actuator == control::Actuator::Ideal ? "ideal" : "saturated"}};
+    json r;
+    std::visit(
+        [&](const auto& g) {
+          using G = std::decay_t<decltype(g)>;
+          if constexpr (std::is_same_v<G, control::HoverReference>) {
+            r = {{"type", "hover"}, {"position", vec(g.position)}};
+          } else if constexpr (std::is_same_v<G, control::VelocityStepsReference>) {
+            json levels = json::array();
+            for (const auto& l : g.levels) levels.push_back(vec(l));
+            r = {{"type", "velocity_steps"}, {"start_position", vec(g.x0)}, {"levels", levels},
+                 {"switch_times", g.switch_times}, {"rise_time", g.rise_time}};
+          } else if constexpr (std::is_same_v<G, control::SineVelocityReference>) {
+            r = {{"type", "sine_velocity"}, {"start_position", vec(g.x0)}, {"amplitude", vec(g.amplitude)},
+                 {"frequency_hz", g.frequency_hz}, {"phase_rad", g.phase_rad}};
+          } else {
+            r = {{"type", "circle"}, {"start_position", vec(g.x0)}, {"radius", g.radius},
+                 {"angular_rate", g.angular_rate}};
+          }
+        },
+        c.reference.position());
+    r["heading"] = {{"psi0", c.reference.heading().psi0}, {"rate", c.reference.heading().rate}};
+    r["dt_shaping"] = {{"enabled", c.dt_shaping.enabled}, {"a", c.dt_shaping.a}, {"s0", c.dt_shaping.s0},
+                       {"rate_matched", c.dt_shaping.rate_matched}};
+    j["reference"] = r;
   }
   return j;
 }

@@ -23,9 +23,9 @@ ControllerVariant make_controller(const io::Config& c, const model::QuadrotorPla
     case io::ControllerConfig::Type::OpenLoop:
       return control::OpenLoopController(plant, c.controller.rotor_speeds);
     case io::ControllerConfig::Type::Kang:
-      break;
+      return control::KangController(plant, c.controller.kang, c.reference, c.dt_shaping, 1.0 / c.controller.rate_hz);
   }
-  throw std::invalid_argument("controller.type: not available in this build");
+  throw std::invalid_argument("controller.type: unknown");
 }
 
 std::variant<CvodeIntegrator, Rk4Integrator> make_integrator(const FlightModel& m) {

@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "quadsim/control/dt_shaping.hpp"
 #include "quadsim/control/kang_params.hpp"
+#include "quadsim/control/reference.hpp"
 #include "quadsim/io/json_reader.hpp"
 #include "quadsim/math/quaternion.hpp"
 #include "quadsim/model/vehicle.hpp"
@@ -59,6 +61,8 @@ struct Config {
   InitialStateConfig initial_state;
   SimulationConfig simulation;
   ControllerConfig controller;
+  control::Reference reference{control::HoverReference{}};  ///< default: hover at the initial position
+  control::DtShapingParams dt_shaping;                      ///< reference.dt_shaping
   std::vector<std::string> notes;  ///< non-fatal remarks (e.g. a near-unit quaternion was normalised)
 
   long samples() const;            ///< controller samples in the flight

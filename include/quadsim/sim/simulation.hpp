@@ -11,6 +11,7 @@
 #include <string>
 #include <variant>
 
+#include "quadsim/control/kang_controller.hpp"
 #include "quadsim/control/open_loop.hpp"
 #include "quadsim/io/config.hpp"
 #include "quadsim/sim/integrator.hpp"
@@ -31,7 +32,7 @@ struct FlightResult {
   IntegratorStats integrator;
 };
 
-using ControllerVariant = std::variant<control::OpenLoopController>;
+using ControllerVariant = std::variant<control::OpenLoopController, control::KangController>;
 
 /// Immutable description of a flight: built once per configuration, shared between threads.
 class FlightModel {

@@ -1,0 +1,101 @@
+// The dual-loop quaternion controller of Kang, Sadegh & Urschel, as corrected — SPEC.md §3–§5.
+//
+// Per sample (SPEC §4 steps 1–12): desired signals (reference + DT shaping), errors, desired thrust
+// vector u_d (24)/(38), its analytic derivatives u̇_d, ü_d (D11, D12), the thrust direction n and its
+// derivatives, the desired attitude q_d with twist rate s (mode T transport, or mode E explicit; D10),
+// attitude error q̃ (12) with the shortest-rotation sign rule, rates (13)–(15), (30), torque (17)
+// (D18), the inverse mixer and the actuator, then the memory update. Mode P replaces steps 6–9 by
+// the paper-literal (31)–(33) with a backward difference (SPEC §5) — kept to show the paper's flaw.
+//
+// The controller object holds parameters only and is immutable; everything that changes during a
+// flight (DT blend, integral w, q_d⁻, n⁻, s⁻, Ω⁻, ω_r⁻) lives in State, so one object serves every
+// thread. update() allocates nothing.
+#pragma once
+
+#include "quadsim/control/controller_io.hpp"
+#include "quadsim/control/dt_shaping.hpp"
+#include "quadsim/control/kang_params.hpp"
+#include "quadsim/control/reference.hpp"
+#include "quadsim/model/plant.hpp"
+
+namespace quadsim::control {
+
+/// Every intermediate of one evaluation of the law (SPEC §4 symbols; inertial unless _B).
+struct LawTerms {
+  DesiredSignals desired;
+  Eigen::Matrix<double, 9, 1> e = Eigen::Matrix<double, 9, 1>::Zero();  ///< error state, first e_dim used
+  Eigen::Matrix<double, 9, 1> e_dot = Eigen::Matrix<double, 9, 1>::Zero();
+  int e_dim = 6;
+  Eigen::Vector3d u_d, u_d_dot, u_d_ddot;     ///< (24)/(38) and its derivatives [m/s², /s, /s²]
+  double nu = 0.0;                            ///< ‖u_d‖
+  Eigen::Vector3d u_tilde;                    ///< ũ = ν(b3 − n)
+  Eigen::Vector3d n, n_dot, n_ddot;           ///< thrust direction and derivatives
+  double h = 0.0, h_dot = 0.0;
+  double s = 0.0, s_dot = 0.0;                ///< twist rate of q_d about n [rad/s] and its derivative
+  Eigen::Vector3d Omega_d, Omega_d_dot;       ///< desired angular velocity (inertial) and derivative
+  math::Quat q_d = math::Quat::Identity();    ///< desired attitude (as used, before the sign rule)
+  math::Quat q_tilde = math::Quat::Identity();///< q̃ = q_d* ⊗ q after the sign rule (q̃0 ≥ 0)
+  bool flipped = false;                       ///< the sign rule flipped q̃
+  Eigen::Vector3d w_d_B, w_d_dot_B, w_tilde_B;///< ω_d, ω̇_d, ω̃ (body)
+  double lambda = 0.0, lambda_dot = 0.0;      ///< (30)
+  Eigen::Vector3d w_r_B, w_r_dot_B, w_tilde_r_B;  ///< ω_r, ω̇_r, ω̃_r (body)
+  Eigen::Vector3d tau_B;                      ///< (17) [N m]
+  double f_t = 0.0;                           ///< m ν [N]
+};
+
+class KangController {
+ public:
+  /// Per-flight memory (SPEC §4 "memory").
+  struct State {
+    DtShaping dt;                                      ///< built from the initial state
+    Eigen::Vector3d w_int = Eigen::Vector3d::Zero();   ///< w = ∫ x̃ dt (position mode) [m s]
+    math::Quat q_d_prev = math::Quat::Identity();      ///< q_d⁻ (mode T)
+    Eigen::Vector3d n_prev = Eigen::Vector3d::UnitZ(); ///< n⁻
+    double s_prev = 0.0;                               ///< s⁻
+    Eigen::Vector4d rotor_prev = Eigen::Vector4d::Zero();  ///< Ω⁻ [rad/s] (Ω_h at k = 0)
+    Eigen::Vector3d w_r_prev_B = Eigen::Vector3d::Zero();  ///< ω_r⁻ (mode P backward difference)
+    long k = 0;                                        ///< samples taken
+  };
+
+  /// `plant` must outlive the controller. `period` T = 1/rate [s]. Preconditions: gains validated.
+  KangController(const model::QuadrotorPlant& plant, const KangParams& params, Reference reference,
+                 DtShapingParams dt_shaping, double period);
+
+  /// Memory at the first sample: builds the DT blend from x0 (SPEC §3), Ω⁻ = Ω_h.
+  State initial_state(const model::StateVector& x0, double t0) const;
+
+  /// One sample at t_k = t: computes the held command and updates the memory. Returns false (and
+  /// leaves `state` unchanged) when ‖u_d‖ < 1e-9 (SPEC step 3 abort).
+  bool update(double t, const model::StateVector& x, State& state, ControlOutput& out, Diagnostics& diag) const;
+
+  /// The continuous-time law (steps 1–10) at (t, x) for a given q_d (mode T; ignored in mode E, which
+  /// computes q_d itself), integral w, and rotor speeds Ω⁻ for G_a. Not valid for mode P. Used by
+  /// update() and by tests that evaluate the law inside the right-hand side (no hold).
+  bool law(double t, const model::StateVector& x, const DtShaping& dt, const Eigen::Vector3d& w_int,
+           const math::Quat& q_d, const Eigen::Vector4d& rotor_prev, LawTerms& out) const;
+
+  /// Steps 1–5 only (desired signals, errors, u_d and n with derivatives). Returns false if ν < 1e-9.
+  bool thrust_terms(double t, const model::StateVector& x, const DtShaping& dt, const Eigen::Vector3d& w_int,
+                    LawTerms& out) const;
+
+  const KangParams& params() const { return params_; }
+  const Reference& reference() const { return reference_; }
+  const DtShapingParams& dt_shaping() const { return dt_params_; }
+  double period() const { return T_; }
+
+ private:
+  const model::QuadrotorPlant* plant_;
+  KangParams params_;
+  Reference reference_;
+  DtShapingParams dt_params_;
+  double T_;
+  double mass_, gravity_, hover_speed_;
+  Eigen::Vector3d inertia_;
+
+  void attitude_law(const model::StateVector& x, const math::Quat& q_d, const Eigen::Vector4d& rotor_prev,
+                    LawTerms& out) const;
+  void attitude_terms(const model::StateVector& x, const Eigen::Vector4d& rotor_prev, LawTerms& out) const;
+  void actuate(const LawTerms& terms, ControlOutput& out) const;
+};
+
+}  // namespace quadsim::control

@@ -1,0 +1,255 @@
+// SPEC.md §4 (steps 1–12) and §5 (mode P). Step numbers in the comments refer to SPEC §4.
+#include "quadsim/control/kang_controller.hpp"
+
+#include <cmath>
+
+namespace quadsim::control {
+
+using Eigen::Vector3d;
+using Eigen::Vector4d;
+using math::Quat;
+
+namespace {
+constexpr double kMinThrust = 1e-9;  // step 3: abort below this ‖u_d‖ [m/s²]
+}  // namespace
+
+KangController::KangController(const model::QuadrotorPlant& plant, const KangParams& params, Reference reference,
+                               DtShapingParams dt_shaping, double period)
+    : plant_(&plant),
+      params_(params),
+      reference_(std::move(reference)),
+      dt_params_(dt_shaping),
+      T_(period),
+      mass_(plant.vehicle().mass),
+      gravity_(plant.vehicle().gravity),
+      hover_speed_(plant.vehicle().hover_rotor_speed()),
+      inertia_(plant.vehicle().inertia) {}
+
+KangController::State KangController::initial_state(const model::StateVector& x0, double t0) const {
+  const DesiredSignals r0 = reference_.evaluate(t0);
+  State s{DtShaping::build(dt_params_, r0, model::position_W(x0), model::velocity_W(x0), model::attitude_WB(x0),
+                           model::body_rate_B(x0), gravity_, params_.attitude_mode == AttitudeMode::Explicit)};
+  s.rotor_prev = Vector4d::Constant(hover_speed_);
+  return s;
+}
+
+bool KangController::thrust_terms(double t, const model::StateVector& x, const DtShaping& dt, const Vector3d& w_int,
+                                  LawTerms& o) const {
+  const KangParams& p = params_;
+  const bool pos_mode = p.position_mode();
+  // Step 1: desired signals (the DT blend is measured from the flight's start, t0 = 0).
+  o.desired = dt.apply(reference_.evaluate(t), t);
+  const DesiredSignals& d = o.desired;
+
+  // Step 2: errors; e = [x̃; ṽ] (velocity mode) or [w; x̃; ṽ] (position mode) [D8].
+  const Vector3d x_tilde = model::position_W(x) - d.x;
+  const Vector3d v_tilde = model::velocity_W(x) - d.v;
+  o.e_dim = pos_mode ? 9 : 6;
+  o.e.setZero();
+  if (pos_mode) o.e << w_int, x_tilde, v_tilde;
+  else o.e.head<6>() << x_tilde, v_tilde;
+
+  // Step 3: u_d = ẍ_d + g e_z − K e  (24)/(38).
+  const Vector3d Ke = p.K_i.cwiseProduct(w_int) * (pos_mode ? 1.0 : 0.0) + p.K_x.cwiseProduct(x_tilde) +
+                      p.K_v.cwiseProduct(v_tilde);
+  o.u_d = d.a + gravity_ * math::e_z() - Ke;
+  o.nu = o.u_d.norm();
+  if (!(o.nu >= kMinThrust)) return false;
+  o.n = o.u_d / o.nu;
+  o.f_t = mass_ * o.nu;
+  const Quat q = model::attitude_WB(x).normalized();
+  const Vector3d b3 = math::body_z(q);
+  o.u_tilde = o.nu * (b3 - o.n);
+
+  // Step 4: ė = A e + B ũ; u̇_d = x_d⁽³⁾ − K ė [D11]; u̇ = (n·u̇_d) b3 + ν R (ω × e_z);
+  //         ë = A ė + B (u̇ − u̇_d); ü_d = x_d⁽⁴⁾ − K ë [D12].
+  const Vector3d v_tilde_dot = o.u_tilde - Ke;  // last block row of A e + B ũ
+  const Vector3d Ke_dot = p.K_i.cwiseProduct(x_tilde) * (pos_mode ? 1.0 : 0.0) + p.K_x.cwiseProduct(v_tilde) +
+                          p.K_v.cwiseProduct(v_tilde_dot);
+  o.u_d_dot = d.j - Ke_dot;
+  o.e_dot.setZero();
+  if (pos_mode) o.e_dot << x_tilde, v_tilde, v_tilde_dot;
+  else o.e_dot.head<6>() << v_tilde, v_tilde_dot;
+  const Vector3d w_B = model::body_rate_B(x);
+  const Vector3d u_dot = o.n.dot(o.u_d_dot) * b3 + o.nu * (math::rotation(q) * w_B.cross(math::e_z()));
+  const Vector3d v_tilde_ddot = u_dot - o.u_d_dot - Ke_dot;
+  const Vector3d Ke_ddot = p.K_i.cwiseProduct(v_tilde) * (pos_mode ? 1.0 : 0.0) +
+                           p.K_x.cwiseProduct(v_tilde_dot) + p.K_v.cwiseProduct(v_tilde_ddot);
+  o.u_d_ddot = d.s - Ke_ddot;
+
+  // Step 5: thrust-direction derivatives.
+  const Vector3d& n = o.n;
+  const double n_ud = n.dot(o.u_d_dot);
+  o.n_dot = (o.u_d_dot - n_ud * n) / o.nu;
+  o.n_ddot = (o.u_d_ddot - n.dot(o.u_d_ddot) * n) / o.nu - 2.0 * n_ud / o.nu * o.n_dot - o.n_dot.squaredNorm() * n;
+  o.h = n.x() * o.n_dot.y() - n.y() * o.n_dot.x();
+  o.h_dot = n.x() * o.n_ddot.y() - n.y() * o.n_ddot.x();
+  return true;
+}
+
+void KangController::attitude_terms(const model::StateVector& x, const Vector4d& rotor_prev, LawTerms& o) const {
+  const KangParams& p = params_;
+  const Quat q = model::attitude_WB(x).normalized();
+  const Eigen::Matrix3d R = math::rotation(q);
+  const Vector3d w = model::body_rate_B(x);
+  const Vector3d& n = o.n;
+
+  // Step 6 (both modes): Ω_d = n × ṅ + s n, Ω̇_d = n × n̈ + ṡ n + s ṅ (inertial).
+  o.Omega_d = n.cross(o.n_dot) + o.s * n;
+  o.Omega_d_dot = n.cross(o.n_ddot) + o.s_dot * n + o.s * o.n_dot;
+
+  // Step 7: q̃ = q_d* ⊗ q (12), shortest rotation: keep q̃0 ≥ 0.
+  o.q_tilde = o.q_d.conjugate() * q;
+  o.flipped = o.q_tilde.w() < 0.0;
+  if (o.flipped) o.q_tilde.coeffs() = -o.q_tilde.coeffs();
+
+  // Step 8: ω_d = Rᵀ Ω_d, ω̇_d = Rᵀ Ω̇_d − ω × ω_d (13).
+  o.w_d_B = R.transpose() * o.Omega_d;
+  o.w_d_dot_B = R.transpose() * o.Omega_d_dot - w.cross(o.w_d_B);
+  o.w_tilde_B = w - o.w_d_B;
+
+  // Step 9: λ (30) and the reference rate (14),(15) with its analytic derivative [D5][D12].
+  const Vector3d qv = o.q_tilde.vec();
+  o.lambda = p.lambda_q + p.lambda_u * o.nu * o.nu;
+  o.lambda_dot = 2.0 * p.lambda_u * o.u_d.dot(o.u_d_dot);
+  const Vector3d qv_dot = 0.5 * (o.q_tilde.w() * o.w_tilde_B + qv.cross(o.w_tilde_B));
+  o.w_r_B = o.w_d_B - o.lambda * qv;
+  o.w_r_dot_B = o.w_d_dot_B - o.lambda_dot * qv - o.lambda * qv_dot;
+  o.w_tilde_r_B = w - o.w_r_B;
+
+  // Step 10: τ = I_f ω̇_r + ω_r × (I_f ω) + G_a − K_ω ω̃_r − k_q q̃_v (17), G_a at Ω⁻ [D18].
+  const double h_r = model::rotor_momentum(plant_->vehicle(), rotor_prev);
+  const Vector3d G_a = w.cross(Vector3d(0.0, 0.0, h_r));
+  o.tau_B = inertia_.cwiseProduct(o.w_r_dot_B) + o.w_r_B.cross(inertia_.cwiseProduct(w)) + G_a -
+            p.K_omega.cwiseProduct(o.w_tilde_r_B) - p.k_q * qv;
+}
+
+bool KangController::law(double t, const model::StateVector& x, const DtShaping& dt, const Vector3d& w_int,
+                         const Quat& q_d, const Vector4d& rotor_prev, LawTerms& o) const {
+  if (!thrust_terms(t, x, dt, w_int, o)) return false;
+  attitude_law(x, q_d, rotor_prev, o);
+  return true;
+}
+
+void KangController::attitude_law(const model::StateVector& x, const Quat& q_d, const Vector4d& rotor_prev,
+                                  LawTerms& o) const {
+  const DesiredSignals& d = o.desired;
+  const Vector3d& n = o.n;
+  const double one_nz = 1.0 + n.z();
+  if (params_.attitude_mode == AttitudeMode::Explicit) {
+    // Mode E: algebraic q_d; singular at n = −e_z.
+    o.q_d = math::p_min(n) * math::q_z(d.psi);
+    o.s = d.psi_dot - o.h / one_nz;
+    o.s_dot = d.psi_ddot - o.h_dot / one_nz + o.h * o.n_dot.z() / (one_nz * one_nz);
+  } else {
+    // Mode T: q_d given (transported); heading feedback with sin e_ψ [D10].
+    o.q_d = q_d;
+    const double e_psi = math::wrap(d.psi - math::heading(q_d));
+    const double w_psi = 0.5 * one_nz;
+    const double k = params_.k_psi;
+    o.s = d.psi_dot + k * w_psi * std::sin(e_psi);
+    o.s_dot = d.psi_ddot +
+              k * (0.5 * o.n_dot.z() * std::sin(e_psi) + std::cos(e_psi) * (w_psi * (d.psi_dot - o.s) - 0.5 * o.h));
+  }
+  attitude_terms(x, rotor_prev, o);
+}
+
+void KangController::actuate(const LawTerms& o, ControlOutput& out) const {
+  // Step 11: inverse mixer; ideal actuator passes (f_t, τ) through, saturated clips Ω².
+  const model::Mixer& M = plant_->mixer();
+  out.rotor_speed_sq = M.rotor_speed_sq(o.tau_B, o.f_t);
+  if (params_.actuator == Actuator::Saturated) {
+    const double max_sq = plant_->vehicle().max_rotor_speed * plant_->vehicle().max_rotor_speed;
+    const Vector4d clipped = out.rotor_speed_sq.cwiseMax(0.0).cwiseMin(max_sq);
+    const Vector4d mu = M.wrench(clipped);
+    out.plant.tau_B = mu.head<3>();
+    out.plant.f_t = mu[3];
+    out.rotor_speed = clipped.cwiseSqrt();
+  } else {
+    out.plant.tau_B = o.tau_B;
+    out.plant.f_t = o.f_t;
+    out.rotor_speed = out.rotor_speed_sq.cwiseMax(0.0).cwiseSqrt();
+  }
+  // The plant's gyroscopic term uses the stored rotor speeds of this sample (SPEC §9).
+  out.plant.h_r = model::rotor_momentum(plant_->vehicle(), out.rotor_speed);
+}
+
+bool KangController::update(double t, const model::StateVector& x, State& st, ControlOutput& out,
+                            Diagnostics& diag) const {
+  LawTerms o;
+  const KangParams& p = params_;
+  bool ok = false;
+  if (p.attitude_mode == AttitudeMode::Paper) {
+    // SPEC §5: steps 6–9 replaced by (31)–(33) [D9]; ω̇_r by a backward difference.
+    ok = thrust_terms(t, x, st.dt, st.w_int, o);
+    if (ok) {
+      const Quat q = model::attitude_WB(x).normalized();
+      const Eigen::Matrix3d R = math::rotation(q);
+      const Vector3d w = model::body_rate_B(x);
+      const Vector3d u_hat = R.transpose() * o.n;                        // (31)
+      const Vector3d u_hat_dot = R.transpose() * o.n_dot - w.cross(u_hat);  // (33) corrected
+      o.q_tilde = math::p_min(u_hat).conjugate();                       // conjugate of (32) [D9]
+      o.q_d = q * o.q_tilde.conjugate();
+      const Vector3d c = u_hat.cross(u_hat_dot);
+      o.w_tilde_B = -c + (c.z() / (1.0 + u_hat.z())) * u_hat;
+      o.w_d_B = w - o.w_tilde_B;
+      o.lambda = p.lambda_q + p.lambda_u * o.nu * o.nu;
+      o.w_r_B = o.w_d_B - o.lambda * o.q_tilde.vec();
+      o.w_r_dot_B = st.k == 0 ? Vector3d::Zero() : Vector3d((o.w_r_B - st.w_r_prev_B) / T_);
+      o.w_tilde_r_B = w - o.w_r_B;
+      const double h_r = model::rotor_momentum(plant_->vehicle(), st.rotor_prev);
+      const Vector3d G_a = w.cross(Vector3d(0.0, 0.0, h_r));
+      o.tau_B = inertia_.cwiseProduct(o.w_r_dot_B) + o.w_r_B.cross(inertia_.cwiseProduct(w)) + G_a -
+                p.K_omega.cwiseProduct(o.w_tilde_r_B) - p.k_q * o.q_tilde.vec();
+    }
+  } else {
+    // Step 6, mode T: q_d at k = 0 from (n, ψ_d); afterwards transported along n with s⁻.
+    ok = thrust_terms(t, x, st.dt, st.w_int, o);
+    if (ok) {
+      Quat q_d = st.q_d_prev;
+      if (p.attitude_mode == AttitudeMode::Transport) {
+        if (st.k == 0) {
+          if (1.0 + o.n.z() > 1e-12) {
+            q_d = math::p_min(o.n) * math::q_z(o.desired.psi);
+          } else {
+            // n = −e_z exactly: p_min is singular; take the measured attitude turned minimally onto n.
+            const Quat q = model::attitude_WB(x).normalized();
+            const Vector3d b3 = math::body_z(q);
+            q_d = b3.dot(o.n) > -1.0 + 1e-12 ? Quat(math::p_between(b3, o.n) * q) : q;
+          }
+        } else {
+          q_d = (math::q_axis(o.n, T_ * st.s_prev) * math::p_between(st.n_prev, o.n) * st.q_d_prev).normalized();
+        }
+      }
+      attitude_law(x, q_d, st.rotor_prev, o);
+    }
+  }
+
+  diag.has_law = true;
+  diag.x_d_W = o.desired.x;
+  diag.v_d_W = o.desired.v;
+  diag.psi_d = o.desired.psi;
+  diag.u_d_W = o.u_d;
+  diag.ud_norm = o.nu;
+  diag.e = o.e;
+  diag.e_dim = o.e_dim;
+  if (!ok) return false;
+  diag.q_tilde = o.q_tilde;
+  diag.w_tilde_B = o.w_tilde_B;
+  diag.w_tilde_r_B = o.w_tilde_r_B;
+  diag.sign_flipped = o.flipped;
+
+  actuate(o, out);
+
+  // Step 12: memory. The integral used at sample k excludes x̃_k (SPEC §9).
+  if (p.position_mode()) st.w_int += T_ * o.e.segment<3>(3);
+  st.q_d_prev = o.q_d;
+  st.n_prev = o.n;
+  st.s_prev = o.s;
+  st.rotor_prev = out.rotor_speed;
+  st.w_r_prev_B = o.w_r_B;
+  ++st.k;
+  return true;
+}
+
+}  // namespace quadsim::control
