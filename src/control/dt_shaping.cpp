@@ -1,0 +1,120 @@
+// DT trajectory shaping — SPEC.md §3 (D13).
+#include "quadsim/control/dt_shaping.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace quadsim::control {
+namespace {
+
+using Eigen::Matrix4d;
+using Eigen::Vector3d;
+using Eigen::Vector4d;
+
+}  // namespace
+
+DtShaping DtShaping::build(const DtShapingParams& params, const DesiredSignals& r0,
+                           const Vector3d& x0_W, const Vector3d& v0_W, const math::Quat& q0_WB,
+                           const Vector3d& w0_B, double gravity, bool explicit_attitude_mode) {
+  DtShaping dt;
+  if (!params.enabled) return dt;
+  if (!(std::isfinite(params.a) && params.a > 0.0))
+    throw std::invalid_argument("dt_shaping: a must be > 0");
+  if (!(std::isfinite(params.s0) && params.s0 >= 0.0))
+    throw std::invalid_argument("dt_shaping: s0 must be >= 0 (0 means g)");
+  if (!(std::isfinite(gravity) && gravity > 0.0))
+    throw std::invalid_argument("dt_shaping: gravity must be > 0");
+
+  const double a = params.a;
+  const double s0 = params.s0 > 0.0 ? params.s0 : gravity;
+  const math::Matrix3d R0 = math::rotation(q0_WB);
+  const Vector3d n0 = R0.col(2);  // b3₀
+  const Vector3d ez = math::e_z();
+
+  // Initial conditions D0..D3 of δ (columns) for x, y, z and ψ (rows).
+  Matrix4d D = Matrix4d::Zero();
+  const Vector3d j_star = params.rate_matched ? Vector3d(s0 * R0 * w0_B.cross(ez)) : Vector3d::Zero();
+  D.block<3, 1>(0, 0) = x0_W - r0.x;
+  D.block<3, 1>(0, 1) = v0_W - r0.v;
+  D.block<3, 1>(0, 2) = s0 * n0 - gravity * ez - r0.a;
+  D.block<3, 1>(0, 3) = j_star - r0.j;
+
+  double psi_dot_star = 0.0;
+  if (params.rate_matched) {
+    const Vector3d W0 = R0 * w0_B;  // Ω0, inertial
+    psi_dot_star = n0.dot(W0);      // twist rate s of q_d that gives Ω_d(0) = Ω0
+    if (explicit_attitude_mode) {
+      // Mode E: ψ̇_d = s + h/(1+n_z) (heading rate of p_min(n) ⊗ q_z(ψ)); singular at n0_z = −1.
+      const Vector3d n0_dot = W0.cross(n0);
+      const double h0 = n0.x() * n0_dot.y() - n0.y() * n0_dot.x();
+      psi_dot_star += h0 / (1.0 + n0.z());
+    }
+  }
+  // heading() has range (−2π, 2π] and is sign-dependent: wrap so q0 and −q0 agree.
+  D(3, 0) = math::wrap(math::heading(q0_WB) - r0.psi);
+  D(3, 1) = psi_dot_star - r0.psi_dot;
+  D(3, 2) = -r0.psi_ddot;
+  D(3, 3) = 0.0;
+
+  // P's coefficients from δ⁽ᵏ⁾(0) = D_k (SPEC §3).
+  Matrix4d& c = dt.c_;
+  c.col(0) = D.col(0);
+  c.col(1) = D.col(1) + a * c.col(0);
+  c.col(2) = (D.col(2) + 2 * a * c.col(1) - a * a * c.col(0)) / 2;
+  c.col(3) = (D.col(3) + 6 * a * c.col(2) - 3 * a * a * c.col(1) + a * a * a * c.col(0)) / 6;
+
+  dt.enabled_ = true;
+  dt.a_ = a;
+  return dt;
+}
+
+DesiredSignals DtShaping::blend(double t) const noexcept {
+  DesiredSignals d;
+  if (!enabled_) return d;
+  // P⁽ʲ⁾(t) = c · basis_j(t), basis_j = d^j/dt^j [1, t, t², t³].
+  Matrix4d B;
+  B.col(0) = Vector4d(1.0, t, t * t, t * t * t);
+  B.col(1) = Vector4d(0.0, 1.0, 2 * t, 3 * t * t);
+  B.col(2) = Vector4d(0.0, 0.0, 2.0, 6 * t);
+  B.col(3) = Vector4d(0.0, 0.0, 0.0, 6.0);
+  const Matrix4d P = c_ * B;  // column j = P⁽ʲ⁾(t) for (x, y, z, ψ)
+
+  // Leibniz: δ⁽ᵏ⁾ = e^{−at} Σ_j C(k,j) (−a)^{k−j} P⁽ʲ⁾, binomials written out for k = 0..4.
+  const double e = std::exp(-a_ * t), m = -a_, m2 = m * m, m3 = m2 * m, m4 = m3 * m;
+  const Vector4d d0 = e * P.col(0);
+  const Vector4d d1 = e * (P.col(1) + m * P.col(0));
+  const Vector4d d2 = e * (P.col(2) + 2 * m * P.col(1) + m2 * P.col(0));
+  const Vector4d d3 = e * (P.col(3) + 3 * m * P.col(2) + 3 * m2 * P.col(1) + m3 * P.col(0));
+  const Vector4d d4 = e * (4 * m * P.col(3) + 6 * m2 * P.col(2) + 4 * m3 * P.col(1) + m4 * P.col(0));
+  d.x = d0.head<3>();
+  d.v = d1.head<3>();
+  d.a = d2.head<3>();
+  d.j = d3.head<3>();
+  d.s = d4.head<3>();
+  d.psi = d0[3];
+  d.psi_dot = d1[3];
+  d.psi_ddot = d2[3];
+  return d;
+}
+
+DesiredSignals DtShaping::apply(const DesiredSignals& r, double t) const noexcept {
+  if (!enabled_) return r;
+  DesiredSignals d = blend(t);
+  d.x += r.x;
+  d.v += r.v;
+  d.a += r.a;
+  d.j += r.j;
+  d.s += r.s;
+  d.psi += r.psi;
+  d.psi_dot += r.psi_dot;
+  d.psi_ddot += r.psi_ddot;
+  return d;
+}
+
+double dt_min_thrust_bound(double s0, double g, double tilt0) {
+  const double d2 = s0 * s0 + g * g - 2.0 * g * s0 * std::cos(tilt0);  // ‖s0 b3₀ − g e_z‖²
+  if (d2 <= 0.0) return g;  // s0 = g, θ0 = 0: the path is the point g e_z
+  return g * s0 * std::sin(tilt0) / std::sqrt(d2);
+}
+
+}  // namespace quadsim::control
