@@ -30,6 +30,9 @@ struct DtShapingParams {
 /// The blend δ, δ_ψ of one flight. Immutable; built once from the initial state.
 class DtShaping {
  public:
+  /// A disabled blend (apply() is the identity).
+  DtShaping() = default;
+
   /// Preconditions: params.a > 0 and finite, params.s0 ≥ 0, gravity > 0, q0_WB unit (either sign;
   /// q and −q give the same blend since heading is wrapped). explicit_attitude_mode selects mode E's ψ̇*
   /// (SPEC §4 step 6); it matters only when rate_matched. Mode E's ψ̇* has the term h0/(1 + n0_z),
@@ -53,7 +56,6 @@ class DtShaping {
   const Eigen::Matrix4d& coefficients() const noexcept { return c_; }
 
  private:
-  DtShaping() = default;
   bool enabled_ = false;
   double a_ = 0.0;
   Eigen::Matrix4d c_ = Eigen::Matrix4d::Zero();
