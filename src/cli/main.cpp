@@ -33,7 +33,7 @@ int cmd_run(const std::string& config_path, const std::string& out_dir) {
   sim::Simulator simulator(model);
   sim::TrajectoryLog log;
   const sim::FlightResult r = simulator.fly(config.initial_state, &log);
-  const nlohmann::json summary = sim::flight_summary(r, config);
+  const nlohmann::json summary = sim::flight_summary(r, *model);
   io::write_file_atomic(out_dir + "/trajectory.csv", [&](std::ostream& os) { log.write_csv(os); });
   io::write_json_atomic(out_dir + "/summary.json", summary);
   std::cout << "status: " << summary["status"].get<std::string>();

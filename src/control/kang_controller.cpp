@@ -228,6 +228,7 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
   diag.has_law = true;
   diag.x_d_W = o.desired.x;
   diag.v_d_W = o.desired.v;
+  diag.a_d_W = o.desired.a;
   diag.psi_d = o.desired.psi;
   diag.u_d_W = o.u_d;
   diag.ud_norm = o.nu;

@@ -240,6 +240,52 @@ void parse_reference(const JsonObject& o, const Eigen::Vector3d& x0, control::Re
   }
 }
 
+verify::ChecksConfig parse_checks(const JsonObject& o) {
+  verify::ChecksConfig c;
+  if (o.has("lyapunov_Q")) {
+    const json& q = o.raw("lyapunov_Q");
+    const std::string p = o.child_path("lyapunov_Q");
+    // A number s (Q = s I), a diagonal [q1..qn], or a full matrix [[..],..]; the dimension is checked
+    // against the mode (6 or 9) when the certificate is built.
+    if (q.is_number()) {
+      c.lyapunov_Q = Eigen::MatrixXd::Identity(1, 1) * o.positive("lyapunov_Q");
+    } else if (q.is_array() && !q.empty() && q[0].is_number()) {
+      const std::vector<double> d = o.number_list("lyapunov_Q", 1);
+      c.lyapunov_Q = Eigen::VectorXd::Map(d.data(), d.size()).asDiagonal();
+    } else if (q.is_array() && !q.empty() && q[0].is_array()) {
+      const std::size_t n = q.size();
+      c.lyapunov_Q.resize(n, n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::string pi = p + "[" + std::to_string(i) + "]";
+        if (!q[i].is_array() || q[i].size() != n) throw ConfigError(pi, "must be a row of " + std::to_string(n) + " numbers");
+        for (std::size_t k = 0; k < n; ++k) {
+          if (!q[i][k].is_number()) throw ConfigError(pi + "[" + std::to_string(k) + "]", "must be a number");
+          c.lyapunov_Q(i, k) = q[i][k].get<double>();
+        }
+      }
+    } else {
+      throw ConfigError(p, "must be a number, a diagonal (array of numbers) or a matrix (array of rows)");
+    }
+  } else {
+    o.accept("lyapunov_Q");
+  }
+  c.min_ud_norm = o.nonnegative("min_ud_norm", c.min_ud_norm);
+  c.min_qtilde0 = o.number("min_qtilde0", c.min_qtilde0);
+  if (!(c.min_qtilde0 >= 0 && c.min_qtilde0 <= 1)) o.fail("min_qtilde0", "must be in [0, 1] (got " + fmt(c.min_qtilde0) + ")");
+  c.min_decay_rate = o.number("min_decay_rate", c.min_decay_rate);
+  c.min_fit_r_squared = o.number("min_fit_r_squared", c.min_fit_r_squared);
+  if (!(c.min_fit_r_squared >= 0 && c.min_fit_r_squared <= 1))
+    o.fail("min_fit_r_squared", "must be in [0, 1] (got " + fmt(c.min_fit_r_squared) + ")");
+  c.lyapunov_floor = o.positive("lyapunov_floor", c.lyapunov_floor);
+  c.lyapunov_rise_tolerance = o.nonnegative("lyapunov_rise_tolerance", c.lyapunov_rise_tolerance);
+  c.envelope_tolerance = o.nonnegative("envelope_tolerance", c.envelope_tolerance);
+  c.converged_position = o.positive("converged_position", c.converged_position);
+  c.converged_velocity = o.positive("converged_velocity", c.converged_velocity);
+  c.converged_attitude_deg = o.positive("converged_attitude_deg", c.converged_attitude_deg);
+  o.finish();
+  return c;
+}
+
 bool near_integer(double x, double tol) { return std::abs(x - std::round(x)) <= tol * std::max(1.0, std::abs(x)); }
 
 }  // namespace
@@ -264,6 +310,9 @@ Config parse_config(const json& document, const std::string& source) {
     c.reference = control::Reference(control::HoverReference{c.initial_state.position_W});
     c.dt_shaping.s0 = c.vehicle.gravity;
   }
+
+  if (auto s = root.optional_object("checks")) c.checks = parse_checks(*s);
+  root.accept("montecarlo");  // read by the Monte-Carlo layer (parse_montecarlo)
 
   // Cross-field rules.
   const double per_output = c.controller.rate_hz / c.simulation.output_rate_hz;
@@ -396,6 +445,24 @@ json to_json(const Config& c) {
                        {"rate_matched", c.dt_shaping.rate_matched}};
     j["reference"] = r;
   }
+  const auto& ck = c.checks;
+  json q = json::array();
+  for (int i = 0; i < ck.lyapunov_Q.rows(); ++i) {
+    json row = json::array();
+    for (int k = 0; k < ck.lyapunov_Q.cols(); ++k) row.push_back(ck.lyapunov_Q(i, k));
+    q.push_back(row);
+  }
+  j["checks"] = {{"min_ud_norm", ck.min_ud_norm},
+                 {"min_qtilde0", ck.min_qtilde0},
+                 {"min_decay_rate", ck.min_decay_rate},
+                 {"min_fit_r_squared", ck.min_fit_r_squared},
+                 {"lyapunov_floor", ck.lyapunov_floor},
+                 {"lyapunov_rise_tolerance", ck.lyapunov_rise_tolerance},
+                 {"envelope_tolerance", ck.envelope_tolerance},
+                 {"converged_position", ck.converged_position},
+                 {"converged_velocity", ck.converged_velocity},
+                 {"converged_attitude_deg", ck.converged_attitude_deg}};
+  if (ck.lyapunov_Q.size() > 0) j["checks"]["lyapunov_Q"] = q;
   return j;
 }
 

@@ -1,6 +1,8 @@
 // SPEC.md §2 "Sampling": controller at t_k with zero-order hold, integrator restarted every period.
 #include "quadsim/sim/simulation.hpp"
 
+#include "quadsim/sim/summary.hpp"
+
 #include <cmath>
 #include <sstream>
 
@@ -28,6 +30,46 @@ ControllerVariant make_controller(const io::Config& c, const model::QuadrotorPla
   throw std::invalid_argument("controller.type: unknown");
 }
 
+std::optional<verify::MonitorSetup> make_monitor(const io::Config& c) {
+  if (c.controller.type != io::ControllerConfig::Type::Kang) return std::nullopt;
+  const control::KangParams& k = c.controller.kang;
+  verify::GainSet g;
+  g.K_v = k.K_v;
+  g.K_x = k.K_x;
+  g.K_i = k.K_i;
+  g.k_q = k.k_q;
+  g.lambda_q = k.lambda_q;
+  g.lambda_u = k.lambda_u;
+  g.K_omega = k.K_omega;
+  g.inertia = c.vehicle.inertia;
+  const int dim = g.position_mode() ? 9 : 6;
+  Eigen::MatrixXd Q = c.checks.lyapunov_Q;
+  if (Q.size() == 1) Q = Q(0, 0) * Eigen::MatrixXd::Identity(dim, dim);  // "lyapunov_Q": s ⇒ s I
+  if (Q.size() > 0 && Q.rows() != dim)
+    throw io::ConfigError("checks.lyapunov_Q", "must be " + std::to_string(dim) + "x" + std::to_string(dim) +
+                                                   " for " + (dim == 9 ? "position" : "velocity") + " mode (got " +
+                                                   std::to_string(Q.rows()) + "x" + std::to_string(Q.cols()) + ")");
+  verify::MonitorSetup m;
+  try {
+    m.certificate = verify::certify(g, Q, c.vehicle.gravity);
+  } catch (const std::invalid_argument& e) {
+    throw io::ConfigError("controller", std::string("gains break the theorem's assumptions: ") + e.what());
+  } catch (const std::runtime_error& e) {
+    throw io::ConfigError("checks.lyapunov_Q", e.what());
+  }
+  m.checks = c.checks;
+  m.inertia = c.vehicle.inertia;
+  m.k_q = k.k_q;
+  m.gravity = c.vehicle.gravity;
+  m.dt_shaping = c.dt_shaping.enabled;
+  m.theory_law = k.attitude_mode != control::AttitudeMode::Paper;
+  m.ideal_actuator = k.actuator == control::Actuator::Ideal;
+  m.P.topLeftCorner(dim, dim) = m.certificate.P;
+  const auto* steps = std::get_if<control::VelocityStepsReference>(&c.reference.position());
+  m.smooth_reference = !(steps && steps->rise_time == 0.0 && steps->levels.size() > 1);
+  return m;
+}
+
 std::variant<CvodeIntegrator, Rk4Integrator> make_integrator(const FlightModel& m) {
   const auto& ic = m.config().simulation.integrator;
   if (ic.type == io::IntegratorConfig::Type::Cvode)
@@ -47,6 +89,8 @@ const char* divergence_reason(const model::StateVector& x, const io::DivergenceL
 template <class Controller, class Integrator>
 FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& integ,
                       const io::InitialStateConfig& x0, TrajectoryLog* log) {
+  std::optional<verify::FlightMonitor> monitor;
+  if (m.monitor_setup()) monitor.emplace(*m.monitor_setup());
   const io::Config& c = m.config();
   const double T = 1.0 / c.controller.rate_hz;
   const long N = c.samples();
@@ -77,8 +121,9 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     }
     if (k == N) {
       // Final sample: evaluate the controller for the diagnostics only (nothing is applied).
-      ctrl.update(t, x, cs, out, diag);
-      if (log) log->append(t, x, out, diag, std::nan(""));
+      const bool ok = ctrl.update(t, x, cs, out, diag);
+      const double V = monitor && ok ? monitor->observe(t, diag) : std::nan("");
+      if (log) log->append(t, x, out, diag, V);
       break;
     }
     if (!ctrl.update(t, x, cs, out, diag)) {
@@ -90,7 +135,8 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
       break;
     }
     res.samples = k + 1;
-    if (log && k % every == 0) log->append(t, x, out, diag, std::nan(""));
+    const double V = monitor ? monitor->observe(t, diag) : std::nan("");
+    if (log && k % every == 0) log->append(t, x, out, diag, V);
     const StepResult step = integ.advance(x, out.plant, t, t + T);
     if (!step.ok) {
       res.status = FlightStatus::SolverFailure;
@@ -114,13 +160,21 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
   res.final_state = x;
   res.final_diagnostics = diag;
   res.integrator = integ.stats();
+  if (monitor) {
+    const FinalErrors fe = final_errors(res);
+    res.monitor = monitor->finish(res.status == FlightStatus::Ok, fe.position_error, fe.velocity_error,
+                                  fe.attitude_error_deg);
+  }
   return res;
 }
 
 }  // namespace
 
 FlightModel::FlightModel(io::Config config)
-    : config_(std::move(config)), plant_(config_.vehicle), controller_(make_controller(config_, plant_)) {}
+    : config_(std::move(config)),
+      plant_(config_.vehicle),
+      controller_(make_controller(config_, plant_)),
+      monitor_(make_monitor(config_)) {}
 
 Simulator::Simulator(std::shared_ptr<const FlightModel> model)
     : model_(std::move(model)), integrator_(make_integrator(*model_)) {}

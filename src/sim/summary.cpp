@@ -28,7 +28,8 @@ FinalErrors final_errors(const FlightResult& r) {
   return e;
 }
 
-json flight_summary(const FlightResult& r, const io::Config& config) {
+json flight_summary(const FlightResult& r, const FlightModel& model) {
+  const io::Config& config = model.config();
   json j;
   j["schema"] = "quadsim.run/1";
   j["status"] = to_string(r.status);
@@ -53,6 +54,10 @@ json flight_summary(const FlightResult& r, const io::Config& config) {
                      {"error_test_fails", r.integrator.error_test_fails},
                      {"nonlinear_conv_fails", r.integrator.nonlinear_conv_fails},
                      {"periods", r.integrator.periods}};
+  if (r.monitor && model.monitor_setup()) {
+    verify::add_to_summary(*model.monitor_setup(), *r.monitor, j);
+    j["certificate"] = verify::to_json(model.monitor_setup()->certificate);
+  }
   j["notes"] = config.notes;
   j["config"] = io::to_json(config);
   return j;

@@ -15,6 +15,7 @@
 #include "quadsim/math/quaternion.hpp"
 #include "quadsim/model/vehicle.hpp"
 #include "quadsim/sim/integrator.hpp"
+#include "quadsim/verify/checks.hpp"
 
 namespace quadsim::io {
 
@@ -63,6 +64,7 @@ struct Config {
   ControllerConfig controller;
   control::Reference reference{control::HoverReference{}};  ///< default: hover at the initial position
   control::DtShapingParams dt_shaping;                      ///< reference.dt_shaping
+  verify::ChecksConfig checks;
   std::vector<std::string> notes;  ///< non-fatal remarks (e.g. a near-unit quaternion was normalised)
 
   long samples() const;            ///< controller samples in the flight

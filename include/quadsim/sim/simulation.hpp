@@ -16,6 +16,9 @@
 #include "quadsim/io/config.hpp"
 #include "quadsim/sim/integrator.hpp"
 #include "quadsim/sim/trajectory_log.hpp"
+#include "quadsim/verify/monitor.hpp"
+
+#include <optional>
 
 namespace quadsim::sim {
 
@@ -30,6 +33,7 @@ struct FlightResult {
   model::StateVector final_state = model::StateVector::Zero();
   control::Diagnostics final_diagnostics;  ///< controller internals at the last sample
   IntegratorStats integrator;
+  std::optional<verify::MonitorResult> monitor;  ///< claims and Lyapunov trace (controllers with the paper's law)
 };
 
 using ControllerVariant = std::variant<control::OpenLoopController, control::KangController>;
@@ -42,11 +46,14 @@ class FlightModel {
   const io::Config& config() const { return config_; }
   const model::QuadrotorPlant& plant() const { return plant_; }
   const ControllerVariant& controller() const { return controller_; }
+  /// The certificate and thresholds of the monitors (kang controller only).
+  const std::optional<verify::MonitorSetup>& monitor_setup() const { return monitor_; }
 
  private:
   io::Config config_;
   model::QuadrotorPlant plant_;
   ControllerVariant controller_;
+  std::optional<verify::MonitorSetup> monitor_;
 };
 
 class Simulator {

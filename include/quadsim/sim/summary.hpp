@@ -15,7 +15,8 @@ struct FinalErrors {
 };
 FinalErrors final_errors(const FlightResult& r);
 
-/// The summary document (schema "quadsim.run/1"), without the `claims`/`lyapunov` sections.
-nlohmann::json flight_summary(const FlightResult& r, const io::Config& config);
+/// The summary document (schema "quadsim.run/1"), with `claims`, `lyapunov` and the certificate when
+/// the model monitors the paper's claims.
+nlohmann::json flight_summary(const FlightResult& r, const FlightModel& model);
 
 }  // namespace quadsim::sim

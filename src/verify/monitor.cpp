@@ -1,0 +1,160 @@
+// SPEC §4 "Monitor": V (34), minima of ‖u_d‖ and q̃0, rises of V, decay fit, verdicts.
+#include "quadsim/verify/monitor.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace quadsim::verify {
+
+using nlohmann::json;
+
+namespace {
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+json verdict_json(const Verdict& v) { return {{"holds", v.holds}, {"value", num(v.value)}, {"threshold", num(v.threshold)}}; }
+}  // namespace
+
+bool MonitorResult::all_claims_hold() const {
+  return ud_bounded_away_from_zero.holds && qtilde0_bounded_away_from_zero.holds && exponential_decay.holds &&
+         lyapunov_nonincreasing.holds && converged.holds;
+}
+
+const Verdict& verdict(const MonitorResult& r, int i) {
+  switch (i) {
+    case 0: return r.ud_bounded_away_from_zero;
+    case 1: return r.qtilde0_bounded_away_from_zero;
+    case 2: return r.exponential_decay;
+    case 3: return r.lyapunov_nonincreasing;
+    default: return r.converged;
+  }
+}
+
+double lyapunov_value(const MonitorSetup& s, const control::Diagnostics& d) {
+  const Eigen::Vector3d& w = d.w_tilde_r_B;
+  const double e_term = d.e.dot(s.P * d.e);  // e is zero beyond e_dim, P zero-padded
+  return 0.5 * w.dot(s.inertia.cwiseProduct(w)) + 2.0 * s.k_q * (1.0 - d.q_tilde.w()) + e_term;
+}
+
+FlightMonitor::FlightMonitor(const MonitorSetup& setup) : setup_(&setup), fit_(setup.checks.lyapunov_floor) {}
+
+double FlightMonitor::observe(double t, const control::Diagnostics& d) {
+  const Eigen::Vector3d& a_d = d.a_d_W;
+  const ChecksConfig& c = setup_->checks;
+  const double V = lyapunov_value(*setup_, d);
+  if (r_.samples == 0) {
+    r_.V0 = V;
+    r_.omega_tilde0 = d.w_tilde_B.norm();
+  }
+  ++r_.samples;
+  r_.V_final = V;
+  if (d.ud_norm < r_.min_ud_norm) {
+    r_.min_ud_norm = d.ud_norm;
+    r_.t_min_ud_norm = t;
+  }
+  if (d.q_tilde.w() < r_.min_qtilde0) {
+    r_.min_qtilde0 = d.q_tilde.w();
+    r_.t_min_qtilde0 = t;
+  }
+  r_.ud_min_dt_path = std::min(r_.ud_min_dt_path, (a_d + setup_->gravity * Eigen::Vector3d::UnitZ()).norm());
+  if (d.sign_flipped) ++r_.flips;
+  // A flip changes q̃ → −q̃ and so ω̃_r: V jumps there (D7); judge monotonicity between flips only.
+  if (have_prev_ && !d.sign_flipped && V_prev_ > c.lyapunov_floor && V > V_prev_) {
+    ++r_.increases;
+    const double rel = (V - V_prev_) / V_prev_;
+    if (rel > r_.max_relative_increase) {
+      r_.max_relative_increase = rel;
+      r_.t_max_relative_increase = t;
+    }
+  }
+  fit_.add(t, V);
+  if (setup_->certificate.gamma > 0 && r_.V0 > 0) {
+    r_.envelope_checked = true;
+    r_.envelope_worst_ratio = std::max(r_.envelope_worst_ratio, V / (r_.V0 * std::exp(-setup_->certificate.gamma * t)));
+  }
+  const double pos = d.e.segment<3>(d.e_dim == 9 ? 3 : 0).norm();
+  const double vel = d.e.segment<3>(d.e_dim == 9 ? 6 : 3).norm();
+  const double att = 2.0 * std::atan2(d.q_tilde.vec().norm(), std::abs(d.q_tilde.w())) * 180.0 / M_PI;
+  if (pos > c.converged_position || vel > c.converged_velocity || att > c.converged_attitude_deg)
+    r_.convergence_time = t;
+  else if (!std::isfinite(r_.convergence_time) && r_.samples == 1)
+    r_.convergence_time = 0.0;
+  V_prev_ = V;
+  have_prev_ = true;
+  return V;
+}
+
+MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, double att_err) {
+  const ChecksConfig& c = setup_->checks;
+  const Certificate& cert = setup_->certificate;
+  MonitorResult& r = r_;
+  r.fit = fit_.result();
+
+  r.ud_bounded_away_from_zero = {ok && r.min_ud_norm >= c.min_ud_norm, r.min_ud_norm, c.min_ud_norm};
+  r.qtilde0_bounded_away_from_zero = {ok && r.min_qtilde0 >= c.min_qtilde0, r.min_qtilde0, c.min_qtilde0};
+  // V at or below the floor from the first sample (rate-matched DT: V(0) = 0) leaves nothing to decay.
+  const bool trivially_small = r.V0 <= c.lyapunov_floor;
+  const bool fit_good = r.fit.valid && r.fit.r_squared >= c.min_fit_r_squared;
+  r.exponential_decay = {ok && (trivially_small || (fit_good && r.fit.rate >= c.min_decay_rate)),
+                         r.fit.valid ? r.fit.rate : std::nan(""), c.min_decay_rate};
+  r.lyapunov_nonincreasing = {ok && r.max_relative_increase <= c.lyapunov_rise_tolerance, r.max_relative_increase,
+                              c.lyapunov_rise_tolerance};
+  const bool conv = ok && pos_err <= c.converged_position && vel_err <= c.converged_velocity &&
+                    att_err <= c.converged_attitude_deg;
+  r.converged = {conv, pos_err, c.converged_position};
+  if (!conv) r.convergence_time = std::nan("");
+
+  r.assume_dt = setup_->dt_shaping;
+  r.assume_gain = cert.gain_condition;
+  r.assume_law = setup_->theory_law;
+  r.assume_actuator = setup_->ideal_actuator;
+  r.omega_tilde0_bound = 0.0;
+  if (cert.gain_condition && std::isfinite(r.ud_min_dt_path) && r.ud_min_dt_path > c.min_ud_norm)
+    r.omega_tilde0_bound = omega_tilde_bound(cert, r.ud_min_dt_path, c.min_ud_norm, std::clamp(c.min_qtilde0, 0.0, 1.0));
+  r.assume_omega = r.omega_tilde0 <= r.omega_tilde0_bound;
+  r.assume_smooth = setup_->smooth_reference;
+  r.assumptions_hold =
+      r.assume_dt && r.assume_gain && r.assume_omega && r.assume_law && r.assume_actuator && r.assume_smooth;
+  return r;
+}
+
+void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) {
+  j["min_ud_norm"] = num(r.min_ud_norm);
+  j["min_qtilde0"] = num(r.min_qtilde0);
+  j["lyapunov"] = {{"V0", r.V0},
+                   {"V_final", r.V_final},
+                   {"decay_rate", r.fit.valid ? json(r.fit.rate) : json(nullptr)},
+                   {"intercept", r.fit.valid ? json(r.fit.intercept) : json(nullptr)},
+                   {"r_squared", r.fit.valid ? json(r.fit.r_squared) : json(nullptr)},
+                   {"fit_points", r.fit.points},
+                   {"fit_t_start", r.fit.t_start},
+                   {"fit_t_end", r.fit.t_end},
+                   {"floor", setup.checks.lyapunov_floor},
+                   {"increases", r.increases},
+                   {"max_relative_increase", r.max_relative_increase},
+                   {"t_max_relative_increase", r.t_max_relative_increase},
+                   {"sign_flips", r.flips},
+                   {"guaranteed_rate", setup.certificate.gamma},
+                   {"envelope_checked", r.envelope_checked},
+                   {"envelope_worst_ratio", r.envelope_checked ? json(r.envelope_worst_ratio) : json(nullptr)},
+                   {"envelope_holds", r.envelope_checked
+                                          ? json(r.envelope_worst_ratio <= 1.0 + setup.checks.envelope_tolerance)
+                                          : json(nullptr)}};
+  j["t_min_ud_norm"] = r.t_min_ud_norm;
+  j["t_min_qtilde0"] = r.t_min_qtilde0;
+  j["convergence_time"] = num(r.convergence_time);
+  json claims;
+  for (int i = 0; i < 5; ++i) claims[kClaimNames[i]] = verdict_json(verdict(r, i));
+  claims["theorem2_assumptions"] = {{"holds", r.assumptions_hold},
+                                    {"dt_shaping", r.assume_dt},
+                                    {"gain_condition", r.assume_gain},
+                                    {"theory_attitude_mode", r.assume_law},
+                                    {"ideal_actuator", r.assume_actuator},
+                                    {"smooth_reference", r.assume_smooth},
+                                    {"omega_tilde0_within_bound", r.assume_omega},
+                                    {"value", r.omega_tilde0},
+                                    {"threshold", r.omega_tilde0_bound},
+                                    {"ud_min_desired_path", num(r.ud_min_dt_path)}};
+  claims["all_hold"] = r.all_claims_hold();
+  j["claims"] = claims;
+}
+
+}  // namespace quadsim::verify
