@@ -1,0 +1,95 @@
+"""Shared helpers for the quadsim plotting tools (tools/plot_run.py, tools/plot_montecarlo.py).
+
+Only the Python standard library, numpy and matplotlib (Agg backend, no display) are used.
+
+Exit codes used by the tools:
+    0  the PNG was written
+    1  runtime failure while rendering or writing the PNG
+    2  usage error or missing/invalid input (argparse errors also exit 2)
+"""
+
+import json
+import os
+import sys
+import tempfile
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless: never try to open a window
+import matplotlib.pyplot as plt  # noqa: E402  (must follow matplotlib.use)
+
+EXIT_RUNTIME = 1
+EXIT_INPUT = 2
+
+
+class InputError(Exception):
+    """A missing or invalid input file; the tools report it and exit with EXIT_INPUT."""
+
+
+def fail(prog, message, code=EXIT_INPUT):
+    """Print 'prog: error: message' on stderr and exit with `code`."""
+    print(f"{prog}: error: {message}", file=sys.stderr)
+    sys.exit(code)
+
+
+def load_json(path, what):
+    """Read a JSON object from `path`; raise InputError naming `what` if it is missing or malformed."""
+    if not os.path.isfile(path):
+        raise InputError(f"{what} not found: {path}")
+    try:
+        with open(path, "r", encoding="utf-8") as f:
+            doc = json.load(f)
+    except (OSError, ValueError) as e:
+        raise InputError(f"cannot read {what} {path}: {e}") from e
+    if not isinstance(doc, dict):
+        raise InputError(f"{what} {path} is not a JSON object")
+    return doc
+
+
+def save_figure_atomically(fig, path, dpi):
+    """Save `fig` as PNG to `path`: write a temporary file in the same directory, then os.replace it.
+
+    A reader therefore never sees a half-written PNG, and a failed render leaves any previous file intact.
+    """
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".plot-", suffix=".png", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, format="png", dpi=dpi)
+        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp creates 0600; give the usual permissions
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    finally:
+        plt.close(fig)
+
+
+def current_umask():
+    """The process umask (os offers no way to read it without setting it)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def positive_int(text):
+    """argparse type: an integer >= 1 (used for --dpi)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ValueError(f"not a positive integer: {text}")
+    return value
+
+
+positive_int.__name__ = "positive integer"  # argparse uses the name in its error message
+
+
+def no_data(ax, message):
+    """Mark an axis that has nothing to show with a centred grey note."""
+    ax.text(0.5, 0.5, message, transform=ax.transAxes, ha="center", va="center", color="0.4", fontsize=9)
