@@ -276,6 +276,8 @@ verify::ChecksConfig parse_checks(const JsonObject& o) {
   c.min_fit_r_squared = o.number("min_fit_r_squared", c.min_fit_r_squared);
   if (!(c.min_fit_r_squared >= 0 && c.min_fit_r_squared <= 1))
     o.fail("min_fit_r_squared", "must be in [0, 1] (got " + fmt(c.min_fit_r_squared) + ")");
+  c.decay_envelope_factor = o.number("decay_envelope_factor", c.decay_envelope_factor);
+  if (!(c.decay_envelope_factor >= 1)) o.fail("decay_envelope_factor", "must be >= 1 (got " + fmt(c.decay_envelope_factor) + ")");
   c.lyapunov_floor = o.positive("lyapunov_floor", c.lyapunov_floor);
   c.lyapunov_rise_tolerance = o.nonnegative("lyapunov_rise_tolerance", c.lyapunov_rise_tolerance);
   c.envelope_tolerance = o.nonnegative("envelope_tolerance", c.envelope_tolerance);
@@ -457,6 +459,7 @@ json to_json(const Config& c) {
                  {"min_decay_rate", ck.min_decay_rate},
                  {"min_fit_r_squared", ck.min_fit_r_squared},
                  {"lyapunov_floor", ck.lyapunov_floor},
+                 {"decay_envelope_factor", ck.decay_envelope_factor},
                  {"lyapunov_rise_tolerance", ck.lyapunov_rise_tolerance},
                  {"envelope_tolerance", ck.envelope_tolerance},
                  {"converged_position", ck.converged_position},

@@ -65,7 +65,18 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
       r_.t_max_relative_increase = t;
     }
   }
+  // The decay fit runs from the last maximum of V: a DT start has V(0) ≈ 0 and the zero-order hold
+  // lifts V by O(T²) first (measured: 10× the rate ⇒ 100× smaller peak), so the exponential phase
+  // starts at the peak.
+  if (V > V_peak_) {
+    V_peak_ = V;
+    t_peak_ = t;
+    fit_ = LogLinearFit(c.lyapunov_floor);
+    r_.envelope_log_excess = 0.0;
+  }
   fit_.add(t, V);
+  if (!fit_.closed() && V > c.lyapunov_floor && V_peak_ > 0)
+    r_.envelope_log_excess = std::max(r_.envelope_log_excess, std::log(V / V_peak_) + c.min_decay_rate * (t - t_peak_));
   if (setup_->certificate.gamma > 0 && r_.V0 > 0) {
     r_.envelope_checked = true;
     r_.envelope_worst_ratio = std::max(r_.envelope_worst_ratio, V / (r_.V0 * std::exp(-setup_->certificate.gamma * t)));
@@ -91,8 +102,12 @@ MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, dou
   r.ud_bounded_away_from_zero = {ok && r.min_ud_norm >= c.min_ud_norm, r.min_ud_norm, c.min_ud_norm};
   r.qtilde0_bounded_away_from_zero = {ok && r.min_qtilde0 >= c.min_qtilde0, r.min_qtilde0, c.min_qtilde0};
   // V at or below the floor from the first sample (rate-matched DT: V(0) = 0) leaves nothing to decay.
-  const bool trivially_small = r.V0 <= c.lyapunov_floor;
-  const bool fit_good = r.fit.valid && r.fit.r_squared >= c.min_fit_r_squared;
+  const bool trivially_small = V_peak_ <= c.lyapunov_floor;
+  // Exponential decay: from its peak V stays under C e^{−γ_min t} (the theorem's form, C for the
+  // rounded top and the several modes of V) and the least-squares rate is at least γ_min. r² is reported:
+  // V mixes a fast attitude and a slow translation mode, so ln V is not one straight line (r² ≈ 0.8).
+  const bool envelope = r.envelope_log_excess <= std::log(c.decay_envelope_factor);
+  const bool fit_good = r.fit.valid && r.fit.r_squared >= c.min_fit_r_squared && envelope;
   r.exponential_decay = {ok && (trivially_small || (fit_good && r.fit.rate >= c.min_decay_rate)),
                          r.fit.valid ? r.fit.rate : std::nan(""), c.min_decay_rate};
   r.lyapunov_nonincreasing = {ok && r.max_relative_increase <= c.lyapunov_rise_tolerance, r.max_relative_increase,
@@ -125,6 +140,7 @@ void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) 
                    {"intercept", r.fit.valid ? json(r.fit.intercept) : json(nullptr)},
                    {"r_squared", r.fit.valid ? json(r.fit.r_squared) : json(nullptr)},
                    {"fit_points", r.fit.points},
+                   {"decay_envelope_log_excess", r.envelope_log_excess},
                    {"fit_t_start", r.fit.t_start},
                    {"fit_t_end", r.fit.t_end},
                    {"floor", setup.checks.lyapunov_floor},

@@ -10,7 +10,8 @@ struct ChecksConfig {
   double min_ud_norm = 0.1;            ///< ‖u_d‖ bounded away from zero: min ‖u_d‖ ≥ this [m/s²]
   double min_qtilde0 = 0.05;           ///< q̃0 bounded away from zero: min q̃0 ≥ this
   double min_decay_rate = 0.05;        ///< fitted decay rate of V ≥ this [1/s]
-  double min_fit_r_squared = 0.9;      ///< the log-linear fit of V must be at least this good
+  double min_fit_r_squared = 0.0;      ///< optional extra: the log-linear fit of V must be at least this good
+  double decay_envelope_factor = 10.0; ///< C of V(t) ≤ C V(t_peak) e^{−min_decay_rate (t − t_peak)}
   double lyapunov_floor = 1e-6;        ///< V below this is sampling (ZOH) noise: a DT start at rest reaches ~1e-7; the fit stops there
   double lyapunov_rise_tolerance = 0.01;  ///< largest relative sample-to-sample rise of V allowed (ZOH)
   double envelope_tolerance = 1e-6;    ///< relative slack of the envelope V ≤ V(0) e^{−γ t}

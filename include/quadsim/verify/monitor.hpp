@@ -50,7 +50,8 @@ struct MonitorResult {
   double max_relative_increase = 0.0; ///< largest (V_k − V_{k−1})/V_{k−1} among them
   double t_max_relative_increase = 0.0;
   long flips = 0;                     ///< sign-rule flips of q̃ (D7)
-  DecayFit fit;                       ///< log V vs t
+  DecayFit fit;                       ///< log V vs t from the last maximum of V to the floor
+  double envelope_log_excess = 0.0;   ///< max of ln(V/V_peak) + γ_min (t − t_peak) after the peak
   double envelope_worst_ratio = 0.0;  ///< max V(t)/(V(0) e^{−γ t}) with the certified γ
   bool envelope_checked = false;      ///< γ > 0 (gain condition holds)
   double ud_min_dt_path = std::numeric_limits<double>::infinity();  ///< min ‖ẍ_d + g e_z‖ seen [m/s²]
@@ -83,6 +84,7 @@ class FlightMonitor {
   MonitorResult r_;
   LogLinearFit fit_;
   double V_prev_ = 0.0;
+  double V_peak_ = -1.0, t_peak_ = 0.0;
   bool have_prev_ = false;
 };
 

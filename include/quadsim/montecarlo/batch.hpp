@@ -1,0 +1,96 @@
+// `quadsim montecarlo`: many flights from sampled initial conditions, per-run verdicts, one report.
+//
+// Determinism: run i's initial condition depends only on (config, seed, i) (counter-based RNG); each
+// worker thread owns one Simulator (one CVODE memory); results go into slot i. The report is built
+// from the records in index order only, so it is byte-identical (timing aside) for any thread count
+// and for any shard split once merged.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "quadsim/io/config.hpp"
+#include "quadsim/montecarlo/sampler.hpp"
+#include "quadsim/sim/simulation.hpp"
+
+namespace quadsim::montecarlo {
+
+/// Config section `montecarlo`.
+struct MonteCarloConfig {
+  std::uint64_t n = 1000;
+  std::uint64_t seed = 1;
+  SamplerParams sampler;
+  int worst_runs = 5;  ///< worst runs listed per claim
+};
+
+MonteCarloConfig parse_montecarlo(const nlohmann::json& document);
+nlohmann::json to_json(const MonteCarloConfig& mc);
+
+/// The embedded default study (identical to configs/montecarlo_default.json).
+const char* default_config_text();
+
+/// What one flight contributes to the report (everything the aggregates need, so shards can merge).
+struct RunRecord {
+  std::uint64_t index = 0;
+  bool done = false;
+  std::string status;   ///< "ok", "diverged", "solver_failure", "controller_failure"
+  std::string message;
+  double tilt0_deg = 0, body_rate0 = 0, speed0 = 0;
+  bool inside = false;       ///< Theorem 2's assumptions hold
+  bool claim[5] = {false, false, false, false, false};  ///< verify::kClaimNames order
+  double min_ud_norm = 0, min_qtilde0 = 0, decay_rate = 0, r_squared = 0, max_relative_increase = 0;
+  double convergence_time = 0, position_error = 0, velocity_error = 0, attitude_error_deg = 0;
+  double omega_tilde0 = 0, omega_tilde0_bound = 0, t_end = 0;
+  long steps = 0, rhs_evals = 0;
+  bool all_claims() const;
+  /// The claims of Theorem 2's statement (‖u_d‖, q̃0, exponential decay, convergence). V's monotonicity
+  /// is a property of the continuous-time proof; under the 400 Hz hold V rises by O(T²) (reported).
+  bool theorem2_claims() const { return claim[0] && claim[1] && claim[2] && claim[4]; }
+};
+
+/// Flies run `index` with `sim` (one per thread). Never throws for a flight failure (it is recorded).
+RunRecord fly_run(sim::Simulator& sim, const MonteCarloConfig& mc, std::uint64_t index);
+
+/// The initial state of run `index` as the flight uses it.
+io::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index);
+
+struct BatchOptions {
+  unsigned threads = 0;           ///< 0: hardware cores
+  std::uint64_t shard_index = 0;  ///< K−1 of --shard K/M
+  std::uint64_t shard_count = 1;  ///< M
+  bool progress = false;
+  const std::atomic<bool>* stop = nullptr;
+};
+
+struct BatchResult {
+  std::vector<RunRecord> records;  ///< the shard's slice, in index order (done == false: not run)
+  bool complete = true;
+  double wall_s = 0, cpu_s = 0;
+  unsigned threads = 1;
+};
+
+/// Indices [begin, end) of shard k of m over n runs (contiguous, disjoint, covering).
+std::pair<std::uint64_t, std::uint64_t> shard_range(std::uint64_t n, std::uint64_t k, std::uint64_t m);
+
+BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, const MonteCarloConfig& mc,
+                      const BatchOptions& opt);
+
+/// The report (schema "quadsim.montecarlo/1") from records; `timing` is the only non-deterministic part.
+nlohmann::json build_report(const sim::FlightModel& model, const nlohmann::json& resolved_config,
+                            const MonteCarloConfig& mc, const std::vector<RunRecord>& records, bool complete,
+                            std::uint64_t shard_index, std::uint64_t shard_count, const nlohmann::json& timing);
+
+/// Records back from a report's per-run table (for merge).
+std::vector<RunRecord> records_from_report(const nlohmann::json& report);
+
+/// Merges shard reports of one study into the report a single run would have produced.
+/// Throws std::runtime_error for different configs/seeds/n, overlapping or missing shards.
+nlohmann::json merge_reports(const std::vector<nlohmann::json>& shards);
+
+/// FNV-1a 64 of the resolved config's canonical dump, as 16 hex digits.
+std::string config_hash(const nlohmann::json& resolved);
+
+}  // namespace quadsim::montecarlo

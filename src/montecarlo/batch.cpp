@@ -1,0 +1,467 @@
+// Monte-Carlo batches, reports and shard merging (issue 5).
+#include "quadsim/montecarlo/batch.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "quadsim/io/json_reader.hpp"
+#include "quadsim/montecarlo/thread_pool.hpp"
+#include "quadsim/sim/summary.hpp"
+#include "quadsim/verify/monitor.hpp"
+
+namespace quadsim::montecarlo {
+
+using nlohmann::json;
+
+namespace {
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+double get_num(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
+json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+constexpr int kClaims = 5;
+}  // namespace
+
+const char* default_config_text() {
+  // Keep identical to configs/montecarlo_default.json (a test checks it).
+  return R"({
+  "description": "Default Monte-Carlo study of Theorem 2: the paper's simulation vehicle (Table I) and gains (Table IV), velocity mode, hover at the origin, DT shaping on, 10 s flights at 400 Hz on CVODE. Attitudes uniform on SO(3), positions in a 2 m box, velocities in a 1 m/s ball, body rates in a 0.5 rad/s ball.",
+  "vehicle": {"mass": 1.5, "inertia": [0.0181, 0.0181, 0.0362], "gravity": 9.806, "arm_length": 0.225,
+              "thrust_coefficient": 1.031e-5, "torque_coefficient": 1.973e-6, "rotor_inertia": 0.0,
+              "max_rotor_speed": 1250.0},
+  "simulation": {"duration": 10.0, "output_rate_hz": 100,
+                 "integrator": {"type": "cvode", "method": "adams", "rtol": 1e-8, "atol": 1e-10}},
+  "controller": {"type": "kang", "rate_hz": 400, "attitude_mode": "transport",
+                 "K_v": [2.5, 2.5, 2.5], "K_x": [4, 4, 4], "K_i": [0, 0, 0], "k_q": 1.9684,
+                 "K_omega": [0.2263, 0.2263, 0.2263], "lambda_q": 0.125, "lambda_u": 0.3426, "k_psi": 2.0,
+                 "actuator": "ideal"},
+  "reference": {"type": "hover", "position": [0, 0, 0], "dt_shaping": {"enabled": true, "a": 2.0, "rate_matched": false}},
+  "montecarlo": {"n": 1000, "seed": 1,
+                 "attitude": {"distribution": "uniform"},
+                 "position_min": [-1, -1, -1], "position_max": [1, 1, 1],
+                 "velocity_radius": 1.0, "body_rate_radius": 0.5, "worst_runs": 5}
+}
+)";
+}
+
+MonteCarloConfig parse_montecarlo(const json& document) {
+  MonteCarloConfig mc;
+  if (!document.is_object() || !document.contains("montecarlo")) return mc;
+  const io::JsonObject o(document["montecarlo"], "montecarlo");
+  mc.n = static_cast<std::uint64_t>(o.integer("n", static_cast<long>(mc.n), 1, 100'000'000));
+  mc.seed = static_cast<std::uint64_t>(o.integer("seed", static_cast<long>(mc.seed), 0, (1L << 62)));
+  mc.worst_runs = static_cast<int>(o.integer("worst_runs", mc.worst_runs, 0, 1000));
+  if (auto a = o.optional_object("attitude")) {
+    const std::string d = a->choice("distribution", {"uniform", "tilt_limited", "fixed"}, std::string("uniform"));
+    mc.sampler.attitude = d == "uniform"        ? AttitudeDistribution::UniformSO3
+                          : d == "tilt_limited" ? AttitudeDistribution::TiltLimited
+                                                : AttitudeDistribution::Fixed;
+    mc.sampler.max_tilt_deg = a->number("max_tilt_deg", 180.0);
+    if (d == "fixed") {
+      const Eigen::VectorXd q = a->vector("quaternion", 4);
+      if (!(q.norm() > 1e-9)) a->fail("quaternion", "must be a unit quaternion [w,x,y,z] (got a zero quaternion)");
+      const Eigen::VectorXd u = q / q.norm();
+      mc.sampler.fixed_attitude = math::quat(u[0], u[1], u[2], u[3]);
+    } else {
+      a->accept("quaternion");
+    }
+    a->finish();
+  }
+  mc.sampler.position_min = o.vec3("position_min", mc.sampler.position_min);
+  mc.sampler.position_max = o.vec3("position_max", mc.sampler.position_max);
+  mc.sampler.velocity_radius = o.nonnegative("velocity_radius", mc.sampler.velocity_radius);
+  mc.sampler.body_rate_radius = o.nonnegative("body_rate_radius", mc.sampler.body_rate_radius);
+  o.finish();
+  if (auto err = validate(mc.sampler)) throw io::ConfigError("montecarlo", *err);
+  return mc;
+}
+
+json to_json(const MonteCarloConfig& mc) {
+  const SamplerParams& s = mc.sampler;
+  const char* d = s.attitude == AttitudeDistribution::UniformSO3    ? "uniform"
+                  : s.attitude == AttitudeDistribution::TiltLimited ? "tilt_limited"
+                                                                    : "fixed";
+  json att = {{"distribution", d}, {"max_tilt_deg", s.max_tilt_deg}};
+  if (s.attitude == AttitudeDistribution::Fixed)
+    att["quaternion"] = {s.fixed_attitude.w(), s.fixed_attitude.x(), s.fixed_attitude.y(), s.fixed_attitude.z()};
+  return {{"n", mc.n},
+          {"seed", mc.seed},
+          {"attitude", att},
+          {"position_min", vec(s.position_min)},
+          {"position_max", vec(s.position_max)},
+          {"velocity_radius", s.velocity_radius},
+          {"body_rate_radius", s.body_rate_radius},
+          {"worst_runs", mc.worst_runs}};
+}
+
+bool RunRecord::all_claims() const {
+  for (bool c : claim)
+    if (!c) return false;
+  return true;
+}
+
+io::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index) {
+  const InitialCondition ic = sample_initial_condition(mc.sampler, mc.seed, index);
+  io::InitialStateConfig s;
+  s.position_W = ic.position_W;
+  s.velocity_W = ic.velocity_W;
+  s.body_rate_B = ic.body_rate_B;
+  s.attitude_WB = ic.attitude_WB;
+  return s;
+}
+
+RunRecord fly_run(sim::Simulator& simulator, const MonteCarloConfig& mc, std::uint64_t index) {
+  RunRecord r;
+  r.index = index;
+  const io::InitialStateConfig x0 = initial_state_of(mc, index);
+  r.tilt0_deg = math::tilt_angle(x0.attitude_WB) * 180.0 / math::kPi;
+  r.body_rate0 = x0.body_rate_B.norm();
+  r.speed0 = x0.velocity_W.norm();
+  try {
+    const sim::FlightResult f = simulator.fly(x0, nullptr);
+    r.status = sim::to_string(f.status);
+    r.message = f.message;
+    r.t_end = f.t_end;
+    r.steps = f.integrator.steps;
+    r.rhs_evals = f.integrator.rhs_evals;
+    const sim::FinalErrors fe = sim::final_errors(f);
+    r.position_error = fe.position_error;
+    r.velocity_error = fe.velocity_error;
+    r.attitude_error_deg = fe.attitude_error_deg;
+    if (f.monitor) {
+      const verify::MonitorResult& m = *f.monitor;
+      for (int c = 0; c < kClaims; ++c) r.claim[c] = verify::verdict(m, c).holds;
+      r.inside = m.assumptions_hold;
+      r.min_ud_norm = m.min_ud_norm;
+      r.min_qtilde0 = m.min_qtilde0;
+      r.decay_rate = m.fit.valid ? m.fit.rate : std::nan("");
+      r.r_squared = m.fit.valid ? m.fit.r_squared : std::nan("");
+      r.max_relative_increase = m.max_relative_increase;
+      r.convergence_time = m.convergence_time;
+      r.omega_tilde0 = m.omega_tilde0;
+      r.omega_tilde0_bound = m.omega_tilde0_bound;
+    }
+  } catch (const std::exception& e) {
+    r.status = "controller_failure";
+    r.message = e.what();
+  }
+  r.done = true;
+  return r;
+}
+
+std::pair<std::uint64_t, std::uint64_t> shard_range(std::uint64_t n, std::uint64_t k, std::uint64_t m) {
+  return {n * k / m, n * (k + 1) / m};
+}
+
+BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, const MonteCarloConfig& mc,
+                      const BatchOptions& opt) {
+  const auto [begin, end] = shard_range(mc.n, opt.shard_index, opt.shard_count);
+  const std::size_t count = end - begin;
+  BatchResult res;
+  res.records.resize(count);
+  res.threads = opt.threads ? opt.threads : default_thread_count();
+  res.threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(res.threads, count)));
+  // One simulator (one CVODE memory, one SUNContext) per worker; built up front, outside the hot path.
+  std::vector<std::unique_ptr<sim::Simulator>> sims;
+  for (unsigned w = 0; w < res.threads; ++w) sims.push_back(std::make_unique<sim::Simulator>(model));
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
+  std::vector<char> completed;
+  std::function<void(const BatchProgress&)> progress;
+  if (opt.progress) {
+    progress = [](const BatchProgress& p) {
+      const double rate = p.elapsed_s > 0 ? p.done / p.elapsed_s : 0.0;
+      const double eta = rate > 0 ? (p.total - p.done) / rate : 0.0;
+      std::fprintf(stderr, "\r[montecarlo] %zu/%zu runs  %.1f runs/s  ETA %.0f s   ", p.done, p.total, rate, eta);
+      if (p.done == p.total) std::fprintf(stderr, "\n");
+      std::fflush(stderr);
+    };
+  }
+  parallel_for(
+      count, res.threads,
+      [&](std::size_t i, unsigned worker) { res.records[i] = fly_run(*sims[worker], mc, begin + i); }, opt.stop,
+      progress, 0.5, &completed);
+  for (std::size_t i = 0; i < count; ++i)
+    if (!completed[i]) res.records[i] = RunRecord{};  // abandoned: not part of the report
+  res.complete = std::all_of(completed.begin(), completed.end(), [](char c) { return c != 0; });
+  if (opt.progress && !res.complete) std::fprintf(stderr, "\n[montecarlo] interrupted\n");
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  res.cpu_s = double(std::clock() - c0) / CLOCKS_PER_SEC;
+  for (std::size_t i = 0; i < count; ++i) res.records[i].index = begin + i;
+  return res;
+}
+
+std::string config_hash(const json& resolved) {
+  const std::string s = resolved.dump();
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char ch : s) {
+    h ^= ch;
+    h *= 1099511628211ULL;
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+namespace {
+
+json distribution(std::vector<double> v) {
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return {{"count", 0}};
+  std::sort(v.begin(), v.end());
+  auto pct = [&](double p) {  // nearest rank
+    const std::size_t k = static_cast<std::size_t>(std::ceil(p / 100.0 * v.size()));
+    return v[std::min(v.size() - 1, k == 0 ? 0 : k - 1)];
+  };
+  return {{"count", v.size()}, {"min", v.front()}, {"p1", pct(1)},  {"p5", pct(5)},
+          {"median", pct(50)}, {"p95", pct(95)},   {"max", v.back()}};
+}
+
+json initial_state_json(const MonteCarloConfig& mc, std::uint64_t index) {
+  const io::InitialStateConfig s = initial_state_of(mc, index);
+  return {{"position", vec(s.position_W)},
+          {"velocity", vec(s.velocity_W)},
+          {"body_rate", vec(s.body_rate_B)},
+          {"attitude", {{"quaternion", {s.attitude_WB.w(), s.attitude_WB.x(), s.attitude_WB.y(), s.attitude_WB.z()}}}}};
+}
+
+}  // namespace
+
+json build_report(const sim::FlightModel& model, const json& resolved, const MonteCarloConfig& mc,
+                  const std::vector<RunRecord>& records, bool complete, std::uint64_t shard_index,
+                  std::uint64_t shard_count, const json& timing) {
+  std::vector<const RunRecord*> done;
+  for (const auto& r : records)
+    if (r.done) done.push_back(&r);
+  json rep;
+  rep["schema"] = "quadsim.montecarlo/1";
+  rep["complete"] = complete;
+  rep["n"] = mc.n;
+  rep["seed"] = mc.seed;
+  rep["shard"] = {{"index", shard_index + 1}, {"count", shard_count}};
+  const auto range = shard_range(mc.n, shard_index, shard_count);
+  rep["shard"]["begin"] = range.first;
+  rep["shard"]["end"] = range.second;
+  rep["finished"] = done.size();
+  rep["config_hash"] = config_hash(resolved);
+  rep["config"] = resolved;
+  if (model.monitor_setup()) rep["certificate"] = verify::to_json(model.monitor_setup()->certificate);
+
+  std::size_t inside = 0, inside_all_hold = 0, ok = 0;
+  std::map<std::string, std::size_t> status_counts;
+  for (const RunRecord* r : done) {
+    inside += r->inside;
+    inside_all_hold += r->inside && r->theorem2_claims();
+    ok += r->status == "ok";
+    status_counts[r->status]++;
+  }
+  json claims;
+  for (int c = 0; c < kClaims; ++c) {
+    std::size_t all = 0, ins = 0;
+    for (const RunRecord* r : done) {
+      all += r->claim[c];
+      ins += r->inside && r->claim[c];
+    }
+    claims[verify::kClaimNames[c]] = {
+        {"holds_all", all},
+        {"total", done.size()},
+        {"fraction_all", done.empty() ? json(nullptr) : json(double(all) / done.size())},
+        {"holds_inside", ins},
+        {"inside", inside},
+        {"fraction_inside", inside ? json(double(ins) / inside) : json(nullptr)},
+        {"part_of_theorem2", c != 3}};
+  }
+  rep["claims"] = claims;
+  rep["inside_assumptions"] = {{"count", inside},
+                               {"fraction", done.empty() ? json(nullptr) : json(double(inside) / done.size())}};
+  rep["verdict"] = {
+      {"theorem2_holds_inside_assumptions", inside > 0 && inside_all_hold == inside},
+      {"runs_inside_with_a_failed_claim", inside - inside_all_hold},
+      {"runs_outside_with_a_failed_claim",
+       std::count_if(done.begin(), done.end(), [](const RunRecord* r) { return !r->inside && !r->theorem2_claims(); })},
+      {"theorem2_claims", {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero", "exponential_decay", "converged"}},
+      {"note", "lyapunov_nonincreasing is reported but not part of the verdict: V's monotonicity belongs to the "
+               "continuous-time proof, and the 400 Hz zero-order hold lifts V by O(T^2) near-inverted DT starts"}};
+
+  auto collect = [&](double RunRecord::*f) {
+    std::vector<double> v;
+    for (const RunRecord* r : done) v.push_back(r->*f);
+    return v;
+  };
+  rep["distributions"] = {{"min_ud_norm", distribution(collect(&RunRecord::min_ud_norm))},
+                          {"min_qtilde0", distribution(collect(&RunRecord::min_qtilde0))},
+                          {"decay_rate", distribution(collect(&RunRecord::decay_rate))},
+                          {"convergence_time", distribution(collect(&RunRecord::convergence_time))},
+                          {"position_error", distribution(collect(&RunRecord::position_error))},
+                          {"velocity_error", distribution(collect(&RunRecord::velocity_error))},
+                          {"attitude_error_deg", distribution(collect(&RunRecord::attitude_error_deg))},
+                          {"max_relative_increase", distribution(collect(&RunRecord::max_relative_increase))}};
+
+  // Worst runs per claim: failed runs first (inside the assumptions before outside), then by value.
+  struct Key {
+    double RunRecord::*field;
+    bool larger_is_worse;
+  };
+  const Key keys[kClaims] = {{&RunRecord::min_ud_norm, false},
+                             {&RunRecord::min_qtilde0, false},
+                             {&RunRecord::decay_rate, false},
+                             {&RunRecord::max_relative_increase, true},
+                             {&RunRecord::position_error, true}};
+  json worst;
+  for (int c = 0; c < kClaims; ++c) {
+    std::vector<const RunRecord*> v = done;
+    const Key k = keys[c];
+    auto badness = [&](const RunRecord* r) {
+      const double x = r->*k.field;
+      if (!std::isfinite(x)) return std::numeric_limits<double>::infinity();
+      return k.larger_is_worse ? x : -x;
+    };
+    std::stable_sort(v.begin(), v.end(), [&](const RunRecord* a, const RunRecord* b) {
+      const int ra = a->claim[c] ? 2 : (a->inside ? 0 : 1), rb = b->claim[c] ? 2 : (b->inside ? 0 : 1);
+      if (ra != rb) return ra < rb;
+      const double ba = badness(a), bb = badness(b);
+      if (ba != bb) return ba > bb;
+      return a->index < b->index;
+    });
+    json list = json::array();
+    for (int i = 0; i < mc.worst_runs && i < static_cast<int>(v.size()); ++i) {
+      const RunRecord* r = v[i];
+      list.push_back({{"index", r->index},
+                      {"holds", r->claim[c]},
+                      {"inside_assumptions", r->inside},
+                      {"status", r->status},
+                      {"value", num(r->*k.field)},
+                      {"initial_state", initial_state_json(mc, r->index)},
+                      {"replay", "quadsim run --replay REPORT --index " + std::to_string(r->index) + " --output DIR"}});
+    }
+    worst[verify::kClaimNames[c]] = list;
+  }
+  rep["worst_runs"] = worst;
+
+  json failures = json::array();
+  for (const RunRecord* r : done)
+    if (r->status != "ok" && failures.size() < 100) failures.push_back({{"index", r->index}, {"status", r->status}, {"message", r->message}});
+  rep["failures"] = {{"ok", ok},
+                     {"diverged", status_counts["diverged"]},
+                     {"solver_failure", status_counts["solver_failure"]},
+                     {"controller_failure", status_counts["controller_failure"]},
+                     {"list", failures}};
+
+  // Compact per-run table (one array per column): enough to rebuild every aggregate (merge) and to plot.
+  json t;
+  std::vector<std::string> cols = {"index", "status", "message", "tilt0_deg", "body_rate0", "speed0",
+                                   "inside_assumptions", "all_claims_hold", "failed_claims"};
+  for (const auto& c : cols) t[c] = json::array();
+  for (int c = 0; c < kClaims; ++c) t[std::string("claim_") + verify::kClaimNames[c]] = json::array();
+  const std::pair<const char*, double RunRecord::*> numeric[] = {
+      {"min_ud_norm", &RunRecord::min_ud_norm},       {"min_qtilde0", &RunRecord::min_qtilde0},
+      {"decay_rate", &RunRecord::decay_rate},         {"r_squared", &RunRecord::r_squared},
+      {"max_relative_increase", &RunRecord::max_relative_increase},
+      {"convergence_time", &RunRecord::convergence_time}, {"position_error", &RunRecord::position_error},
+      {"velocity_error", &RunRecord::velocity_error}, {"attitude_error_deg", &RunRecord::attitude_error_deg},
+      {"omega_tilde0", &RunRecord::omega_tilde0},     {"omega_tilde0_bound", &RunRecord::omega_tilde0_bound},
+      {"t_end", &RunRecord::t_end}};
+  for (const auto& [name, f] : numeric) t[name] = json::array();
+  t["steps"] = json::array();
+  t["rhs_evals"] = json::array();
+  for (const RunRecord* r : done) {
+    t["index"].push_back(r->index);
+    t["status"].push_back(r->status);
+    t["message"].push_back(r->message);
+    t["tilt0_deg"].push_back(r->tilt0_deg);
+    t["body_rate0"].push_back(r->body_rate0);
+    t["speed0"].push_back(r->speed0);
+    t["inside_assumptions"].push_back(r->inside);
+    t["all_claims_hold"].push_back(r->all_claims());
+    std::string failed;
+    for (int c = 0; c < kClaims; ++c) {
+      t[std::string("claim_") + verify::kClaimNames[c]].push_back(r->claim[c]);
+      if (!r->claim[c]) failed += (failed.empty() ? "" : ",") + std::string(verify::kClaimNames[c]);
+    }
+    t["failed_claims"].push_back(failed);
+    for (const auto& [name, f] : numeric) t[name].push_back(num(r->*f));
+    t["steps"].push_back(r->steps);
+    t["rhs_evals"].push_back(r->rhs_evals);
+  }
+  rep["runs"] = t;
+  rep["timing"] = timing;
+  return rep;
+}
+
+std::vector<RunRecord> records_from_report(const json& rep) {
+  const json& t = rep.at("runs");
+  const std::size_t n = t.at("index").size();
+  std::vector<RunRecord> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    RunRecord& r = out[i];
+    r.done = true;
+    r.index = t["index"][i].get<std::uint64_t>();
+    r.status = t["status"][i].get<std::string>();
+    r.message = t["message"][i].get<std::string>();
+    r.tilt0_deg = get_num(t["tilt0_deg"][i]);
+    r.body_rate0 = get_num(t["body_rate0"][i]);
+    r.speed0 = get_num(t["speed0"][i]);
+    r.inside = t["inside_assumptions"][i].get<bool>();
+    for (int c = 0; c < kClaims; ++c) r.claim[c] = t[std::string("claim_") + verify::kClaimNames[c]][i].get<bool>();
+    r.min_ud_norm = get_num(t["min_ud_norm"][i]);
+    r.min_qtilde0 = get_num(t["min_qtilde0"][i]);
+    r.decay_rate = get_num(t["decay_rate"][i]);
+    r.r_squared = get_num(t["r_squared"][i]);
+    r.max_relative_increase = get_num(t["max_relative_increase"][i]);
+    r.convergence_time = get_num(t["convergence_time"][i]);
+    r.position_error = get_num(t["position_error"][i]);
+    r.velocity_error = get_num(t["velocity_error"][i]);
+    r.attitude_error_deg = get_num(t["attitude_error_deg"][i]);
+    r.omega_tilde0 = get_num(t["omega_tilde0"][i]);
+    r.omega_tilde0_bound = get_num(t["omega_tilde0_bound"][i]);
+    r.t_end = get_num(t["t_end"][i]);
+    r.steps = t["steps"][i].get<long>();
+    r.rhs_evals = t["rhs_evals"][i].get<long>();
+  }
+  return out;
+}
+
+json merge_reports(const std::vector<json>& shards) {
+  if (shards.empty()) throw std::runtime_error("merge: no reports given");
+  const json& first = shards.front();
+  for (const json& s : shards) {
+    if (s.value("schema", "") != "quadsim.montecarlo/1") throw std::runtime_error("merge: not a quadsim.montecarlo/1 report");
+    if (s.at("config_hash") != first.at("config_hash"))
+      throw std::runtime_error("merge: reports come from different configurations (config_hash " +
+                               s.at("config_hash").get<std::string>() + " vs " + first.at("config_hash").get<std::string>() + ")");
+    if (s.at("seed") != first.at("seed") || s.at("n") != first.at("n"))
+      throw std::runtime_error("merge: reports have different seeds or run counts");
+    if (s.at("shard").at("count") != first.at("shard").at("count"))
+      throw std::runtime_error("merge: reports were split into different shard counts");
+  }
+  const json& resolved = first.at("config");
+  const io::Config cfg = io::parse_config(resolved, "merged report");
+  const MonteCarloConfig mc = parse_montecarlo(resolved);
+  const std::uint64_t m = first["shard"]["count"].get<std::uint64_t>();
+  std::set<std::uint64_t> seen;
+  std::vector<RunRecord> all(mc.n);
+  bool complete = true;
+  double wall = 0, cpu = 0;
+  for (const json& s : shards) {
+    const std::uint64_t k = s["shard"]["index"].get<std::uint64_t>();
+    if (!seen.insert(k).second) throw std::runtime_error("merge: shard " + std::to_string(k) + " given twice");
+    complete = complete && s.at("complete").get<bool>();
+    for (RunRecord& r : records_from_report(s)) all.at(r.index) = r;
+    if (s.contains("timing") && s["timing"].is_object()) {
+      wall = std::max(wall, s["timing"].value("wall_s", 0.0));
+      cpu += s["timing"].value("cpu_s", 0.0);
+    }
+  }
+  if (seen.size() != m) complete = false;  // missing shards: the merged report says so
+  for (std::uint64_t i = 0; i < mc.n; ++i) all[i].index = i;
+  const sim::FlightModel model(cfg);
+  return build_report(model, resolved, mc, all, complete, 0, 1,
+                      {{"wall_s", wall}, {"cpu_s", cpu}, {"merged_from", shards.size()}});
+}
+
+}  // namespace quadsim::montecarlo
