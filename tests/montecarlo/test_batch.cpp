@@ -1,0 +1,118 @@
+// Issue 5: determinism across thread counts and shard splits, merge, replay, interrupt.
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <thread>
+#include <unistd.h>
+#include <sys/wait.h>
+
+#include "quadsim/io/json_reader.hpp"
+#include "quadsim/montecarlo/batch.hpp"
+
+using nlohmann::json;
+
+namespace {
+const std::string bin = QUADSIM_BINARY;
+std::string tmpdir() {
+  char t[] = "/tmp/quadsim_mc_XXXXXX";
+  return mkdtemp(t);
+}
+json load(const std::string& p) { return json::parse(quadsim::io::read_text_file(p)); }
+json strip_timing(json j) {
+  j.erase("timing");
+  return j;
+}
+int sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
+// A small, fast study: the default config with short flights and RK4 (the claims are not the point).
+std::string small_config(const std::string& dir) {
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["simulation"]["duration"] = 1.0;
+  doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
+  doc["montecarlo"]["n"] = 24;
+  const std::string p = dir + "/mc.json";
+  std::ofstream(p) << doc.dump(2);
+  return p;
+}
+}  // namespace
+
+SCENARIO("The embedded default equals configs/montecarlo_default.json", "[montecarlo][batch]") {
+  CHECK(json::parse(quadsim::montecarlo::default_config_text()) ==
+        load(std::string(QUADSIM_SOURCE_DIR) + "/configs/montecarlo_default.json"));
+}
+
+SCENARIO("Reports are byte-identical for 1, 2 and 4 threads and for merged shards", "[montecarlo][determinism]") {
+  const std::string d = tmpdir(), cfg = small_config(d);
+  for (int t : {1, 2, 4})
+    REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " --threads " + std::to_string(t) + " -o " + d + "/t" +
+               std::to_string(t) + ".json") == 0);
+  const json r1 = strip_timing(load(d + "/t1.json"));
+  CHECK(r1.dump() == strip_timing(load(d + "/t2.json")).dump());
+  CHECK(r1.dump() == strip_timing(load(d + "/t4.json")).dump());
+  CHECK(r1["finished"] == 24);
+  REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " --shard 1/2 -o " + d + "/s1.json") == 0);
+  REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " --shard 2/2 --threads 1 -o " + d + "/s2.json") == 0);
+  CHECK(load(d + "/s1.json")["finished"] == 12);
+  REQUIRE(sh(bin + " merge " + d + "/s2.json " + d + "/s1.json -o " + d + "/merged.json 2>/dev/null") == 0);
+  CHECK(r1.dump() == strip_timing(load(d + "/merged.json")).dump());
+  // A different seed changes the runs; merging reports of different seeds is refused.
+  REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " --seed 9 --shard 2/2 -o " + d + "/x2.json") == 0);
+  CHECK(sh(bin + " merge " + d + "/s1.json " + d + "/x2.json -o " + d + "/bad.json 2>/dev/null") == 2);
+  CHECK(access((d + "/bad.json").c_str(), F_OK) != 0);
+}
+
+SCENARIO("quadsim run --replay reproduces one run of a report bit for bit", "[montecarlo][replay]") {
+  const std::string d = tmpdir(), cfg = small_config(d);
+  REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " -o " + d + "/r.json") == 0);
+  const json rep = load(d + "/r.json");
+  const int i = 7;
+  REQUIRE(sh(bin + " run --replay " + d + "/r.json --index 7 -o " + d + "/replay > /dev/null") == 0);
+  const json s = load(d + "/replay/summary.json");
+  CHECK(s["min_ud_norm"] == rep["runs"]["min_ud_norm"][i]);
+  CHECK(s["min_qtilde0"] == rep["runs"]["min_qtilde0"][i]);
+  CHECK(s["final"]["position_error"] == rep["runs"]["position_error"][i]);
+}
+
+SCENARIO("SIGINT during a batch leaves a valid partial report", "[montecarlo][interrupt]") {
+  const std::string d = tmpdir();
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["montecarlo"]["n"] = 100000;  // far more than can finish before the signal
+  doc["simulation"]["duration"] = 2.0;
+  std::ofstream(d + "/big.json") << doc.dump();
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    execl(bin.c_str(), bin.c_str(), "montecarlo", "-q", "--config", (d + "/big.json").c_str(), "--threads", "2", "-o",
+          (d + "/partial.json").c_str(), (char*)nullptr);
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 130);
+  const json rep = load(d + "/partial.json");
+  CHECK(rep["complete"] == false);
+  CHECK(rep["finished"].get<int>() > 0);
+  CHECK(rep["finished"].get<int>() < 100000);
+  CHECK(rep["runs"]["index"].size() == rep["finished"].get<std::size_t>());
+}
+
+SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[montecarlo][fault]") {
+  const std::string d = tmpdir();
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["simulation"]["duration"] = 1.0;
+  doc["simulation"]["divergence"] = {{"max_body_rate", 3.0}};  // some sampled flights exceed it
+  doc["montecarlo"]["n"] = 20;
+  doc["montecarlo"]["body_rate_radius"] = 4.0;
+  std::ofstream(d + "/f.json") << doc.dump();
+  REQUIRE(sh(bin + " montecarlo -q --config " + d + "/f.json -o " + d + "/f_rep.json") == 0);
+  const json rep = load(d + "/f_rep.json");
+  CHECK(rep["complete"] == true);
+  CHECK(rep["finished"] == 20);
+  CHECK(rep["failures"]["diverged"].get<int>() > 0);
+  CHECK(rep["failures"]["ok"].get<int>() > 0);
+  CHECK(rep["failures"]["list"][0]["message"].get<std::string>().find("max_body_rate") != std::string::npos);
+}

@@ -1,0 +1,81 @@
+// Issue 4: per-flight verdicts detect what they must, and `certify` refuses or flags bad gains.
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+
+#include "quadsim/io/config.hpp"
+#include "quadsim/sim/simulation.hpp"
+#include "quadsim/sim/summary.hpp"
+
+using namespace quadsim;
+using nlohmann::json;
+
+namespace {
+io::Config shipped(const std::string& name) { return io::load_config(std::string(QUADSIM_SOURCE_DIR) + "/configs/" + name); }
+sim::FlightResult fly(const io::Config& c) {
+  sim::Simulator s(std::make_shared<const sim::FlightModel>(c));
+  return s.fly(c.initial_state);
+}
+}  // namespace
+
+SCENARIO("A 30 degree recovery holds every claim inside the assumptions", "[verify][claims]") {
+  const sim::FlightResult r = fly(shipped("tilt30_recovery.json"));
+  REQUIRE(r.monitor);
+  const auto& m = *r.monitor;
+  CHECK(m.assumptions_hold);
+  CHECK(m.all_claims_hold());
+  CHECK(m.min_ud_norm > 9.0);  // a 30 degree DT blend keeps u_d near g
+  CHECK(m.min_qtilde0 > 0.99);
+}
+
+SCENARIO("An exactly inverted start without DT shaping fails qtilde0_bounded_away_from_zero", "[verify][claims]") {
+  io::Config c = shipped("tilt170_no_dt.json");
+  c.initial_state.attitude_WB = math::q_axis(Eigen::Vector3d::UnitX(), math::kPi);  // exactly inverted
+  const sim::FlightResult r = fly(c);
+  REQUIRE(r.monitor);
+  CHECK_FALSE(r.monitor->qtilde0_bounded_away_from_zero.holds);
+  CHECK(r.monitor->min_qtilde0 < 0.05);
+  CHECK_FALSE(r.monitor->assumptions_hold);  // DT off: outside the theorem, reported as such
+  CHECK_FALSE(r.monitor->assume_dt);
+}
+
+SCENARIO("Implementation gains fail Theorem 2's gain condition", "[verify][claims]") {
+  const sim::FlightModel model(shipped("impl_gains_tilt30.json"));
+  const auto& cert = model.monitor_setup()->certificate;
+  CHECK_FALSE(cert.gain_condition);
+  CHECK(cert.gain_ratio == Approx(0.097).margin(0.001));
+  // and the CLI says so with exit code 3
+  const std::string cmd = std::string(QUADSIM_BINARY) + " certify " + QUADSIM_SOURCE_DIR +
+                          "/configs/impl_gains_tilt30.json > /dev/null 2>&1";
+  CHECK(WEXITSTATUS(std::system(cmd.c_str())) == 3);
+  const std::string ok = std::string(QUADSIM_BINARY) + " certify " + QUADSIM_SOURCE_DIR +
+                         "/configs/tilt30_recovery.json > /dev/null 2>&1";
+  CHECK(WEXITSTATUS(std::system(ok.c_str())) == 0);
+}
+
+SCENARIO("attitude_mode paper from a random attitude fails (SPEC 5)", "[verify][claims]") {
+  io::Config c = shipped("tilt30_recovery.json");
+  c.controller.kang.attitude_mode = control::AttitudeMode::Paper;
+  std::mt19937_64 g(3);
+  std::normal_distribution<double> N;
+  Eigen::Vector4d v(N(g), N(g), N(g), N(g));
+  v.normalize();
+  c.initial_state.attitude_WB = math::quat(v[0], v[1], v[2], v[3]);
+  const sim::FlightResult r = fly(c);
+  const bool failed = r.status != sim::FlightStatus::Ok || !r.monitor->all_claims_hold();
+  CHECK(failed);
+  CHECK_FALSE(r.monitor->assume_law);
+}
+
+SCENARIO("Non-Hurwitz gains are refused with the field named", "[verify][claims]") {
+  json doc = json::parse(io::read_text_file(std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json"));
+  doc["vehicle"] = json::parse(io::read_text_file(std::string(QUADSIM_SOURCE_DIR) + "/configs/vehicles/paper_simulation.json"));
+  doc["controller"]["K_i"] = {2, 12, 2};
+  try {
+    io::parse_config(doc, "t");
+    FAIL("accepted non-Hurwitz K_i");
+  } catch (const io::ConfigError& e) {
+    CHECK(e.path() == "controller.K_i[1]");
+  }
+}
