@@ -239,6 +239,25 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
   diag.w_tilde_B = o.w_tilde_B;
   diag.w_tilde_r_B = o.w_tilde_r_B;
   diag.sign_flipped = o.flipped;
+  if (p.attitude_mode == AttitudeMode::Paper) {
+    // Judge mode P against the full desired attitude of mode E (SPEC §5: its own q̃ has no yaw).
+    const Vector3d& n = o.n;
+    const double one_nz = 1.0 + n.z();
+    if (one_nz > 1e-9) {
+      const Quat q = model::attitude_WB(x).normalized();
+      const Quat qdE = math::p_min(n) * math::q_z(o.desired.psi);
+      const double sE = o.desired.psi_dot - o.h / one_nz;
+      const Vector3d OmegaE = n.cross(o.n_dot) + sE * n;
+      diag.attitude_error_deg = math::rotation_angle(qdE.conjugate() * q) * 180.0 / math::kPi;
+      diag.rate_error = (model::body_rate_B(x) - math::rotation(q).transpose() * OmegaE).norm();
+    } else {
+      diag.attitude_error_deg = std::nan("");
+      diag.rate_error = std::nan("");
+    }
+  } else {
+    diag.attitude_error_deg = math::rotation_angle(o.q_tilde) * 180.0 / math::kPi;
+    diag.rate_error = o.w_tilde_B.norm();
+  }
 
   actuate(o, out);
 

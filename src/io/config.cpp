@@ -284,6 +284,7 @@ verify::ChecksConfig parse_checks(const JsonObject& o) {
   c.converged_position = o.positive("converged_position", c.converged_position);
   c.converged_velocity = o.positive("converged_velocity", c.converged_velocity);
   c.converged_attitude_deg = o.positive("converged_attitude_deg", c.converged_attitude_deg);
+  c.converged_body_rate = o.positive("converged_body_rate", c.converged_body_rate);
   o.finish();
   return c;
 }
@@ -464,7 +465,8 @@ json to_json(const Config& c) {
                  {"envelope_tolerance", ck.envelope_tolerance},
                  {"converged_position", ck.converged_position},
                  {"converged_velocity", ck.converged_velocity},
-                 {"converged_attitude_deg", ck.converged_attitude_deg}};
+                 {"converged_attitude_deg", ck.converged_attitude_deg},
+                 {"converged_body_rate", ck.converged_body_rate}};
   if (ck.lyapunov_Q.size() > 0) j["checks"]["lyapunov_Q"] = q;
   return j;
 }

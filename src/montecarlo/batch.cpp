@@ -132,6 +132,7 @@ RunRecord fly_run(sim::Simulator& simulator, const MonteCarloConfig& mc, std::ui
     r.position_error = fe.position_error;
     r.velocity_error = fe.velocity_error;
     r.attitude_error_deg = fe.attitude_error_deg;
+    r.body_rate_error = fe.body_rate_error;
     if (f.monitor) {
       const verify::MonitorResult& m = *f.monitor;
       for (int c = 0; c < kClaims; ++c) r.claim[c] = verify::verdict(m, c).holds;
@@ -300,6 +301,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
                           {"position_error", distribution(collect(&RunRecord::position_error))},
                           {"velocity_error", distribution(collect(&RunRecord::velocity_error))},
                           {"attitude_error_deg", distribution(collect(&RunRecord::attitude_error_deg))},
+                          {"body_rate_error", distribution(collect(&RunRecord::body_rate_error))},
                           {"max_relative_increase", distribution(collect(&RunRecord::max_relative_increase))}};
 
   // Worst runs per claim: failed runs first (inside the assumptions before outside), then by value.
@@ -364,6 +366,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
       {"max_relative_increase", &RunRecord::max_relative_increase},
       {"convergence_time", &RunRecord::convergence_time}, {"position_error", &RunRecord::position_error},
       {"velocity_error", &RunRecord::velocity_error}, {"attitude_error_deg", &RunRecord::attitude_error_deg},
+      {"body_rate_error", &RunRecord::body_rate_error},
       {"omega_tilde0", &RunRecord::omega_tilde0},     {"omega_tilde0_bound", &RunRecord::omega_tilde0_bound},
       {"t_end", &RunRecord::t_end}};
   for (const auto& [name, f] : numeric) t[name] = json::array();
@@ -417,6 +420,7 @@ std::vector<RunRecord> records_from_report(const json& rep) {
     r.position_error = get_num(t["position_error"][i]);
     r.velocity_error = get_num(t["velocity_error"][i]);
     r.attitude_error_deg = get_num(t["attitude_error_deg"][i]);
+    r.body_rate_error = get_num(t["body_rate_error"][i]);
     r.omega_tilde0 = get_num(t["omega_tilde0"][i]);
     r.omega_tilde0_bound = get_num(t["omega_tilde0_bound"][i]);
     r.t_end = get_num(t["t_end"][i]);

@@ -163,7 +163,7 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
   if (monitor) {
     const FinalErrors fe = final_errors(res);
     res.monitor = monitor->finish(res.status == FlightStatus::Ok, fe.position_error, fe.velocity_error,
-                                  fe.attitude_error_deg);
+                                  fe.attitude_error_deg, fe.body_rate_error);
   }
   return res;
 }

@@ -19,12 +19,13 @@ FinalErrors final_errors(const FlightResult& r) {
   FinalErrors e;
   const auto& d = r.final_diagnostics;
   if (!d.has_law) {
-    e.position_error = e.velocity_error = e.attitude_error_deg = std::nan("");
+    e.position_error = e.velocity_error = e.attitude_error_deg = e.body_rate_error = std::nan("");
     return e;
   }
   e.position_error = (model::position_W(r.final_state) - d.x_d_W).norm();
   e.velocity_error = (model::velocity_W(r.final_state) - d.v_d_W).norm();
-  e.attitude_error_deg = math::rotation_angle(d.q_tilde) * 180.0 / math::kPi;
+  e.attitude_error_deg = d.attitude_error_deg;
+  e.body_rate_error = d.rate_error;
   return e;
 }
 
@@ -46,7 +47,8 @@ json flight_summary(const FlightResult& r, const FlightModel& model) {
                 {"tilt_deg", math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi},
                 {"position_error", num(fe.position_error)},
                 {"velocity_error", num(fe.velocity_error)},
-                {"attitude_error_deg", num(fe.attitude_error_deg)}};
+                {"attitude_error_deg", num(fe.attitude_error_deg)},
+                {"body_rate_error", num(fe.body_rate_error)}};
   const auto& ic = config.simulation.integrator;
   j["integrator"] = {{"type", ic.type == io::IntegratorConfig::Type::Cvode ? "cvode" : "rk4"},
                      {"steps", r.integrator.steps},

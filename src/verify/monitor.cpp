@@ -83,8 +83,9 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   }
   const double pos = d.e.segment<3>(d.e_dim == 9 ? 3 : 0).norm();
   const double vel = d.e.segment<3>(d.e_dim == 9 ? 6 : 3).norm();
-  const double att = 2.0 * std::atan2(d.q_tilde.vec().norm(), std::abs(d.q_tilde.w())) * 180.0 / M_PI;
-  if (pos > c.converged_position || vel > c.converged_velocity || att > c.converged_attitude_deg)
+  const double att = d.attitude_error_deg;
+  if (pos > c.converged_position || vel > c.converged_velocity || !(att <= c.converged_attitude_deg) ||
+      !(d.rate_error <= c.converged_body_rate))
     r_.convergence_time = t;
   else if (!std::isfinite(r_.convergence_time) && r_.samples == 1)
     r_.convergence_time = 0.0;
@@ -93,7 +94,7 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   return V;
 }
 
-MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, double att_err) {
+MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, double att_err, double rate_err) {
   const ChecksConfig& c = setup_->checks;
   const Certificate& cert = setup_->certificate;
   MonitorResult& r = r_;
@@ -113,7 +114,7 @@ MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, dou
   r.lyapunov_nonincreasing = {ok && r.max_relative_increase <= c.lyapunov_rise_tolerance, r.max_relative_increase,
                               c.lyapunov_rise_tolerance};
   const bool conv = ok && pos_err <= c.converged_position && vel_err <= c.converged_velocity &&
-                    att_err <= c.converged_attitude_deg;
+                    att_err <= c.converged_attitude_deg && rate_err <= c.converged_body_rate;
   r.converged = {conv, pos_err, c.converged_position};
   if (!conv) r.convergence_time = std::nan("");
 

@@ -62,9 +62,14 @@ SCENARIO("attitude_mode paper from a random attitude fails (SPEC 5)", "[verify][
   Eigen::Vector4d v(N(g), N(g), N(g), N(g));
   v.normalize();
   c.initial_state.attitude_WB = math::quat(v[0], v[1], v[2], v[3]);
+  c.initial_state.body_rate_B = Eigen::Vector3d(0.3, -0.2, 0.4);
+  c.initial_state.velocity_W = Eigen::Vector3d(0.5, 0.2, -0.3);
   const sim::FlightResult r = fly(c);
-  const bool failed = r.status != sim::FlightStatus::Ok || !r.monitor->all_claims_hold();
-  CHECK(failed);
+  // Its q̃ has no yaw, so τ_z latches and the yaw rate ramps (SPEC §5): judged against the full
+  // desired attitude, the flight does not converge.
+  CHECK(r.status == sim::FlightStatus::Ok);
+  CHECK_FALSE(r.monitor->converged.holds);
+  CHECK(std::abs(model::body_rate_B(r.final_state).z()) > 1.0);
   CHECK_FALSE(r.monitor->assume_law);
 }
 

@@ -30,6 +30,11 @@ struct Diagnostics {
   Eigen::Matrix<double, 9, 1> e = Eigen::Matrix<double, 9, 1>::Zero();  ///< error state (first e_dim entries)
   int e_dim = 0;                                     ///< 6 (velocity mode) or 9 (position mode)
   bool sign_flipped = false;                         ///< step 7 flipped q̃ at this sample
+  /// Full attitude and rate errors [deg], [rad/s] against (n, ψ_d): the angle of q̃ and |ω̃| in modes T/E;
+  /// in mode P, whose q̃ ignores yaw (SPEC §5), against mode E's q_d = p_min(n) ⊗ q_z(ψ_d) and its Ω_d,
+  /// so a drifting heading or a ramping yaw rate is seen.
+  double attitude_error_deg = 0.0;
+  double rate_error = 0.0;
 };
 
 }  // namespace quadsim::control

@@ -42,7 +42,7 @@ struct RunRecord {
   bool inside = false;       ///< Theorem 2's assumptions hold
   bool claim[5] = {false, false, false, false, false};  ///< verify::kClaimNames order
   double min_ud_norm = 0, min_qtilde0 = 0, decay_rate = 0, r_squared = 0, max_relative_increase = 0;
-  double convergence_time = 0, position_error = 0, velocity_error = 0, attitude_error_deg = 0;
+  double convergence_time = 0, position_error = 0, velocity_error = 0, attitude_error_deg = 0, body_rate_error = 0;
   double omega_tilde0 = 0, omega_tilde0_bound = 0, t_end = 0;
   long steps = 0, rhs_evals = 0;
   bool all_claims() const;

@@ -11,7 +11,8 @@ namespace quadsim::sim {
 struct FinalErrors {
   double position_error = 0.0;     ///< |x − x_d| [m]
   double velocity_error = 0.0;     ///< |v − v_d| [m/s]
-  double attitude_error_deg = 0.0; ///< rotation angle of q̃ [deg]
+  double attitude_error_deg = 0.0; ///< rotation angle of the full attitude error [deg]
+  double body_rate_error = 0.0;    ///< |ω − ω_d| [rad/s]
 };
 FinalErrors final_errors(const FlightResult& r);
 

@@ -17,7 +17,8 @@ struct ChecksConfig {
   double envelope_tolerance = 1e-6;    ///< relative slack of the envelope V ≤ V(0) e^{−γ t}
   double converged_position = 0.01;    ///< final |x − x_d| [m]
   double converged_velocity = 0.01;    ///< final |v − v_d| [m/s]
-  double converged_attitude_deg = 1.0; ///< final rotation angle of q̃ [deg]
+  double converged_attitude_deg = 1.0; ///< final full attitude error (incl. heading) [deg]
+  double converged_body_rate = 0.01;   ///< final |ω − ω_d| [rad/s]
 };
 
 }  // namespace quadsim::verify

@@ -75,7 +75,8 @@ class FlightMonitor {
   double observe(double t, const control::Diagnostics& diag);
 
   /// Verdicts from the flight's end state. `final_position_error` etc. from sim::final_errors.
-  MonitorResult finish(bool flight_ok, double position_error, double velocity_error, double attitude_error_deg);
+  MonitorResult finish(bool flight_ok, double position_error, double velocity_error, double attitude_error_deg,
+                       double body_rate_error);
 
   const MonitorResult& partial() const { return r_; }
 
