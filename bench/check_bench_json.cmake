@@ -1,0 +1,21 @@
+# bench_smoke: `quadsim_bench --quick` exits 0 and prints one valid JSON document with the expected
+# top-level sections. No timing assertion (benchmarks report; tests never assert on time).
+execute_process(COMMAND ${BENCH} --quick
+                OUTPUT_VARIABLE out ERROR_VARIABLE err RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "quadsim_bench --quick exited with ${rc}:\n${err}")
+endif()
+string(JSON schema ERROR_VARIABLE json_err GET "${out}" schema)
+if(json_err)
+  message(FATAL_ERROR "quadsim_bench --quick did not print valid JSON with a schema key: ${json_err}\n${out}")
+endif()
+if(NOT schema STREQUAL "quadsim.bench/1")
+  message(FATAL_ERROR "unexpected schema '${schema}'")
+endif()
+foreach(section flights montecarlo allocations machine)
+  string(JSON type ERROR_VARIABLE json_err TYPE "${out}" ${section})
+  if(json_err)
+    message(FATAL_ERROR "section '${section}' missing: ${json_err}")
+  endif()
+endforeach()
+message(STATUS "quadsim_bench --quick: valid JSON (schema ${schema})")

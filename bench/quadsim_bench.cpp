@@ -1,0 +1,457 @@
+// quadsim_bench — the performance benchmark of issue 7. Prints one JSON document on stdout.
+//
+// Sections:
+//  * flights[]: for a representative flight (a config file, default configs/tilt30_recovery.json) and
+//    a random-attitude flight (same config, initial state from the Monte-Carlo sampler), every
+//    integrator setting's CPU time per flight (median over repeats, thread CPU time), work counters
+//    and its accuracy against a tight reference flight, compared at every controller sample.
+//  * montecarlo: flights/s of a batch on 1 and 2 threads (parallel_for, one Simulator per worker).
+//  * allocations: heap allocations per controller sample inside Simulator::fly.
+//
+// Timings are CPU time of the measuring thread (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), so other
+// processes on a shared machine inflate them less than wall time; the Monte-Carlo section reports
+// wall time too (that is what scaling is about). Nothing here asserts on time.
+#include <dlfcn.h>
+#include <sundials/sundials_version.h>
+#include <cvode/cvode.h>
+#include <sys/resource.h>
+#include <time.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "alloc_counter.hpp"
+#include "quadsim/io/config.hpp"
+#include "quadsim/montecarlo/sampler.hpp"
+#include "quadsim/montecarlo/thread_pool.hpp"
+#include "quadsim/sim/simulation.hpp"
+#include "quadsim/sim/trajectory_log.hpp"
+
+#ifndef QUADSIM_SOURCE_DIR
+#define QUADSIM_SOURCE_DIR "."
+#endif
+
+namespace {
+
+using nlohmann::json;
+using quadsim::io::Config;
+using quadsim::io::IntegratorConfig;
+using quadsim::sim::CvodeSettings;
+using quadsim::sim::FlightModel;
+using quadsim::sim::Simulator;
+using quadsim::sim::TrajectoryLog;
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+double process_cpu_s() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// ---- integrator settings ----
+
+struct Setting {
+  std::string name;
+  IntegratorConfig integrator;
+};
+
+Setting cvode(CvodeSettings::Method method, double rtol, double atol, double h0 = 0.0, int max_order = 0) {
+  IntegratorConfig ic;
+  ic.type = IntegratorConfig::Type::Cvode;
+  ic.cvode.method = method;
+  ic.cvode.rtol = rtol;
+  ic.cvode.atol = atol;
+  ic.cvode.initial_step = h0;
+  ic.cvode.max_order = max_order;
+  char name[128];
+  std::snprintf(name, sizeof name, "cvode_%s_rtol%.0e_atol%.0e", method == CvodeSettings::Method::Adams ? "adams" : "bdf",
+                rtol, atol);
+  std::string s = name;
+  if (h0 > 0) {
+    std::snprintf(name, sizeof name, "_h0_%.0e", h0);
+    s += name;
+  }
+  if (max_order > 0) s += "_maxord" + std::to_string(max_order);
+  return {s, ic};
+}
+
+Setting rk4(int substeps) {
+  IntegratorConfig ic;
+  ic.type = IntegratorConfig::Type::Rk4;
+  ic.rk4_substeps = substeps;
+  return {"rk4_x" + std::to_string(substeps), ic};
+}
+
+json describe(const IntegratorConfig& ic) {
+  if (ic.type == IntegratorConfig::Type::Rk4) return {{"type", "rk4"}, {"substeps", ic.rk4_substeps}};
+  return {{"type", "cvode"},
+          {"method", ic.cvode.method == CvodeSettings::Method::Adams ? "adams" : "bdf"},
+          {"rtol", ic.cvode.rtol},
+          {"atol", ic.cvode.atol},
+          {"initial_step_s", ic.cvode.initial_step},
+          {"max_order", ic.cvode.max_order}};
+}
+
+std::shared_ptr<const FlightModel> make_model(Config c, const IntegratorConfig& ic) {
+  c.simulation.integrator = ic;
+  // Log every controller sample: accuracy is compared at the samples (logging is off while timing).
+  c.simulation.output_rate_hz = c.controller.rate_hz;
+  return std::make_shared<const FlightModel>(std::move(c));
+}
+
+// ---- accuracy ----
+
+struct Errors {
+  double position_m = 0;     ///< max_k |x_k − x_ref,k|
+  double attitude_rad = 0;   ///< max_k angle(q_ref,k^* q_k)
+  bool comparable = true;    ///< same number of rows (both flights completed)
+};
+
+Errors compare(const TrajectoryLog& a, const TrajectoryLog& ref) {
+  Errors e;
+  const auto& ra = a.rows();
+  const auto& rr = ref.rows();
+  e.comparable = ra.size() == rr.size();
+  const std::size_t n = std::min(ra.size(), rr.size());
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& x = ra[k];
+    const auto& y = rr[k];
+    // Columns (TrajectoryLog contract): t, x,y,z (1..3), vx,vy,vz, qw,qx,qy,qz (7..10), ...
+    const double dp = std::sqrt((x[1] - y[1]) * (x[1] - y[1]) + (x[2] - y[2]) * (x[2] - y[2]) + (x[3] - y[3]) * (x[3] - y[3]));
+    const Eigen::Quaterniond qa(x[7], x[8], x[9], x[10]), qr(y[7], y[8], y[9], y[10]);
+    const Eigen::Quaterniond d = qr.conjugate() * qa;
+    const double ang = 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));  // q and −q: same attitude
+    e.position_m = std::max(e.position_m, dp);
+    e.attitude_rad = std::max(e.attitude_rad, ang);
+  }
+  return e;
+}
+
+// ---- one setting on one flight ----
+
+struct Timed {
+  double cpu_us_median = 0, cpu_us_min = 0;
+  quadsim::sim::FlightResult result;
+};
+
+Timed time_flights(Simulator& sim, const quadsim::io::InitialStateConfig& x0, int repeats) {
+  Timed t;
+  t.result = sim.fly(x0);  // warm-up (caches, lazy set-up); not timed
+  std::vector<double> us;
+  for (int r = 0; r < repeats; ++r) {
+    const double c0 = thread_cpu_s();
+    t.result = sim.fly(x0);
+    us.push_back(1e6 * (thread_cpu_s() - c0));
+  }
+  t.cpu_us_median = median(us);
+  t.cpu_us_min = *std::min_element(us.begin(), us.end());
+  return t;
+}
+
+json run_setting(const Config& base, const Setting& s, const quadsim::io::InitialStateConfig& x0,
+                 const TrajectoryLog& ref, int repeats) {
+  auto model = make_model(base, s.integrator);
+  Simulator sim(model);
+  const Timed t = time_flights(sim, x0, repeats);
+  TrajectoryLog log;
+  sim.fly(x0, &log);
+  const Errors e = compare(log, ref);
+  const auto& st = t.result.integrator;
+  json j = {{"name", s.name},
+            {"integrator", describe(s.integrator)},
+            {"status", quadsim::sim::to_string(t.result.status)},
+            {"cpu_us_per_flight", t.cpu_us_median},
+            {"cpu_us_per_flight_min", t.cpu_us_min},
+            {"flights_per_s", 1e6 / t.cpu_us_median},
+            {"steps_per_flight", st.steps},
+            {"rhs_evals_per_flight", st.rhs_evals},
+            {"error_test_fails_per_flight", st.error_test_fails},
+            {"nonlinear_conv_fails_per_flight", st.nonlinear_conv_fails},
+            {"cpu_ns_per_step", 1e3 * t.cpu_us_median / std::max(1L, st.steps)},
+            {"max_position_error_m", e.position_m},
+            {"max_attitude_error_rad", e.attitude_rad}};
+  if (!t.result.message.empty()) j["message"] = t.result.message;
+  if (!e.comparable) j["note"] = "trajectories of different length (a flight did not complete)";
+  return j;
+}
+
+quadsim::io::InitialStateConfig to_initial_state(const quadsim::montecarlo::InitialCondition& ic) {
+  quadsim::io::InitialStateConfig s;
+  s.position_W = ic.position_W;
+  s.velocity_W = ic.velocity_W;
+  s.body_rate_B = ic.body_rate_B;
+  s.attitude_WB = ic.attitude_WB;
+  return s;
+}
+
+json state_json(const quadsim::io::InitialStateConfig& s) {
+  const auto v = [](const Eigen::Vector3d& a) { return json::array({a.x(), a.y(), a.z()}); };
+  const double tilt_deg = std::acos(std::clamp(quadsim::math::body_z(s.attitude_WB).z(), -1.0, 1.0)) * 180.0 / quadsim::math::kPi;
+  return {{"position_m", v(s.position_W)},
+          {"velocity_m_per_s", v(s.velocity_W)},
+          {"body_rate_rad_per_s", v(s.body_rate_B)},
+          {"attitude_wxyz", {s.attitude_WB.w(), s.attitude_WB.x(), s.attitude_WB.y(), s.attitude_WB.z()}},
+          {"tilt_deg", tilt_deg}};
+}
+
+json bench_flight(const std::string& name, const Config& base, const quadsim::io::InitialStateConfig& x0,
+                  const std::vector<Setting>& settings, const std::vector<Setting>& tuning, int repeats) {
+  // Reference: CVODE Adams at rtol 1e-12 / atol 1e-14, cross-checked against RK4 with 64 substeps.
+  const Setting ref_setting = cvode(CvodeSettings::Method::Adams, 1e-12, 1e-14);
+  TrajectoryLog ref, ref_rk4;
+  double ref_cpu_us = 0;
+  {
+    Simulator sim(make_model(base, ref_setting.integrator));
+    const double c0 = thread_cpu_s();
+    sim.fly(x0, &ref);
+    ref_cpu_us = 1e6 * (thread_cpu_s() - c0);
+    Simulator sim64(make_model(base, rk4(64).integrator));
+    sim64.fly(x0, &ref_rk4);
+  }
+  const Errors cross = compare(ref_rk4, ref);
+  json j = {{"name", name},
+            {"config", base.source},
+            {"duration_s", base.simulation.duration},
+            {"controller_rate_hz", base.controller.rate_hz},
+            {"samples_per_flight", base.samples()},
+            {"initial_state", state_json(x0)},
+            {"reference",
+             {{"integrator", describe(ref_setting.integrator)},
+              {"compared_at", "every controller sample"},
+              {"cpu_us_per_flight", ref_cpu_us},
+              {"cross_check_rk4_x64_max_position_error_m", cross.position_m},
+              {"cross_check_rk4_x64_max_attitude_error_rad", cross.attitude_rad}}}};
+  json rows = json::array();
+  double rk4_us = 0;
+  for (const auto& s : settings) {
+    rows.push_back(run_setting(base, s, x0, ref, repeats));
+    if (s.name == "rk4_x1") rk4_us = rows.back()["cpu_us_per_flight"];
+  }
+  json tune = json::array();
+  for (const auto& s : tuning) tune.push_back(run_setting(base, s, x0, ref, repeats));
+  if (rk4_us > 0) {
+    for (auto& r : rows) r["cost_ratio_to_rk4_x1"] = r["cpu_us_per_flight"].get<double>() / rk4_us;
+    for (auto& r : tune) r["cost_ratio_to_rk4_x1"] = r["cpu_us_per_flight"].get<double>() / rk4_us;
+  }
+  j["settings"] = rows;
+  j["tuning"] = tune;
+  return j;
+}
+
+// ---- Monte-Carlo throughput ----
+
+json bench_montecarlo(const Config& base, const IntegratorConfig& ic, const quadsim::montecarlo::SamplerParams& sp,
+                      std::uint64_t seed, std::size_t n, const std::vector<unsigned>& thread_counts) {
+  auto model = make_model(base, ic);
+  json runs = json::array();
+  double fps1 = 0;
+  std::map<std::string, int> statuses;
+  for (unsigned threads : thread_counts) {
+    std::vector<std::unique_ptr<Simulator>> sims;
+    for (unsigned w = 0; w < threads; ++w) sims.push_back(std::make_unique<Simulator>(model));
+    std::vector<quadsim::sim::FlightStatus> status(n);
+    const double cpu0 = process_cpu_s();
+    const auto w0 = std::chrono::steady_clock::now();
+    quadsim::montecarlo::parallel_for(n, threads, [&](std::size_t i, unsigned worker) {
+      const auto x0 = to_initial_state(quadsim::montecarlo::sample_initial_condition(sp, seed, i));
+      status[i] = sims[worker]->fly(x0).status;
+    });
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double cpu = process_cpu_s() - cpu0;
+    const double fps = n / wall;
+    if (threads == 1) fps1 = fps;
+    if (statuses.empty())
+      for (auto s : status) ++statuses[quadsim::sim::to_string(s)];
+    json r = {{"threads", threads},
+              {"wall_s", wall},
+              {"cpu_s", cpu},
+              {"flights_per_s", fps},
+              {"cpu_us_per_flight", 1e6 * cpu / n},
+              {"projected_wall_s_for_10000_flights", 10000.0 / fps}};
+    if (fps1 > 0 && threads > 1) r["scaling_vs_1_thread"] = fps / fps1;
+    runs.push_back(r);
+  }
+  return {{"integrator", describe(ic)}, {"flights", n}, {"seed", seed}, {"statuses", statuses}, {"runs", runs}};
+}
+
+// ---- allocations per sample ----
+
+json bench_allocations(const Config& base, const Setting& s, const quadsim::io::InitialStateConfig& x0, bool trace) {
+  // Allocations of a full flight minus those of a 1-sample flight (the fixed set-up: log reserve,
+  // result), divided by the sample difference. Both are measured with the log on (the logging path
+  // must not allocate either), on an already-warm simulator.
+  Config short_cfg = base;
+  short_cfg.simulation.duration = 1.0 / base.controller.rate_hz;
+  auto long_model = make_model(base, s.integrator);
+  auto short_model = make_model(short_cfg, s.integrator);
+  Simulator long_sim(long_model), short_sim(short_model);
+  TrajectoryLog log_long, log_short;
+  long_sim.fly(x0, &log_long);  // warm-up: the log's capacity is now enough
+  short_sim.fly(x0, &log_short);
+
+  auto count = [](Simulator& sim, const quadsim::io::InitialStateConfig& x, TrajectoryLog& log, long& samples) {
+    const auto a0 = quadsim::bench::alloc_counts();
+    samples = sim.fly(x, &log).samples;
+    const auto a1 = quadsim::bench::alloc_counts();
+    return quadsim::bench::AllocCounts{a1.operator_new - a0.operator_new, a1.malloc - a0.malloc};
+  };
+  long n_short = 0, n_long = 0;
+  const auto a_short = count(short_sim, x0, log_short, n_short);
+  if (trace) quadsim::bench::set_alloc_trace(true, 5);
+  const auto a_long = count(long_sim, x0, log_long, n_long);
+  quadsim::bench::set_alloc_trace(false);
+  const double dn = std::max(1L, n_long - n_short);
+  return {{"integrator", s.name},
+          {"samples_long_flight", n_long},
+          {"samples_short_flight", n_short},
+          {"operator_new_calls_long_flight", a_long.operator_new},
+          {"operator_new_calls_short_flight", a_short.operator_new},
+          {"malloc_calls_long_flight", a_long.malloc},
+          {"malloc_calls_short_flight", a_short.malloc},
+          {"operator_new_per_sample", (a_long.operator_new - a_short.operator_new) / dn},
+          {"malloc_per_sample", (a_long.malloc - a_short.malloc) / dn}};
+}
+
+std::string sundials_library() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&CVode), &info) && info.dli_fname) return info.dli_fname;
+  return "unknown";
+}
+
+double loadavg_1min() {
+  std::ifstream f("/proc/loadavg");
+  double l = -1;
+  f >> l;
+  return l;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"quadsim_bench: integrator cost/accuracy, Monte-Carlo throughput and allocations (JSON on stdout)"};
+  bool quick = false, trace_alloc = false;
+  int repeats = 7;
+  std::size_t mc_flights = 200;
+  std::uint64_t seed = 1;
+  std::string filter, sections = "flights,montecarlo,allocations";
+  std::string config_path = std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json";
+  app.add_flag("--quick", quick, "few repeats and a small batch (CI smoke test)");
+  app.add_option("--repeats", repeats, "timed flights per setting (median reported)")->check(CLI::PositiveNumber);
+  app.add_option("--mc-flights", mc_flights, "flights in the Monte-Carlo throughput batch")->check(CLI::PositiveNumber);
+  app.add_option("--seed", seed, "Monte-Carlo sampler seed");
+  app.add_option("--config", config_path, "flight configuration (its integrator section is overridden)");
+  app.add_flag("--trace-alloc", trace_alloc, "print a backtrace of the first allocations inside a flight loop");
+  app.add_option("--filter", filter, "only integrator settings whose name contains this text");
+  app.add_option("--sections", sections, "comma-separated subset of flights,montecarlo,allocations");
+  CLI11_PARSE(app, argc, argv);
+  const auto want = [&](const char* section) { return sections.find(section) != std::string::npos; };
+  if (quick) {
+    repeats = std::min(repeats, 1);
+    mc_flights = std::min<std::size_t>(mc_flights, 6);
+  }
+
+  try {
+    const Config base = quadsim::io::load_config(config_path);
+    const double T = 1.0 / base.controller.rate_hz;
+    using M = CvodeSettings::Method;
+    std::vector<Setting> settings;
+    for (M m : {M::Adams, M::Bdf})
+      for (double rtol : {1e-6, 1e-8, 1e-10}) settings.push_back(cvode(m, rtol, rtol / 100));
+    for (int n : {1, 2, 4}) settings.push_back(rk4(n));
+
+    // Tuning candidates around the default (Adams 1e-8/1e-10): fixed initial step (CVodeSetInitStep
+    // survives CVodeReInit, it skips CVODE's h0 estimate at every restart) and a capped order.
+    std::vector<Setting> tuning;
+    if (!quick) {
+      for (double rtol : {1e-6, 1e-7, 5e-9, 1e-8})
+        for (double h0 : {0.0, T / 256, T / 64, T / 16}) {
+          if (h0 == 0.0 && (rtol == 1e-6 || rtol == 1e-8)) continue;  // already in the main table
+          tuning.push_back(cvode(M::Adams, rtol, rtol / 100, h0));
+        }
+      for (int q : {2, 3, 5}) tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, 0.0, q));
+    }
+
+    // The Monte-Carlo default's sampling (issue 5): uniform SO(3) attitude, position box, velocity and
+    // body-rate balls.
+    quadsim::montecarlo::SamplerParams sp;
+    sp.attitude = quadsim::montecarlo::AttitudeDistribution::UniformSO3;
+    sp.position_min = Eigen::Vector3d::Constant(-1.0);
+    sp.position_max = Eigen::Vector3d::Constant(1.0);
+    sp.velocity_radius = 1.0;
+    sp.body_rate_radius = 1.0;
+    const auto x_random = to_initial_state(quadsim::montecarlo::sample_initial_condition(sp, seed, 0));
+
+    json out;
+    out["schema"] = "quadsim.bench/1";
+    char ver[64] = {0};
+    SUNDIALSGetVersion(ver, sizeof ver);
+    out["machine"] = {{"hardware_threads", std::thread::hardware_concurrency()},
+                      {"loadavg_1min_at_start", loadavg_1min()},
+                      {"sundials_version", ver},
+                      {"sundials_cvode_library", sundials_library()}};
+    out["options"] = {{"quick", quick}, {"repeats", repeats}, {"timing", "thread CPU time, median over repeats"}};
+
+    const auto keep = [&](std::vector<Setting>& v) {
+      v.erase(std::remove_if(v.begin(), v.end(), [&](const Setting& x) { return x.name.find(filter) == std::string::npos; }),
+              v.end());
+    };
+    keep(settings);
+    keep(tuning);
+
+    json flights = json::array();
+    if (want("flights")) {
+      flights.push_back(bench_flight("tilt30_recovery", base, base.initial_state, settings, tuning, repeats));
+      flights.push_back(bench_flight("random_attitude", base, x_random, settings, {}, repeats));
+    }
+    out["flights"] = flights;
+
+    const std::vector<unsigned> threads = {1, 2};
+    json mc = json::array();
+    if (want("montecarlo")) {
+      mc.push_back(bench_montecarlo(base, IntegratorConfig{}, sp, seed, mc_flights, threads));
+      mc.push_back(bench_montecarlo(base, rk4(1).integrator, sp, seed, mc_flights * 5, threads));
+    }
+    out["montecarlo"] = {{"sampler",
+                          {{"attitude", "uniform_so3"},
+                           {"position_box_m", {-1.0, 1.0}},
+                           {"velocity_radius_m_per_s", sp.velocity_radius},
+                           {"body_rate_radius_rad_per_s", sp.body_rate_radius}}},
+                         {"batches", mc}};
+
+    json allocs = json::array();
+    if (want("allocations"))
+      for (const auto& s : {cvode(M::Adams, 1e-8, 1e-10), cvode(M::Bdf, 1e-8, 1e-10), rk4(1)})
+        allocs.push_back(bench_allocations(base, s, x_random, trace_alloc));
+    out["allocations"] = {{"malloc_interposed", quadsim::bench::malloc_counted()},
+                          {"method", "(allocations of a full flight - those of a 1-sample flight) / sample difference"},
+                          {"per_integrator", allocs}};
+    out["machine"]["loadavg_1min_at_end"] = loadavg_1min();
+    std::cout << out.dump(2) << std::endl;
+  } catch (const std::exception& e) {
+    std::cerr << "quadsim_bench: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
