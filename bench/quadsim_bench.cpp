@@ -423,7 +423,7 @@ int main(int argc, char** argv) {
     json flights = json::array();
     if (want("flights")) {
       flights.push_back(bench_flight("tilt30_recovery", base, base.initial_state, settings, tuning, repeats));
-      flights.push_back(bench_flight("random_attitude", base, x_random, settings, {}, repeats));
+      flights.push_back(bench_flight("random_attitude", base, x_random, settings, tuning, repeats));
     }
     out["flights"] = flights;
 

@@ -10,7 +10,9 @@
 # and the fixed-point/Newton SUNNonlinearSolvers (SUNDIALS always builds its small core modules too).
 #
 #   tools/build_sundials.sh [PREFIX]        default PREFIX: build/_deps/sundials-install
-#   then: cmake -S . -B build -DSUNDIALS_DIR=PREFIX/lib/cmake/sundials
+#   On success it prints the directory to pass as -DSUNDIALS_DIR (PREFIX/lib/cmake/sundials) on
+#   stdout, and nothing else (all messages go to stderr):
+#   cmake -S . -B build -DSUNDIALS_DIR="$(tools/build_sundials.sh)"
 #
 # Environment: SUNDIALS_CFLAGS (default "-O2"), JOBS (default nproc), QUADSIM_SKIP_APT=1 to never
 # touch apt (the source must then already be in build/_deps/sundials-src).
@@ -36,6 +38,7 @@ stamp="$prefix/.quadsim-sundials-stamp"
 want="sundials $version cflags=$cflags"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ] && [ -f "$prefix/lib/cmake/sundials/SUNDIALSConfig.cmake" ]; then
   log "already built in $prefix ($want)"
+  echo "$prefix/lib/cmake/sundials"
   exit 0
 fi
 
@@ -49,9 +52,9 @@ mkdir -p "$src_dl"
 orig="$(ls "$src_dl"/sundials_${version}*.orig.tar.* 2>/dev/null | head -1 || true)"
 if [ -z "$orig" ]; then
   [ "${QUADSIM_SKIP_APT:-0}" = "1" ] && { log "no source in $src_dl and QUADSIM_SKIP_APT=1"; exit 1; }
-  if ! (cd "$src_dl" && apt-get source --download-only "sundials=${version}*" >/dev/null 2>&1); then
-    codename="$(. /etc/os-release && echo "${VERSION_CODENAME:-}")"
-    [ -n "$codename" ] || { log "cannot tell the Debian suite from /etc/os-release"; exit 1; }
+  codename="$(. /etc/os-release && echo "${VERSION_CODENAME:-}")"
+  [ -n "$codename" ] || { log "cannot tell the Debian suite from /etc/os-release"; exit 1; }
+  if ! grep -rqsE "^(deb-src|Types:.*deb-src)" /etc/apt/sources.list /etc/apt/sources.list.d/; then
     list=/etc/apt/sources.list.d/quadsim-deb-src.sources
     log "adding a deb-src entry for $codename in $list"
     sudo_cmd tee "$list" >/dev/null <<EOF
@@ -62,8 +65,12 @@ Components: main
 Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 EOF
     sudo_cmd apt-get update -q >/dev/null
-    (cd "$src_dl" && apt-get source --download-only "sundials=${version}*" >/dev/null)
   fi
+  # The source of exactly the installed binary package when there is one.
+  binver="$(dpkg-query -W -f='${Version}' libsundials-dev 2>/dev/null || true)"
+  fetch() { (cd "$src_dl" && apt-get source --download-only "sundials${binver:+=$binver}" >/dev/null 2>&1); }
+  fetch || { sudo_cmd apt-get update -q >/dev/null && fetch; } || {
+    log "apt-get source sundials${binver:+=$binver} failed (stale package lists? apt-get update)"; exit 1; }
   orig="$(ls "$src_dl"/sundials_${version}*.orig.tar.* | head -1)"
 fi
 
@@ -71,6 +78,7 @@ fi
 #    test lists and installed headers only, nothing that is compiled into the libraries we use.
 rm -rf "$src_dir" "$bld"
 mkdir -p "$src_dir"
+command -v xz >/dev/null || { log "xz is missing (apt-get install xz-utils)"; exit 1; }
 tar -xf "$orig" -C "$src_dir" --strip-components=1
 
 # 3. Configure and build: shared libraries (the SUNDIALS::*_shared targets quadsim links), 64-bit
@@ -91,3 +99,4 @@ cmake --install "$bld" >/dev/null 2>&1
 [ -f "$prefix/lib/cmake/sundials/SUNDIALSConfig.cmake" ] || { log "install has no SUNDIALSConfig.cmake"; exit 1; }
 echo "$want" >"$stamp"
 log "built $want into $prefix in $(( $(date +%s) - start )) s"
+echo "$prefix/lib/cmake/sundials"
