@@ -33,7 +33,7 @@ BOOL_COLUMNS = ("inside_assumptions", "all_claims_hold")
 
 # Outcome classes, drawn in this order so that failures land on top of the (many) successes.
 OUTCOMES = (
-    ("holds", "all claims hold", "tab:green"),
+    ("holds", "Theorem 2 claims hold", "tab:green"),
     ("claim_failed", "a claim failed", "tab:orange"),
     ("run_failed", "run not ok (solver failure, divergence, ...)", "tab:red"),
 )
@@ -83,6 +83,10 @@ def read_report(path):
         raise pl.InputError(f"{path}: runs table is empty")
     table = {c: as_float_array(runs[c], c) for c in NUMERIC_COLUMNS}
     table.update({c: as_bool_array(runs[c], c) for c in BOOL_COLUMNS})
+    # The outcome is judged on the claims of Theorem 2's statement when the report names them
+    # (V's monotonicity is reported separately: it belongs to the continuous-time proof).
+    if "theorem2_claims_hold" in runs:
+        table["all_claims_hold"] = as_bool_array(runs["theorem2_claims_hold"], "theorem2_claims_hold")
     table["status"] = np.array([str(s) for s in runs["status"]])
     return report, table
 
@@ -178,7 +182,7 @@ def title_of(report, table):
     share = f"{held / k:.1%}" if k else "n/a"
     done = "" if report.get("complete", True) and m == n else f" (incomplete: {m} of {n} runs finished)"
     return (f"Monte-Carlo study: n = {n}, seed {seed}{done}\n"
-            f"inside Theorem 2's assumptions: {k} runs, every claim holds in {share} of them ({held}/{k})")
+            f"inside Theorem 2's assumptions: {k} runs, Theorem 2's claims hold in {share} of them ({held}/{k})")
 
 
 def render(report, table):

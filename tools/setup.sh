@@ -12,7 +12,7 @@ cd "$here"
 build_dir="${BUILD_DIR:-build}"
 jobs="${JOBS:-$(nproc 2>/dev/null || echo 2)}"
 
-packages=(g++ make cmake pkg-config libeigen3-dev libsundials-dev libcli11-dev nlohmann-json3-dev catch2
+packages=(g++ make cmake pkg-config xz-utils libeigen3-dev libsundials-dev libcli11-dev nlohmann-json3-dev catch2
           python3 python3-numpy python3-matplotlib)
 
 install_missing() {
@@ -34,7 +34,17 @@ install_missing() {
 }
 
 build() {
-  cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release
+  # Optimised SUNDIALS (issue 7): the same 6.4.1 source as Debian's package, built at -O2 in the build
+  # tree (CVODE ~3x faster, bit-identical results; Debian's binaries are unoptimised). Falls back to
+  # Debian's libsundials-dev if the source build fails. QUADSIM_SUNDIALS_SOURCE=0 skips it.
+  local sundials_args=(-USUNDIALS_DIR) sundials_dir
+  if [ "${QUADSIM_SUNDIALS_SOURCE:-1}" = "1" ] &&
+     sundials_dir="$(JOBS="$jobs" tools/build_sundials.sh "$build_dir/_deps/sundials-install")"; then
+    sundials_args=(-DSUNDIALS_DIR="$sundials_dir")
+  else
+    echo "setup: SUNDIALS source build skipped or failed, using Debian's libsundials (CVODE ~3x slower)" >&2
+  fi
+  cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release "${sundials_args[@]}"
   cmake --build "$build_dir" -j "$jobs"
 }
 

@@ -86,7 +86,7 @@ IntegratorConfig parse_integrator(const JsonObject& o) {
     if (!(c.cvode.atol >= 1e-16 && c.cvode.atol <= 1.0))
       o.fail("atol", "must be in [1e-16, 1] (got " + fmt(c.cvode.atol) + ")");
     c.cvode.max_steps_per_period = o.integer("max_steps_per_period", c.cvode.max_steps_per_period, 10, 10'000'000);
-    c.cvode.initial_step = o.nonnegative("initial_step", c.cvode.initial_step);
+    c.cvode.initial_step = o.nonnegative("initial_step", 1e-5 * std::sqrt(c.cvode.rtol / 1e-8));
     c.cvode.max_order = static_cast<int>(o.integer("max_order", 0, 0, m == "adams" ? 12 : 5));
   } else {
     c.type = IntegratorConfig::Type::Rk4;

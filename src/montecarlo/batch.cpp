@@ -357,7 +357,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
   // Compact per-run table (one array per column): enough to rebuild every aggregate (merge) and to plot.
   json t;
   std::vector<std::string> cols = {"index", "status", "message", "tilt0_deg", "body_rate0", "speed0",
-                                   "inside_assumptions", "all_claims_hold", "failed_claims"};
+                                   "inside_assumptions", "all_claims_hold", "theorem2_claims_hold", "failed_claims"};
   for (const auto& c : cols) t[c] = json::array();
   for (int c = 0; c < kClaims; ++c) t[std::string("claim_") + verify::kClaimNames[c]] = json::array();
   const std::pair<const char*, double RunRecord::*> numeric[] = {
@@ -381,6 +381,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
     t["speed0"].push_back(r->speed0);
     t["inside_assumptions"].push_back(r->inside);
     t["all_claims_hold"].push_back(r->all_claims());
+    t["theorem2_claims_hold"].push_back(r->theorem2_claims());
     std::string failed;
     for (int c = 0; c < kClaims; ++c) {
       t[std::string("claim_") + verify::kClaimNames[c]].push_back(r->claim[c]);

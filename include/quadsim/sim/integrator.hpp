@@ -41,7 +41,11 @@ struct CvodeSettings {
   double rtol = 1e-8;
   double atol = 1e-10;
   long max_steps_per_period = 5000;  ///< CVodeSetMaxNumSteps: a period needing more is a failure
-  double initial_step = 0.0;         ///< CVodeSetInitStep (0: CVODE's own estimate)
+  /// CVodeSetInitStep [s] (0: CVODE's own estimate at every restart). The config's default is
+  /// 1e-5 s·sqrt(rtol/1e-8): CVODE restarts at order 1, whose local error grows as h², and at
+  /// rtol 1e-8 the 1e-5 s step skips the estimate (20% fewer RHS calls) and is 2–3× more accurate
+  /// than the estimate (docs/performance.md).
+  double initial_step = 0.0;
   int max_order = 0;                 ///< CVodeSetMaxOrd (0: method default, 12 Adams / 5 BDF)
 };
 
