@@ -280,6 +280,8 @@ Config parse_config(const json& document, const std::string& source) {
 }
 
 std::string read_text_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ConfigError("", "cannot read: is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError("", std::string("cannot read: ") + std::strerror(errno));
   std::ostringstream ss;
@@ -300,7 +302,9 @@ Config load_config(const std::string& path) {
     } catch (const ConfigError& e) {
       throw ConfigError("vehicle", "included file " + inc.string() + ": " + e.what());
     }
-    doc["vehicle"] = v.contains("vehicle") ? v["vehicle"] : v;
+    // Moved, not copied: copying a json value recurses, and a deeply nested file would overflow the stack.
+    json& included = v.contains("vehicle") ? v["vehicle"] : v;
+    doc["vehicle"] = std::move(included);
   }
   return parse_config(doc, path);
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 namespace quadsim::io {
 
@@ -22,9 +23,40 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
   return prev[b.size()];
 }
 
+namespace {
+// Renders at most about `limit` characters: dump() of a huge or deeply nested value would be slow
+// and, for a nesting depth of ~10^5, overflow the stack (dump recurses).
+void render_bounded(const json& v, std::string& out, std::size_t limit) {
+  if (out.size() > limit) return;
+  if (v.is_array()) {
+    out += '[';
+    for (auto it = v.begin(); it != v.end() && out.size() <= limit; ++it) {
+      if (it != v.begin()) out += ',';
+      render_bounded(*it, out, limit);
+    }
+    out += ']';
+  } else if (v.is_object()) {
+    out += '{';
+    for (auto it = v.begin(); it != v.end() && out.size() <= limit; ++it) {
+      if (it != v.begin()) out += ',';
+      out += json(it.key()).dump() + ':';
+      render_bounded(it.value(), out, limit);
+    }
+    out += '}';
+  } else {
+    out += v.dump();
+  }
+}
+}  // namespace
+
 std::string describe(const json& v) {
-  std::string s = v.dump();
-  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  std::string s;
+  render_bounded(v, s, 60);
+  if (s.size() > 60) {
+    std::size_t cut = 57;
+    while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;  // keep UTF-8 whole
+    s = s.substr(0, cut) + "...";
+  }
   return s;
 }
 
@@ -50,7 +82,10 @@ JsonObject::JsonObject(const json& value, std::string path) : value_(&value), pa
     throw ConfigError(path_.empty() ? "(top level)" : path_, "must be an object (got " + type_name(value) + ")");
 }
 
-std::string JsonObject::child_path(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+std::string JsonObject::child_path(const std::string& key) const {
+  if (key.empty()) return path_;  // fail("", ...) is about this object itself
+  return path_.empty() ? key : path_ + "." + key;
+}
 
 bool JsonObject::has(const std::string& key) const { return value_->contains(key); }
 
@@ -230,23 +265,117 @@ void JsonObject::finish() const {
   }
 }
 
-json parse_json_text(const std::string& text) {
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    // Map the byte offset to line and column (nlohmann's message also carries them).
-    std::size_t line = 1, col = 1;
-    for (std::size_t i = 0; i + 1 < e.byte && i < text.size(); ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        col = 1;
+namespace {
+
+std::string line_column(const std::string& text, std::size_t byte) {
+  std::size_t line = 1, col = 1;
+  for (std::size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+// SAX handler: nlohmann's own DOM builder plus the JSON path of the value being parsed, so that a
+// number overflow (1e999, which nlohmann refuses as out_of_range.406) and a duplicate key (which
+// nlohmann would silently resolve to the last one) are reported at their path.
+class PathTrackingSax {
+ public:
+  PathTrackingSax(json& root, const std::string& text) : dom_(root, true), text_(text) {}
+
+  bool null() { return element(), dom_.null(); }
+  bool boolean(bool v) { return element(), dom_.boolean(v); }
+  bool number_integer(json::number_integer_t v) { return element(), dom_.number_integer(v); }
+  bool number_unsigned(json::number_unsigned_t v) { return element(), dom_.number_unsigned(v); }
+  bool number_float(json::number_float_t v, const json::string_t& s) { return element(), dom_.number_float(v, s); }
+  bool string(json::string_t& v) { return element(), dom_.string(v); }
+  bool binary(json::binary_t& v) { return element(), dom_.binary(v); }
+  bool start_object(std::size_t n) {
+    element();
+    frames_.push_back(Frame{});
+    return dom_.start_object(n);
+  }
+  bool key(json::string_t& k) {
+    Frame& f = frames_.back();
+    f.key = k;
+    f.has_key = true;
+    if (!f.keys.insert(k).second) throw ConfigError(path(false), "duplicate key (each key may appear once)");
+    return dom_.key(k);
+  }
+  bool end_object() {
+    frames_.pop_back();
+    return dom_.end_object();
+  }
+  bool start_array(std::size_t n) {
+    element();
+    Frame f;
+    f.array = true;
+    frames_.push_back(f);
+    return dom_.start_array(n);
+  }
+  bool end_array() {
+    frames_.pop_back();
+    return dom_.end_array();
+  }
+  template <class Exception>
+  bool parse_error(std::size_t byte, const std::string& token, const Exception& e) {
+    const std::string where = line_column(text_, byte);
+    if constexpr (std::is_same_v<Exception, json::out_of_range>) {
+      const std::string p = path(true);
+      throw ConfigError(p.empty() ? "(top level)" : p,
+                        "must be a finite number (got " + token + ", which overflows a double; " + where + ")");
+    }
+    throw ConfigError("", "malformed JSON at " + where + ": " + e.what());
+  }
+
+ private:
+  struct Frame {
+    bool array = false;
+    std::size_t count = 0;  // array: elements started
+    bool has_key = false;   // object: a key was read
+    std::string key;        // object: the last key read
+    std::set<std::string> keys;
+  };
+  void element() {
+    if (!frames_.empty() && frames_.back().array) ++frames_.back().count;
+  }
+  /// The path of the value being parsed; `pending`: the innermost array's next element is not started yet.
+  std::string path(bool pending) const {
+    std::string p;
+    for (std::size_t i = 0; i < frames_.size(); ++i) {
+      const Frame& f = frames_[i];
+      if (f.array) {
+        const bool top = i + 1 == frames_.size();
+        p += "[" + std::to_string(top && pending ? f.count : f.count - 1) + "]";
+      } else if (f.has_key) {
+        p += (p.empty() ? "" : ".") + f.key;
       } else {
-        ++col;
+        break;
       }
     }
-    throw ConfigError("", "malformed JSON at line " + std::to_string(line) + ", column " + std::to_string(col) +
-                              ": " + e.what());
+    return p;
   }
+
+  nlohmann::detail::json_sax_dom_parser<json> dom_;
+  const std::string& text_;
+  std::vector<Frame> frames_;
+};
+
+}  // namespace
+
+json parse_json_text(const std::string& text) {
+  json doc;
+  PathTrackingSax sax(doc, text);
+  try {
+    json::sax_parse(text, &sax);
+  } catch (const json::exception& e) {  // none expected: parse_error() turns errors into ConfigError
+    throw ConfigError("", std::string("malformed JSON: ") + e.what());
+  }
+  return doc;
 }
 
 }  // namespace quadsim::io

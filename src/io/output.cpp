@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "quadsim/io/json_reader.hpp"
+
 namespace quadsim::io {
 
 void write_file_atomic(const std::string& path, const std::function<void(std::ostream&)>& writer) {
@@ -33,14 +35,15 @@ void write_json_atomic(const std::string& path, const nlohmann::json& value) {
 }
 
 void ensure_output_directory(const std::string& dir) {
+  // A bad output path is a usage error (exit code 2), found before any flight runs: ConfigError.
   namespace fs = std::filesystem;
   std::error_code ec;
   if (!fs::exists(dir, ec)) {
     fs::create_directories(dir, ec);
-    if (ec) throw OutputError("cannot create output directory " + dir + ": " + ec.message());
+    if (ec) throw ConfigError("", "cannot create output directory " + dir + ": " + ec.message());
   }
-  if (!fs::is_directory(dir, ec)) throw OutputError("output path " + dir + " exists and is not a directory");
-  if (::access(dir.c_str(), W_OK) != 0) throw OutputError("output directory " + dir + " is not writable");
+  if (!fs::is_directory(dir, ec)) throw ConfigError("", "output path " + dir + " exists and is not a directory");
+  if (::access(dir.c_str(), W_OK) != 0) throw ConfigError("", "output directory " + dir + " is not writable");
 }
 
 }  // namespace quadsim::io

@@ -22,7 +22,8 @@ void write_file_atomic(const std::string& path, const std::function<void(std::os
 /// Pretty-printed JSON (2-space indent, trailing newline), atomically.
 void write_json_atomic(const std::string& path, const nlohmann::json& value);
 
-/// Creates `dir` (and parents) if needed and checks it is a writable directory.
+/// Creates `dir` (and parents) if needed and checks it is a writable directory; if not, throws
+/// ConfigError (a usage error: the CLI exits with code 2 before any flight runs).
 void ensure_output_directory(const std::string& dir);
 
 }  // namespace quadsim::io
