@@ -1,0 +1,307 @@
+// Issue 8: configs/schema/quadsim.config.schema.json and the validator in src/io/config.cpp agree.
+// Every shipped config passes both; documents using every key pass both and together exercise every
+// property the schema declares; bad documents are rejected by both (negative controls); the rules
+// the schema cannot express are listed and checked to be the parser's alone.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "../support/test_configs.hpp"
+#include "json_schema.hpp"
+#include "quadsim/io/config.hpp"
+
+namespace fs = std::filesystem;
+using namespace quadsim;
+using nlohmann::json;
+using P = json::json_pointer;
+
+namespace {
+
+const fs::path kSource = QUADSIM_SOURCE_DIR;
+
+json read_json(const fs::path& p) { return io::parse_json_text(io::read_text_file(p.string())); }
+
+testing::SchemaValidator& schema() {
+  static testing::SchemaValidator v(read_json(kSource / "configs/schema/quadsim.config.schema.json"));
+  return v;
+}
+
+std::string joined(const std::vector<std::string>& errors) {
+  std::string s;
+  for (const auto& e : errors) s += e + "\n";
+  return s;
+}
+
+std::vector<fs::path> json_files(const fs::path& dir) {
+  std::vector<fs::path> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() == ".json") out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// A valid Kang document (inline vehicle) to mutate.
+json base() {
+  return {{"vehicle", testing::sim_vehicle_json()},
+          {"initial_state", {{"attitude", {{"quaternion", {1, 0, 0, 0}}}}}},
+          {"simulation", {{"duration", 1.0}, {"output_rate_hz", 100}, {"integrator", testing::cvode_json(1e-8, 1e-10)}}},
+          {"controller", {{"type", "kang"}, {"rate_hz", 400}}},
+          {"reference", {{"type", "hover"}}}};
+}
+json with(json j, const std::string& at, const json& value) {
+  j[P(at)] = value;
+  return j;
+}
+json without(json j, const std::string& at) {
+  const P p(at);
+  j[p.parent_pointer()].erase(p.back());
+  return j;
+}
+
+bool parser_accepts(const json& doc, std::string* why = nullptr) {
+  try {
+    io::parse_config(doc, "doc");
+    return true;
+  } catch (const io::ConfigError& e) {
+    if (why) *why = e.what();
+    return false;
+  }
+}
+
+/// Documents that between them set every key the parser reads (beyond what the shipped configs use).
+std::vector<json> every_key_docs() {
+  const json heading = {{"psi0", 0.2}, {"rate", 0.1}};
+  const json dt = {{"enabled", true}, {"a", 2.5}, {"s0", 9.0}, {"rate_matched", true}};
+  json full = base();
+  full["$schema"] = "schema/quadsim.config.schema.json";
+  full["description"] = "every key";
+  full["vehicle"] = testing::impl_vehicle_json();
+  full["vehicle"]["description"] = "impl";
+  full["initial_state"] = {{"position", {1, 2, 3}},
+                           {"velocity", {0, 0, 0}},
+                           {"body_rate", {0, 0, 0}},
+                           {"attitude", {{"axis_angle", {{"axis", {0, 1, 0}}, {"angle_deg", 20}}}}}};
+  full["simulation"] = {{"duration", 1.0},
+                        {"output_rate_hz", 100},
+                        {"integrator",
+                         {{"type", "cvode"}, {"method", "adams"}, {"rtol", 1e-8}, {"atol", 1e-10},
+                          {"max_steps_per_period", 1000}, {"initial_step", 1e-4}, {"max_order", 10}}},
+                        {"divergence", {{"max_position", 1e3}, {"max_velocity", 1e2}, {"max_body_rate", 1e3}}},
+                        {"max_total_steps", 100000}};
+  full["controller"] = {{"type", "kang"},         {"rate_hz", 400},          {"attitude_mode", "paper"},
+                        {"K_v", {2.5, 2.5, 2.5}}, {"K_x", {4, 4, 4}},        {"K_i", {1, 1, 1}},
+                        {"k_q", 1.9},             {"K_omega", {0.2, 0.2, 0.2}}, {"lambda_q", 0.1},
+                        {"lambda_u", 0.3},        {"k_psi", 2.0},            {"actuator", "saturated"}};
+  std::vector<json> docs;
+  docs.push_back(with(full, "/reference", {{"type", "hover"}, {"position", {0, 0, 1}}, {"heading", heading}, {"dt_shaping", dt}}));
+  docs.push_back(with(full, "/reference",
+                      {{"type", "velocity_steps"}, {"start_position", {0, 0, 0}}, {"levels", {{0, 0, 0}, {1, 0, 0}}},
+                       {"switch_times", {0.5}}, {"rise_time", 0.1}, {"heading", heading}, {"dt_shaping", dt}}));
+  docs.push_back(with(full, "/reference",
+                      {{"type", "sine_velocity"}, {"start_position", {0, 0, 0}}, {"amplitude", {1, 0, 0}},
+                       {"frequency_hz", 0.5}, {"phase_rad", 0.1}, {"heading", heading}, {"dt_shaping", dt}}));
+  docs.push_back(with(full, "/reference",
+                      {{"type", "circle"}, {"start_position", {0, 0, 0}}, {"radius", 1}, {"angular_rate", 0.5},
+                       {"heading", heading}, {"dt_shaping", dt}}));
+  docs.push_back(with(full, "/simulation/integrator",
+                      {{"type", "cvode"}, {"method", "bdf"}, {"rtol", 1e-6}, {"atol", 1e-8},
+                       {"max_steps_per_period", 500}, {"initial_step", 0}, {"max_order", 5}}));
+  docs.push_back(with(full, "/simulation/integrator", {{"type", "rk4"}, {"substeps", 4}}));
+  json open = without(full, "/reference");
+  open["controller"] = {{"type", "open_loop"}, {"rate_hz", 400}, {"rotor_speeds", {500, 500, 500, 500}}};
+  open["initial_state"]["attitude"] = {{"quaternion", {1, 0, 0, 0}}};
+  docs.push_back(open);
+  return docs;
+}
+
+}  // namespace
+
+TEST_CASE("every shipped config passes both the schema and the validator", "[io][schema]") {
+  for (const auto& f : json_files(kSource / "configs")) {
+    DYNAMIC_SECTION(f.filename().string()) {
+      const json raw = read_json(f);
+      const auto errors = schema().validate(raw);
+      INFO(joined(errors));
+      CHECK(errors.empty());
+      io::Config c;
+      REQUIRE_NOTHROW(c = io::load_config(f.string()));
+      // The resolved form (every key explicit) is a valid document too.
+      const auto resolved_errors = schema().validate(io::to_json(c));
+      INFO(joined(resolved_errors));
+      CHECK(resolved_errors.empty());
+    }
+  }
+  for (const auto& f : json_files(kSource / "configs/vehicles")) {
+    DYNAMIC_SECTION("vehicle " << f.filename().string()) {
+      const json vehicle = read_json(f);
+      const auto errors = schema().validate(vehicle, "#/$defs/vehicle");
+      INFO(joined(errors));
+      CHECK(errors.empty());
+      std::string why;
+      CHECK(parser_accepts(with(base(), "/vehicle", vehicle), &why));
+      INFO(why);
+    }
+  }
+}
+
+TEST_CASE("documents using every key pass both and cover every schema property", "[io][schema]") {
+  // A fresh validator: only these valid documents count towards the coverage.
+  testing::SchemaValidator local(read_json(kSource / "configs/schema/quadsim.config.schema.json"));
+  for (const json& doc : every_key_docs()) {
+    const auto errors = local.validate(doc);
+    INFO(doc.dump(1) << "\n" << joined(errors));
+    CHECK(errors.empty());
+    std::string why;
+    CHECK(parser_accepts(doc, &why));
+    INFO(why);
+  }
+  for (const auto& f : json_files(kSource / "configs")) CHECK(local.validate(read_json(f)).empty());
+  // Every property the schema declares was set by a document both accept (so the schema has no key
+  // the parser would reject) -- except the two sections another issue is adding right now.
+  const std::set<std::string> pending = {"#/checks", "#/montecarlo"};
+  const auto declared = local.declared_properties();
+  CHECK(declared.size() > 80);
+  for (const auto& p : declared) {
+    if (pending.count(p)) continue;
+    INFO("schema property never exercised by a valid document: " << p);
+    CHECK(local.used_properties().count(p) == 1);
+  }
+}
+
+TEST_CASE("bad documents are rejected by both the schema and the validator", "[io][schema]") {
+  struct Bad {
+    const char* name;
+    json doc;
+  };
+  const json b = base();
+  json open = without(b, "/reference");
+  open["controller"] = {{"type", "open_loop"}, {"rotor_speeds", {1, 1, 1, 1}}};
+  const std::vector<Bad> cases = {
+      {"unknown top-level key", with(b, "/outputs", json::object())},
+      {"typo lamda_u", with(b, "/controller/lamda_u", 0.3)},
+      {"typo in vehicle", with(b, "/vehicle/inertial", {1, 1, 1})},
+      {"typo in integrator", with(b, "/simulation/integrator/rtoll", 1e-8)},
+      {"typo in dt_shaping", with(b, "/reference/dt_shaping", {{"enable", true}})},
+      {"missing mass", without(b, "/vehicle/mass")},
+      {"missing controller", without(b, "/controller")},
+      {"missing controller type", without(b, "/controller/type")},
+      {"string for a number", with(b, "/vehicle/mass", "1.5")},
+      {"number for an array", with(b, "/vehicle/inertia", 0.02)},
+      {"inertia of 2", with(b, "/vehicle/inertia", {1, 1})},
+      {"quaternion of 3", with(b, "/initial_state/attitude/quaternion", {1, 0, 0})},
+      {"both attitude forms", with(b, "/initial_state/attitude/axis_angle", {{"axis", {1, 0, 0}}, {"angle_deg", 1}})},
+      {"mass zero", with(b, "/vehicle/mass", 0)},
+      {"inertia negative", with(b, "/vehicle/inertia/2", -0.036)},
+      {"rotor inertia negative", with(b, "/vehicle/rotor_inertia", -1)},
+      {"duration too long", with(b, "/simulation/duration", 2e5)},
+      {"rate_hz too high", with(b, "/controller/rate_hz", 2e5)},
+      {"rtol too large", with(b, "/simulation/integrator/rtol", 0.1)},
+      {"atol zero", with(b, "/simulation/integrator/atol", 0)},
+      {"bdf max order 6", with(with(b, "/simulation/integrator/method", "bdf"), "/simulation/integrator/max_order", 6)},
+      {"fractional step budget", with(b, "/simulation/integrator/max_steps_per_period", 10.5)},
+      {"rk4 with rtol", with(b, "/simulation/integrator", {{"type", "rk4"}, {"rtol", 1e-8}})},
+      {"rk4 substeps zero", with(b, "/simulation/integrator", {{"type", "rk4"}, {"substeps", 0}})},
+      {"unknown integrator", with(b, "/simulation/integrator/type", "euler")},
+      {"unknown attitude mode", with(b, "/controller/attitude_mode", "fast")},
+      {"K_v negative", with(b, "/controller/K_v", {-1, 2.5, 2.5})},
+      {"K_i negative", with(b, "/controller/K_i", {-1, -1, -1})},
+      {"kang key on open loop", with(open, "/controller/K_v", {1, 1, 1})},
+      {"rotor speed negative", with(open, "/controller/rotor_speeds/0", -1)},
+      {"rotor speeds of 3", with(open, "/controller/rotor_speeds", {1, 1, 1})},
+      {"circle without radius", with(b, "/reference", {{"type", "circle"}, {"angular_rate", 1}})},
+      {"sine key on hover", with(b, "/reference/amplitude", {1, 0, 0})},
+      {"levels without type", with(b, "/reference", {{"levels", {{0, 0, 0}}}})},
+      {"empty levels", with(b, "/reference", {{"type", "velocity_steps"}, {"levels", json::array()}})},
+      {"negative switch time",
+       with(b, "/reference", {{"type", "velocity_steps"}, {"levels", {{0, 0, 0}, {1, 0, 0}}}, {"switch_times", {-1}}})},
+      {"dt_shaping enabled as number", with(b, "/reference/dt_shaping", {{"enabled", 1}})},
+      {"heading psi0 as string", with(b, "/reference/heading", {{"psi0", "0"}})},
+      {"top level array", json::array()},
+      {"vehicle as number", with(b, "/vehicle", 3)},
+  };
+  for (const Bad& c : cases) {
+    DYNAMIC_SECTION(c.name) {
+      INFO(c.doc.dump());
+      CHECK_FALSE(schema().validate(c.doc).empty());
+      CHECK_FALSE(parser_accepts(c.doc));
+    }
+  }
+}
+
+TEST_CASE("edge values are accepted by both the schema and the validator", "[io][schema]") {
+  const json b = base();
+  const std::vector<json> cases = {
+      with(b, "/controller/lambda_u", 0),
+      with(b, "/controller/k_psi", 0),
+      with(b, "/vehicle/rotor_inertia", 0),
+      with(b, "/simulation/integrator/max_steps_per_period", 10.0),  // an integral float is an integer
+      with(b, "/simulation/integrator/rtol", 1e-2),
+      with(b, "/simulation/integrator/atol", 1.0),
+      with(b, "/simulation/duration", 1e5),
+      with(b, "/reference", json::object()),  // hover by default
+      with(b, "/simulation/integrator", json::object()),
+      with(b, "/reference", {{"type", "velocity_steps"}, {"levels", {{1, 0, 0}}}}),
+  };
+  for (const json& doc : cases) {
+    INFO(doc.dump());
+    const auto errors = schema().validate(doc);
+    INFO(joined(errors));
+    CHECK(errors.empty());
+    std::string why;
+    CHECK(parser_accepts(doc, &why));
+    INFO(why);
+  }
+}
+
+TEST_CASE("the cross-field rules the schema cannot express are the validator's", "[io][schema]") {
+  // Listed in the schema's description; each passes the schema and fails the parser.
+  const json b = base();
+  json open = without(b, "/reference");
+  open["controller"] = {{"type", "open_loop"}, {"rotor_speeds", {1, 1, 1, 1}}};
+  const std::vector<std::pair<const char*, json>> cases = {
+      {"output rate not a divisor", with(b, "/simulation/output_rate_hz", 150)},
+      {"duration not whole periods", with(b, "/simulation/duration", 1.0001)},
+      {"K_i beyond Hurwitz", with(b, "/controller/K_i", {20, 20, 20})},
+      {"K_i mixed zero", with(b, "/controller/K_i", {1, 0, 1})},
+      {"saturated without max rotor speed",
+       with(without(b, "/vehicle/max_rotor_speed"), "/controller/actuator", "saturated")},
+      {"reference with open loop", with(open, "/reference", json::object())},
+      {"switch times count", with(b, "/reference", {{"type", "velocity_steps"}, {"levels", {{0, 0, 0}, {1, 0, 0}}}})},
+      {"zero quaternion", with(b, "/initial_state/attitude/quaternion", {0, 0, 0, 0})},
+      {"zero axis", with(b, "/initial_state/attitude", {{"axis_angle", {{"axis", {0, 0, 0}}, {"angle_deg", 1}}}})},
+  };
+  for (const auto& [name, doc] : cases) {
+    INFO(name << ": " << doc.dump());
+    CHECK(schema().validate(doc).empty());
+    CHECK_FALSE(parser_accepts(doc));
+  }
+}
+
+TEST_CASE("the schema validator itself rejects what it should", "[io][schema]") {
+  testing::SchemaValidator v(json{{"type", "object"},
+                                  {"properties",
+                                   {{"n", {{"type", "integer"}, {"minimum", 1}, {"maximum", 3}}},
+                                    {"x", {{"type", "number"}, {"exclusiveMinimum", 0}}},
+                                    {"e", {{"enum", {"a", "b"}}}},
+                                    {"v", {{"type", "array"}, {"items", {{"type", "number"}}}, {"minItems", 2}, {"maxItems", 2}}},
+                                    {"o", {{"oneOf", {{{"type", "string"}}, {{"type", "number"}}}}}}}},
+                                  {"required", {"n"}},
+                                  {"additionalProperties", false}});
+  CHECK(v.validate({{"n", 2}, {"x", 0.1}, {"e", "a"}, {"v", {1, 2}}, {"o", "s"}}).empty());
+  CHECK(v.validate({{"n", 2.0}}).empty());
+  CHECK_FALSE(v.validate({{"n", 2.5}}).empty());
+  CHECK_FALSE(v.validate({{"n", 0}}).empty());
+  CHECK_FALSE(v.validate({{"n", 4}}).empty());
+  CHECK_FALSE(v.validate({{"n", "2"}}).empty());
+  CHECK_FALSE(v.validate(json::object()).empty());
+  CHECK_FALSE(v.validate({{"n", 2}, {"x", 0}}).empty());
+  CHECK_FALSE(v.validate({{"n", 2}, {"e", "c"}}).empty());
+  CHECK_FALSE(v.validate({{"n", 2}, {"v", {1}}}).empty());
+  CHECK_FALSE(v.validate({{"n", 2}, {"v", {1, 2, 3}}}).empty());
+  CHECK_FALSE(v.validate({{"n", 2}, {"v", {1, "2"}}}).empty());
+  CHECK_FALSE(v.validate({{"n", 2}, {"o", true}}).empty());
+  CHECK_FALSE(v.validate({{"n", 2}, {"extra", 1}}).empty());
+  CHECK_THROWS(testing::SchemaValidator(json{{"pattern", "x"}}));  // unsupported keyword
+  CHECK_THROWS(testing::SchemaValidator(json{{"$ref", "#/$defs/missing"}}));
+}
