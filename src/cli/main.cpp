@@ -100,6 +100,7 @@ struct McArgs {
   std::string config, output = "montecarlo.json", shard;
   long n = -1, seed = -1;
   int threads = 0;
+  bool threads_given = false;
   bool quiet = false, progress = false;
 };
 
@@ -108,7 +109,7 @@ int cmd_montecarlo(const McArgs& a) {
   nlohmann::json doc = a.config.empty() ? io::parse_json_text(montecarlo::default_config_text()) : read_json_file(a.config);
   if (a.n == 0) throw io::ConfigError("--n", "must be >= 1 (got 0)");
   if (a.n > 100'000'000) throw io::ConfigError("--n", "must be <= 1e8 (got " + std::to_string(a.n) + ")");
-  if (a.threads < 0 || a.threads > 1024) throw io::ConfigError("--threads", "must be in [1, 1024] (got " + std::to_string(a.threads) + ")");
+  if ((a.threads_given && a.threads == 0) || a.threads < 0 || a.threads > 1024) throw io::ConfigError("--threads", "must be in [1, 1024] (got " + std::to_string(a.threads) + ")");
   if (doc.is_object() && doc.contains("montecarlo") && doc["montecarlo"].is_object()) {
     if (a.n > 0) doc["montecarlo"]["n"] = a.n;
     if (a.seed >= 0) doc["montecarlo"]["seed"] = a.seed;
@@ -227,7 +228,7 @@ int main(int argc, char** argv) {
                                             "= configs/montecarlo_default.json)");
   mcc->add_option("-n,--n", mc.n, "Number of runs (overrides montecarlo.n)");
   mcc->add_option("-s,--seed", mc.seed, "Seed (overrides montecarlo.seed)");
-  mcc->add_option("-j,--threads", mc.threads, "Worker threads (default: the hardware's cores)");
+  CLI::Option* threads_opt = mcc->add_option("-j,--threads", mc.threads, "Worker threads (default: the hardware's cores)");
   mcc->add_option("-o,--output", mc.output, "Report file (written atomically)")->capture_default_str();
   mcc->add_option("--shard", mc.shard, "Run only slice K of M (K/M, 1-based); combine with `quadsim merge`");
   mcc->add_flag("-q,--quiet", mc.quiet, "No progress and no summary line on stderr");
@@ -249,7 +250,10 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(run_config, run_out, run_replay, run_index);
     if (*cert) return cmd_certify(cert_config, cert_out);
-    if (*mcc) return cmd_montecarlo(mc);
+    if (*mcc) {
+      mc.threads_given = threads_opt->count() > 0;
+      return cmd_montecarlo(mc);
+    }
     if (*merge) return cmd_merge(merge_in, merge_out);
   } catch (const quadsim::io::ConfigError& e) {
     std::cerr << "error: " << e.what() << '\n';

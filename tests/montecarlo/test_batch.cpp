@@ -116,3 +116,27 @@ SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[
   CHECK(rep["failures"]["ok"].get<int>() > 0);
   CHECK(rep["failures"]["list"][0]["message"].get<std::string>().find("max_body_rate") != std::string::npos);
 }
+
+SCENARIO("The RK4 fast path agrees with CVODE on every claim verdict of the default study", "[montecarlo][rk4]") {
+  const std::string d = tmpdir();
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["montecarlo"]["n"] = 200;
+  std::ofstream(d + "/cv.json") << doc.dump();
+  doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
+  std::ofstream(d + "/rk.json") << doc.dump();
+  REQUIRE(sh(bin + " montecarlo -q --config " + d + "/cv.json -o " + d + "/cv_rep.json") == 0);
+  REQUIRE(sh(bin + " montecarlo -q --config " + d + "/rk.json -o " + d + "/rk_rep.json") == 0);
+  const json a = load(d + "/cv_rep.json")["runs"], b = load(d + "/rk_rep.json")["runs"];
+  for (const char* c : {"claim_ud_bounded_away_from_zero", "claim_qtilde0_bounded_away_from_zero",
+                        "claim_exponential_decay", "claim_lyapunov_nonincreasing", "claim_converged",
+                        "inside_assumptions", "status"}) {
+    INFO(c);
+    CHECK(a[c] == b[c]);
+  }
+  // The verdicts agree because the flights agree: min |u_d| to well within the thresholds' margins.
+  double worst = 0;
+  for (std::size_t i = 0; i < a["min_ud_norm"].size(); ++i)
+    worst = std::max(worst, std::abs(a["min_ud_norm"][i].get<double>() - b["min_ud_norm"][i].get<double>()));
+  CHECK(worst < 1e-4);
+  CHECK(sh(bin + " montecarlo -q --threads 0 -n 2 -o " + d + "/z.json 2>/dev/null") == 2);
+}
