@@ -1,4 +1,5 @@
 // Configuration parsing and validation (the key names are the contract of issues 2–5).
+#include "quadsim/io/json_util.hpp"
 #include "quadsim/io/config.hpp"
 
 #include <cerrno>
@@ -362,18 +363,13 @@ Config load_config(const std::string& path) {
 }
 
 namespace {
-json vec(const Eigen::VectorXd& v) {
-  json a = json::array();
-  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
-  return a;
-}
 }  // namespace
 
 json to_json(const Config& c) {
   json j;
   const auto& v = c.vehicle;
   j["vehicle"] = {{"mass", v.mass},
-                  {"inertia", vec(v.inertia)},
+                  {"inertia", json_array(v.inertia)},
                   {"gravity", v.gravity},
                   {"arm_length", v.arm_length},
                   {"thrust_coefficient", v.thrust_coefficient},
@@ -381,10 +377,10 @@ json to_json(const Config& c) {
                   {"rotor_inertia", v.rotor_inertia}};
   if (v.max_rotor_speed > 0) j["vehicle"]["max_rotor_speed"] = v.max_rotor_speed;
   const auto& s = c.initial_state;
-  j["initial_state"] = {{"position", vec(s.position_W)},
-                        {"velocity", vec(s.velocity_W)},
-                        {"body_rate", vec(s.body_rate_B)},
-                        {"attitude", {{"quaternion", vec(math::to_wxyz(s.attitude_WB))}}}};
+  j["initial_state"] = {{"position", json_array(s.position_W)},
+                        {"velocity", json_array(s.velocity_W)},
+                        {"body_rate", json_array(s.body_rate_B)},
+                        {"attitude", {{"quaternion", json_array(math::to_wxyz(s.attitude_WB))}}}};
   const auto& sim = c.simulation;
   json integ;
   if (sim.integrator.type == IntegratorConfig::Type::Cvode) {
@@ -409,7 +405,7 @@ json to_json(const Config& c) {
                      {"max_total_steps", sim.max_total_steps}};
   const auto& ctl = c.controller;
   if (ctl.type == ControllerConfig::Type::OpenLoop) {
-    j["controller"] = {{"type", "open_loop"}, {"rate_hz", ctl.rate_hz}, {"rotor_speeds", vec(ctl.rotor_speeds)}};
+    j["controller"] = {{"type", "open_loop"}, {"rate_hz", ctl.rate_hz}, {"rotor_speeds", json_array(ctl.rotor_speeds)}};
   } else {
     const auto& k = ctl.kang;
     const char* mode = k.attitude_mode == control::AttitudeMode::Transport ? "transport"
@@ -418,11 +414,11 @@ json to_json(const Config& c) {
     j["controller"] = {{"type", "kang"},
                        {"rate_hz", ctl.rate_hz},
                        {"attitude_mode", mode},
-                       {"K_v", vec(k.K_v)},
-                       {"K_x", vec(k.K_x)},
-                       {"K_i", vec(k.K_i)},
+                       {"K_v", json_array(k.K_v)},
+                       {"K_x", json_array(k.K_x)},
+                       {"K_i", json_array(k.K_i)},
                        {"k_q", k.k_q},
-                       {"K_omega", vec(k.K_omega)},
+                       {"K_omega", json_array(k.K_omega)},
                        {"lambda_q", k.lambda_q},
                        {"lambda_u", k.lambda_u},
                        {"k_psi", k.k_psi},
@@ -432,17 +428,17 @@ json to_json(const Config& c) {
         [&](const auto& g) {
           using G = std::decay_t<decltype(g)>;
           if constexpr (std::is_same_v<G, control::HoverReference>) {
-            r = {{"type", "hover"}, {"position", vec(g.position)}};
+            r = {{"type", "hover"}, {"position", json_array(g.position)}};
           } else if constexpr (std::is_same_v<G, control::VelocityStepsReference>) {
             json levels = json::array();
-            for (const auto& l : g.levels) levels.push_back(vec(l));
-            r = {{"type", "velocity_steps"}, {"start_position", vec(g.x0)}, {"levels", levels},
+            for (const auto& l : g.levels) levels.push_back(json_array(l));
+            r = {{"type", "velocity_steps"}, {"start_position", json_array(g.x0)}, {"levels", levels},
                  {"switch_times", g.switch_times}, {"rise_time", g.rise_time}};
           } else if constexpr (std::is_same_v<G, control::SineVelocityReference>) {
-            r = {{"type", "sine_velocity"}, {"start_position", vec(g.x0)}, {"amplitude", vec(g.amplitude)},
+            r = {{"type", "sine_velocity"}, {"start_position", json_array(g.x0)}, {"amplitude", json_array(g.amplitude)},
                  {"frequency_hz", g.frequency_hz}, {"phase_rad", g.phase_rad}};
           } else {
-            r = {{"type", "circle"}, {"start_position", vec(g.x0)}, {"radius", g.radius},
+            r = {{"type", "circle"}, {"start_position", json_array(g.x0)}, {"radius", g.radius},
                  {"angular_rate", g.angular_rate}};
           }
         },

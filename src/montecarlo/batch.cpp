@@ -1,4 +1,5 @@
 // Monte-Carlo batches, reports and shard merging (issue 5).
+#include "quadsim/io/json_util.hpp"
 #include "quadsim/montecarlo/batch.hpp"
 
 #include <algorithm>
@@ -20,9 +21,7 @@ namespace quadsim::montecarlo {
 using nlohmann::json;
 
 namespace {
-json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 double get_num(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
-json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 constexpr int kClaims = 5;
 }  // namespace
 
@@ -91,8 +90,8 @@ json to_json(const MonteCarloConfig& mc) {
   return {{"n", mc.n},
           {"seed", mc.seed},
           {"attitude", att},
-          {"position_min", vec(s.position_min)},
-          {"position_max", vec(s.position_max)},
+          {"position_min", io::json_array(s.position_min)},
+          {"position_max", io::json_array(s.position_max)},
           {"velocity_radius", s.velocity_radius},
           {"body_rate_radius", s.body_rate_radius},
           {"worst_runs", mc.worst_runs}};
@@ -225,9 +224,9 @@ json distribution(std::vector<double> v) {
 
 json initial_state_json(const MonteCarloConfig& mc, std::uint64_t index) {
   const io::InitialStateConfig s = initial_state_of(mc, index);
-  return {{"position", vec(s.position_W)},
-          {"velocity", vec(s.velocity_W)},
-          {"body_rate", vec(s.body_rate_B)},
+  return {{"position", io::json_array(s.position_W)},
+          {"velocity", io::json_array(s.velocity_W)},
+          {"body_rate", io::json_array(s.body_rate_B)},
           {"attitude", {{"quaternion", {s.attitude_WB.w(), s.attitude_WB.x(), s.attitude_WB.y(), s.attitude_WB.z()}}}}};
 }
 
@@ -337,7 +336,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
                       {"holds", r->claim[c]},
                       {"inside_assumptions", r->inside},
                       {"status", r->status},
-                      {"value", num(r->*k.field)},
+                      {"value", io::finite_or_null(r->*k.field)},
                       {"initial_state", initial_state_json(mc, r->index)},
                       {"replay", "quadsim run --replay REPORT --index " + std::to_string(r->index) + " --output DIR"}});
     }
@@ -388,7 +387,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
       if (!r->claim[c]) failed += (failed.empty() ? "" : ",") + std::string(verify::kClaimNames[c]);
     }
     t["failed_claims"].push_back(failed);
-    for (const auto& [name, f] : numeric) t[name].push_back(num(r->*f));
+    for (const auto& [name, f] : numeric) t[name].push_back(io::finite_or_null(r->*f));
     t["steps"].push_back(r->steps);
     t["rhs_evals"].push_back(r->rhs_evals);
   }

@@ -1,3 +1,4 @@
+#include "quadsim/io/json_util.hpp"
 #include "quadsim/sim/summary.hpp"
 
 #include <cmath>
@@ -5,15 +6,6 @@
 namespace quadsim::sim {
 
 using nlohmann::json;
-
-namespace {
-json vec(const Eigen::VectorXd& v) {
-  json a = json::array();
-  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
-  return a;
-}
-json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
-}  // namespace
 
 FinalErrors final_errors(const FlightResult& r) {
   FinalErrors e;
@@ -40,15 +32,15 @@ json flight_summary(const FlightResult& r, const FlightModel& model) {
   const model::StateVector& x = r.final_state;
   const FinalErrors fe = final_errors(r);
   j["final"] = {{"time", r.t_end},
-                {"position", vec(model::position_W(x))},
-                {"velocity", vec(model::velocity_W(x))},
-                {"attitude", vec(math::to_wxyz(model::attitude_WB(x)))},
-                {"body_rate", vec(model::body_rate_B(x))},
+                {"position", io::json_array(model::position_W(x))},
+                {"velocity", io::json_array(model::velocity_W(x))},
+                {"attitude", io::json_array(math::to_wxyz(model::attitude_WB(x)))},
+                {"body_rate", io::json_array(model::body_rate_B(x))},
                 {"tilt_deg", math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi},
-                {"position_error", num(fe.position_error)},
-                {"velocity_error", num(fe.velocity_error)},
-                {"attitude_error_deg", num(fe.attitude_error_deg)},
-                {"body_rate_error", num(fe.body_rate_error)}};
+                {"position_error", io::finite_or_null(fe.position_error)},
+                {"velocity_error", io::finite_or_null(fe.velocity_error)},
+                {"attitude_error_deg", io::finite_or_null(fe.attitude_error_deg)},
+                {"body_rate_error", io::finite_or_null(fe.body_rate_error)}};
   const auto& ic = config.simulation.integrator;
   j["integrator"] = {{"type", ic.type == io::IntegratorConfig::Type::Cvode ? "cvode" : "rk4"},
                      {"steps", r.integrator.steps},

@@ -1,4 +1,5 @@
 // SPEC §4 "Monitor": V (34), minima of ‖u_d‖ and q̃0, rises of V, decay fit, verdicts.
+#include "quadsim/io/json_util.hpp"
 #include "quadsim/verify/monitor.hpp"
 
 #include <algorithm>
@@ -9,8 +10,7 @@ namespace quadsim::verify {
 using nlohmann::json;
 
 namespace {
-json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
-json verdict_json(const Verdict& v) { return {{"holds", v.holds}, {"value", num(v.value)}, {"threshold", num(v.threshold)}}; }
+json verdict_json(const Verdict& v) { return {{"holds", v.holds}, {"value", io::finite_or_null(v.value)}, {"threshold", io::finite_or_null(v.threshold)}}; }
 }  // namespace
 
 bool MonitorResult::all_claims_hold() const {
@@ -133,8 +133,8 @@ MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, dou
 }
 
 void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) {
-  j["min_ud_norm"] = num(r.min_ud_norm);
-  j["min_qtilde0"] = num(r.min_qtilde0);
+  j["min_ud_norm"] = io::finite_or_null(r.min_ud_norm);
+  j["min_qtilde0"] = io::finite_or_null(r.min_qtilde0);
   j["lyapunov"] = {{"V0", r.V0},
                    {"V_final", r.V_final},
                    {"decay_rate", r.fit.valid ? json(r.fit.rate) : json(nullptr)},
@@ -157,7 +157,7 @@ void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) 
                                           : json(nullptr)}};
   j["t_min_ud_norm"] = r.t_min_ud_norm;
   j["t_min_qtilde0"] = r.t_min_qtilde0;
-  j["convergence_time"] = num(r.convergence_time);
+  j["convergence_time"] = io::finite_or_null(r.convergence_time);
   json claims;
   for (int i = 0; i < 5; ++i) claims[kClaimNames[i]] = verdict_json(verdict(r, i));
   claims["theorem2_assumptions"] = {{"holds", r.assumptions_hold},
@@ -169,7 +169,7 @@ void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) 
                                     {"omega_tilde0_within_bound", r.assume_omega},
                                     {"value", r.omega_tilde0},
                                     {"threshold", r.omega_tilde0_bound},
-                                    {"ud_min_desired_path", num(r.ud_min_dt_path)}};
+                                    {"ud_min_desired_path", io::finite_or_null(r.ud_min_dt_path)}};
   claims["all_hold"] = r.all_claims_hold();
   j["claims"] = claims;
 }
