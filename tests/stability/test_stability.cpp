@@ -33,6 +33,8 @@ SCENARIO("Theorem 2 holds over 1000 random starts (velocity mode) and matches th
   const json r = load(d + "/r.json");
   CHECK(r["verdict"]["theorem2_holds_inside_assumptions"] == true);
   CHECK(r["inside_assumptions"]["count"].get<int>() > 900);  // the study really exercises the theorem
+  // The baseline comparison can fail: another study's golden does not match.
+  CHECK(sh(gate() + d + "/r.json --baseline " + src + "/tests/stability/golden_position_200.json > /dev/null") == 1);
 }
 
 SCENARIO("Theorem 2 holds over 200 random starts in position mode K_i = 2 I", "[stability]") {
