@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sanitizer builds of quadsim (issue 8), each in its own build directory, then the tests:
 #   tools/sanitize.sh            ASan + UBSan (build-asan), the whole ctest suite
-#   tools/sanitize.sh thread     TSan (build-tsan), the Monte-Carlo / thread-pool tests (ctest -L montecarlo)
+#   tools/sanitize.sh thread     TSan (build-tsan), the Monte-Carlo / thread-pool tests (ctest -L montecarlo;
+#                                only those are built)
 # Any sanitizer report fails the run (UBSan halts on the first error, ASan/TSan exit non-zero).
 # Extra arguments after the mode go to ctest (e.g. tools/sanitize.sh address -R io).
 # Environment: BUILD_DIR (overrides the directory), JOBS (build and ctest parallelism, default 1).
@@ -18,11 +19,13 @@ case "$mode" in
     build_dir="${BUILD_DIR:-build-asan}"
     sanitize="address,undefined"
     ctest_args=()
+    targets=(--target all)
     ;;
   thread | tsan)
     build_dir="${BUILD_DIR:-build-tsan}"
     sanitize="thread"
     ctest_args=(-L montecarlo)
+    targets=(--target quadsim test_montecarlo)  # only what ctest -L montecarlo runs
     ;;
   *)
     echo "usage: tools/sanitize.sh [address|thread] [ctest args...]" >&2
@@ -32,7 +35,7 @@ esac
 
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADSIM_SANITIZE="$sanitize" \
   -DQUADSIM_BUILD_BENCH=OFF >/dev/null
-cmake --build "$build_dir" -j "$jobs"
+cmake --build "$build_dir" -j "$jobs" "${targets[@]}"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"

@@ -254,7 +254,7 @@ TEST_CASE("edge values are accepted by both the schema and the validator", "[io]
   }
 }
 
-TEST_CASE("the cross-field rules the schema cannot express are the validator's", "[io][schema]") {
+TEST_CASE("the cross-field rules the schema cannot express are enforced by the validator alone", "[io][schema]") {
   // Listed in the schema's description; each passes the schema and fails the parser.
   const json b = base();
   json open = without(b, "/reference");
