@@ -9,6 +9,7 @@
 
 #include "../support/test_configs.hpp"
 #include "json_schema.hpp"
+#include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/io/config.hpp"
 
 namespace fs = std::filesystem;
@@ -62,6 +63,7 @@ json without(json j, const std::string& at) {
 bool parser_accepts(const json& doc, std::string* why = nullptr) {
   try {
     io::parse_config(doc, "doc");
+    montecarlo::parse_montecarlo(doc);  // the `montecarlo` section is validated by the Monte-Carlo layer
     return true;
   } catch (const io::ConfigError& e) {
     if (why) *why = e.what();
@@ -93,7 +95,18 @@ std::vector<json> every_key_docs() {
                         {"K_v", {2.5, 2.5, 2.5}}, {"K_x", {4, 4, 4}},        {"K_i", {1, 1, 1}},
                         {"k_q", 1.9},             {"K_omega", {0.2, 0.2, 0.2}}, {"lambda_q", 0.1},
                         {"lambda_u", 0.3},        {"k_psi", 2.0},            {"actuator", "saturated"}};
+  full["checks"] = {{"lyapunov_Q", 0.5},          {"min_ud_norm", 0.2},         {"min_qtilde0", 0.1},
+                    {"min_decay_rate", 0.1},       {"min_fit_r_squared", 0.5},   {"decay_envelope_factor", 5},
+                    {"lyapunov_floor", 1e-7},      {"lyapunov_rise_tolerance", 0.02}, {"envelope_tolerance", 1e-5},
+                    {"converged_position", 0.02},  {"converged_velocity", 0.02}, {"converged_attitude_deg", 2},
+                    {"converged_body_rate", 0.02}};
+  full["montecarlo"] = {{"n", 10}, {"seed", 3}, {"worst_runs", 2},
+                        {"attitude", {{"distribution", "tilt_limited"}, {"max_tilt_deg", 90}}},
+                        {"position_min", {-1, -1, -1}}, {"position_max", {1, 1, 1}},
+                        {"velocity_radius", 0.5}, {"body_rate_radius", 0.2}};
   std::vector<json> docs;
+  docs.push_back(with(full, "/checks/lyapunov_Q", json::array({1, 1, 1, 1, 1, 1, 1, 1, 1})));
+  docs.push_back(with(full, "/montecarlo/attitude", {{"distribution", "fixed"}, {"quaternion", {1, 0, 0, 0}}}));
   docs.push_back(with(full, "/reference", {{"type", "hover"}, {"position", {0, 0, 1}}, {"heading", heading}, {"dt_shaping", dt}}));
   docs.push_back(with(full, "/reference",
                       {{"type", "velocity_steps"}, {"start_position", {0, 0, 0}}, {"levels", {{0, 0, 0}, {1, 0, 0}}},
@@ -219,6 +232,13 @@ TEST_CASE("bad documents are rejected by both the schema and the validator", "[i
       {"heading psi0 as string", with(b, "/reference/heading", {{"psi0", "0"}})},
       {"top level array", json::array()},
       {"vehicle as number", with(b, "/vehicle", 3)},
+      {"typo in checks", with(b, "/checks", {{"min_ud_nrom", 0.1}})},
+      {"min_qtilde0 above 1", with(b, "/checks", {{"min_qtilde0", 1.5}})},
+      {"negative lyapunov floor", with(b, "/checks", {{"lyapunov_floor", -1}})},
+      {"montecarlo n zero", with(b, "/montecarlo", {{"n", 0}})},
+      {"typo in montecarlo", with(b, "/montecarlo", {{"body_rate_radus", 0.5}})},
+      {"negative velocity radius", with(b, "/montecarlo", {{"velocity_radius", -1}})},
+      {"unknown distribution", with(b, "/montecarlo", {{"attitude", {{"distribution", "gaussian"}}}})},
   };
   for (const Bad& c : cases) {
     DYNAMIC_SECTION(c.name) {
