@@ -190,3 +190,31 @@ SCENARIO("BDF + Newton agrees with Adams", "[sim][cross_check]") {
   const sim::FlightResult bdf = fly(testing::open_loop_json(testing::impl_vehicle_json(), rotors, st, 1.0, testing::cvode_json(1e-10, 1e-12, "bdf")));
   CHECK((ad.final_state - bdf.final_state).norm() < 1e-6);
 }
+
+SCENARIO("A flight that exhausts a step budget ends with solver_failure and a message", "[sim][robustness]") {
+  const json st = state(Vector3d::Zero(), Vector3d::Zero(), Vector3d(3, -2, 5), {{"quaternion", {1, 0, 0, 0}}});
+  GIVEN("a per-period CVODE budget too small for the tolerance") {
+    json integ = testing::cvode_json(1e-12, 1e-14);
+    integ["max_steps_per_period"] = 10;
+    const sim::FlightResult r = fly(testing::open_loop_json(testing::impl_vehicle_json(), {0, 0, 0, 0}, st, 1.0, integ));
+    CHECK(r.status == sim::FlightStatus::SolverFailure);
+    CHECK(r.message.find("CV_TOO_MUCH_WORK") != std::string::npos);
+    CHECK(r.t_end < 0.01);
+  }
+  GIVEN("a flight-wide step budget") {
+    json doc = testing::open_loop_json(testing::impl_vehicle_json(), {0, 0, 0, 0}, st, 1.0, testing::cvode_json(1e-8, 1e-10));
+    doc["simulation"]["max_total_steps"] = 100;
+    const sim::FlightResult r = fly(doc);
+    CHECK(r.status == sim::FlightStatus::SolverFailure);
+    CHECK(r.message.find("max_total_steps") != std::string::npos);
+    CHECK(r.integrator.steps > 100);
+    CHECK(r.t_end < 1.0);
+  }
+  GIVEN("divergence bounds") {
+    json doc = testing::open_loop_json(testing::impl_vehicle_json(), {1200, 0, 1200, 0}, st, 2.0, testing::rk4_json(1));
+    doc["simulation"]["divergence"] = {{"max_velocity", 5.0}};
+    const sim::FlightResult r = fly(doc);
+    CHECK(r.status == sim::FlightStatus::Diverged);
+    CHECK(r.message.find("max_velocity") != std::string::npos);
+  }
+}
