@@ -171,6 +171,9 @@ void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) 
                                     {"threshold", r.omega_tilde0_bound},
                                     {"ud_min_desired_path", io::finite_or_null(r.ud_min_dt_path)}};
   claims["all_hold"] = r.all_claims_hold();
+  // The claims of Theorem 2's statement; V's monotonicity belongs to the continuous-time proof.
+  claims["theorem2_claims_hold"] = r.ud_bounded_away_from_zero.holds && r.qtilde0_bounded_away_from_zero.holds &&
+                                   r.exponential_decay.holds && r.converged.holds;
   j["claims"] = claims;
 }
 
