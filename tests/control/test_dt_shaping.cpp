@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "../support/fd_check.hpp"
 #include "quadsim/control/dt_shaping.hpp"
 #include "quadsim/control/reference.hpp"
 #include "quadsim/math/quaternion.hpp"
@@ -45,30 +46,6 @@ struct TestReference {
     return d;
   }
 };
-
-// Same finite-difference check as in test_reference.cpp: error model h²/6 |y'''| + ε|y|/h ≪ 1e-6 scale
-// for h = 1e-5 T and |y⁽ᵏ⁾| ≲ X/T^k.
-template <class F>
-void check_derivatives(const F& f, double t, double X, double T) {
-  const double h = 1e-5 * T, tol = 1e-6;
-  const DesiredSignals p = f(t + h), m = f(t - h), c = f(t);
-  auto cmp = [&](const Vector3d& yp, const Vector3d& ym, const Vector3d& dy, int k, const char* name) {
-    const Vector3d fd = (yp - ym) / (2 * h);
-    INFO(name << " at t = " << t << ": analytic " << dy.transpose() << ", FD " << fd.transpose());
-    CHECK((fd - dy).norm() <= tol * std::max(dy.norm(), X / std::pow(T, k)));
-  };
-  cmp(p.x, m.x, c.v, 1, "v");
-  cmp(p.v, m.v, c.a, 2, "a");
-  cmp(p.a, m.a, c.j, 3, "j");
-  cmp(p.j, m.j, c.s, 4, "s");
-  auto cmp1 = [&](double yp, double ym, double dy, const char* name) {
-    const double fd = (yp - ym) / (2 * h);
-    INFO(name << " at t = " << t << ": analytic " << dy << ", FD " << fd);
-    CHECK(std::abs(fd - dy) <= tol * std::max(std::abs(dy), 1.0 / T));
-  };
-  cmp1(p.psi, m.psi, c.psi_dot, "psi_dot");
-  cmp1(p.psi_dot, m.psi_dot, c.psi_ddot, "psi_ddot");
-}
 
 struct Start {
   Quat q0;
@@ -156,8 +133,8 @@ TEST_CASE("DT blend decays and its derivatives are consistent", "[control][dt]")
     SECTION(rate_matched ? "rate-matched: finite differences" : "j* = 0: finite differences") {
       // t = 0 is included: the blend is polynomial × exponential, smooth through 0.
       for (double t : {0.0, 0.13, 0.5, 1.1, 2.7, 6.0}) {
-        check_derivatives(blend, t, 1.0, 0.5);
-        check_derivatives(xd, t, 1.0, 0.5);
+        quadsim::testing::check_derivatives(blend, t, 1.0, 0.5);
+        quadsim::testing::check_derivatives(xd, t, 1.0, 0.5);
       }
       // Yaw D3 = 0: δ_ψ'''(0) = 0.
       const double h = 1e-5;

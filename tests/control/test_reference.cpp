@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "../support/fd_check.hpp"
 #include "quadsim/control/reference.hpp"
 #include "quadsim/math/quaternion.hpp"
 
@@ -14,33 +15,6 @@ using quadsim::math::kPi;
 using Eigen::Vector3d;
 
 namespace {
-
-// Central difference (y(t+h) − y(t−h))/(2h) of each lower derivative against the analytic next one.
-// Error model for a signal of amplitude X and time scale T (|y⁽ᵏ⁾| ≲ X/T^k), h = 1e-5 T:
-// truncation h²/6 |y'''| ≈ 2e-11 X/T^k, round-off ≈ ε |y|/h ≈ 2e-11 (|y|/X) X/T^k. Both are < 1e-9 of
-// the scale, so the 1e-6 tolerance has ample margin while any sign or factor error is O(1).
-template <class F>
-void check_derivatives(const F& f, double t, double X, double T) {
-  const double h = 1e-5 * T, tol = 1e-6;
-  const DesiredSignals p = f(t + h), m = f(t - h), c = f(t);
-  auto cmp = [&](const Vector3d& yp, const Vector3d& ym, const Vector3d& dy, int k, const char* name) {
-    const Vector3d fd = (yp - ym) / (2 * h);
-    const double scale = std::max(dy.norm(), X / std::pow(T, k));
-    INFO(name << " at t = " << t << ": analytic " << dy.transpose() << ", FD " << fd.transpose());
-    CHECK((fd - dy).norm() <= tol * scale);
-  };
-  cmp(p.x, m.x, c.v, 1, "v");
-  cmp(p.v, m.v, c.a, 2, "a");
-  cmp(p.a, m.a, c.j, 3, "j");
-  cmp(p.j, m.j, c.s, 4, "s");
-  auto cmp1 = [&](double yp, double ym, double dy, const char* name) {
-    const double fd = (yp - ym) / (2 * h);
-    INFO(name << " at t = " << t << ": analytic " << dy << ", FD " << fd);
-    CHECK(std::abs(fd - dy) <= tol * std::max(std::abs(dy), 1.0 / T));
-  };
-  cmp1(p.psi, m.psi, c.psi_dot, "psi_dot");
-  cmp1(p.psi_dot, m.psi_dot, c.psi_ddot, "psi_ddot");
-}
 
 VelocityStepsReference three_levels(double rise_time) {
   VelocityStepsReference r;
@@ -91,7 +65,7 @@ TEST_CASE("velocity steps, T_r = 0: piecewise-linear position with exact kinks",
     }
   }
   SECTION("finite differences inside the segments") {
-    for (double t : {0.4, 1.7, 2.9, 4.0}) check_derivatives([&](double s) { return ref.evaluate(s); }, t, 1.0, 1.0);
+    for (double t : {0.4, 1.7, 2.9, 4.0}) quadsim::testing::check_derivatives([&](double s) { return ref.evaluate(s); }, t, 1.0, 1.0);
   }
 }
 
@@ -140,7 +114,7 @@ TEST_CASE("velocity steps, T_r > 0: septic smoothstep", "[control][reference]") 
   SECTION("finite differences before, inside and after the rises") {
     // Scale: Δv ≈ 2 m/s over T_r ⇒ X = Δv T_r, time scale T_r.
     for (double t : {0.6, 1.03, 1.17, 1.29, 1.38, 1.9, 2.55, 2.71, 2.88, 3.6})
-      check_derivatives([&](double s) { return ref.evaluate(s); }, t, 2.0 * Tr, Tr);
+      quadsim::testing::check_derivatives([&](double s) { return ref.evaluate(s); }, t, 2.0 * Tr, Tr);
   }
 }
 
@@ -158,7 +132,7 @@ TEST_CASE("sine velocity", "[control][reference]") {
   CHECK(ref.evaluate(2.0).psi == Approx(-0.5).margin(1e-15));
   CHECK(ref.evaluate(2.0).psi_dot == 0.25);
   for (double s : {0.0, 0.31, 0.77, 1.5, 4.2})
-    check_derivatives([&](double u) { return ref.evaluate(u); }, s, 0.8 / W, 1 / W);
+    quadsim::testing::check_derivatives([&](double u) { return ref.evaluate(u); }, s, 0.8 / W, 1 / W);
 }
 
 TEST_CASE("circle", "[control][reference]") {
@@ -178,7 +152,7 @@ TEST_CASE("circle", "[control][reference]") {
     CHECK((d.a + w * w * rel).norm() < 1e-14);  // centripetal
     CHECK(rel.cross(d.v).z() > 0);              // counter-clockwise for ω > 0
     CHECK(d.psi == Approx(0.3 - 0.2 * t).margin(1e-15));
-    check_derivatives([&](double u) { return ref.evaluate(u); }, t + 0.01, r, 1 / w);
+    quadsim::testing::check_derivatives([&](double u) { return ref.evaluate(u); }, t + 0.01, r, 1 / w);
   }
 }
 
