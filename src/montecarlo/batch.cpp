@@ -23,6 +23,26 @@ using nlohmann::json;
 namespace {
 double get_num(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
 constexpr int kClaims = 5;
+
+// The numeric columns of the per-run table: written by build_report and read back by merge, from this
+// one list so the two cannot drift apart.
+const std::pair<const char*, double RunRecord::*> kNumericColumns[] = {
+    {"tilt0_deg", &RunRecord::tilt0_deg},
+    {"body_rate0", &RunRecord::body_rate0},
+    {"speed0", &RunRecord::speed0},
+    {"min_ud_norm", &RunRecord::min_ud_norm},
+    {"min_qtilde0", &RunRecord::min_qtilde0},
+    {"decay_rate", &RunRecord::decay_rate},
+    {"r_squared", &RunRecord::r_squared},
+    {"max_relative_increase", &RunRecord::max_relative_increase},
+    {"convergence_time", &RunRecord::convergence_time},
+    {"position_error", &RunRecord::position_error},
+    {"velocity_error", &RunRecord::velocity_error},
+    {"attitude_error_deg", &RunRecord::attitude_error_deg},
+    {"body_rate_error", &RunRecord::body_rate_error},
+    {"omega_tilde0", &RunRecord::omega_tilde0},
+    {"omega_tilde0_bound", &RunRecord::omega_tilde0_bound},
+    {"t_end", &RunRecord::t_end}};
 }  // namespace
 
 const char* default_config_text() {
@@ -355,29 +375,17 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
 
   // Compact per-run table (one array per column): enough to rebuild every aggregate (merge) and to plot.
   json t;
-  std::vector<std::string> cols = {"index", "status", "message", "tilt0_deg", "body_rate0", "speed0",
-                                   "inside_assumptions", "all_claims_hold", "theorem2_claims_hold", "failed_claims"};
+  std::vector<std::string> cols = {"index", "status", "message", "inside_assumptions", "all_claims_hold",
+                                   "theorem2_claims_hold", "failed_claims"};
   for (const auto& c : cols) t[c] = json::array();
   for (int c = 0; c < kClaims; ++c) t[std::string("claim_") + verify::kClaimNames[c]] = json::array();
-  const std::pair<const char*, double RunRecord::*> numeric[] = {
-      {"min_ud_norm", &RunRecord::min_ud_norm},       {"min_qtilde0", &RunRecord::min_qtilde0},
-      {"decay_rate", &RunRecord::decay_rate},         {"r_squared", &RunRecord::r_squared},
-      {"max_relative_increase", &RunRecord::max_relative_increase},
-      {"convergence_time", &RunRecord::convergence_time}, {"position_error", &RunRecord::position_error},
-      {"velocity_error", &RunRecord::velocity_error}, {"attitude_error_deg", &RunRecord::attitude_error_deg},
-      {"body_rate_error", &RunRecord::body_rate_error},
-      {"omega_tilde0", &RunRecord::omega_tilde0},     {"omega_tilde0_bound", &RunRecord::omega_tilde0_bound},
-      {"t_end", &RunRecord::t_end}};
-  for (const auto& [name, f] : numeric) t[name] = json::array();
+  for (const auto& [name, f] : kNumericColumns) t[name] = json::array();
   t["steps"] = json::array();
   t["rhs_evals"] = json::array();
   for (const RunRecord* r : done) {
     t["index"].push_back(r->index);
     t["status"].push_back(r->status);
     t["message"].push_back(r->message);
-    t["tilt0_deg"].push_back(r->tilt0_deg);
-    t["body_rate0"].push_back(r->body_rate0);
-    t["speed0"].push_back(r->speed0);
     t["inside_assumptions"].push_back(r->inside);
     t["all_claims_hold"].push_back(r->all_claims());
     t["theorem2_claims_hold"].push_back(r->theorem2_claims());
@@ -387,7 +395,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
       if (!r->claim[c]) failed += (failed.empty() ? "" : ",") + std::string(verify::kClaimNames[c]);
     }
     t["failed_claims"].push_back(failed);
-    for (const auto& [name, f] : numeric) t[name].push_back(io::finite_or_null(r->*f));
+    for (const auto& [name, f] : kNumericColumns) t[name].push_back(io::finite_or_null(r->*f));
     t["steps"].push_back(r->steps);
     t["rhs_evals"].push_back(r->rhs_evals);
   }
@@ -406,24 +414,9 @@ std::vector<RunRecord> records_from_report(const json& rep) {
     r.index = t["index"][i].get<std::uint64_t>();
     r.status = t["status"][i].get<std::string>();
     r.message = t["message"][i].get<std::string>();
-    r.tilt0_deg = get_num(t["tilt0_deg"][i]);
-    r.body_rate0 = get_num(t["body_rate0"][i]);
-    r.speed0 = get_num(t["speed0"][i]);
     r.inside = t["inside_assumptions"][i].get<bool>();
     for (int c = 0; c < kClaims; ++c) r.claim[c] = t[std::string("claim_") + verify::kClaimNames[c]][i].get<bool>();
-    r.min_ud_norm = get_num(t["min_ud_norm"][i]);
-    r.min_qtilde0 = get_num(t["min_qtilde0"][i]);
-    r.decay_rate = get_num(t["decay_rate"][i]);
-    r.r_squared = get_num(t["r_squared"][i]);
-    r.max_relative_increase = get_num(t["max_relative_increase"][i]);
-    r.convergence_time = get_num(t["convergence_time"][i]);
-    r.position_error = get_num(t["position_error"][i]);
-    r.velocity_error = get_num(t["velocity_error"][i]);
-    r.attitude_error_deg = get_num(t["attitude_error_deg"][i]);
-    r.body_rate_error = get_num(t["body_rate_error"][i]);
-    r.omega_tilde0 = get_num(t["omega_tilde0"][i]);
-    r.omega_tilde0_bound = get_num(t["omega_tilde0_bound"][i]);
-    r.t_end = get_num(t["t_end"][i]);
+    for (const auto& [name, f] : kNumericColumns) r.*f = get_num(t[name][i]);
     r.steps = t["steps"][i].get<long>();
     r.rhs_evals = t["rhs_evals"][i].get<long>();
   }
