@@ -27,6 +27,7 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -97,6 +98,24 @@ Setting cvode(CvodeSettings::Method method, double rtol, double atol, double h0 
   return {s, ic};
 }
 
+// "--cvode METHOD,RTOL,ATOL[,H0[,VECTOR]]".
+Setting parse_setting(const std::string& text) {
+  std::vector<std::string> f;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) f.push_back(item);
+  if (f.size() < 3 || f.size() > 5 || (f[0] != "adams" && f[0] != "bdf"))
+    throw std::invalid_argument("--cvode " + text + ": expected METHOD,RTOL,ATOL[,H0[,VECTOR]]");
+  const double rtol = std::stod(f[1]), atol = std::stod(f[2]);
+  const double h0 = f.size() < 4 || f[3] == "default" ? 1e-5 * std::sqrt(rtol / 1e-8) : std::stod(f[3]);
+  Setting st = cvode(f[0] == "adams" ? CvodeSettings::Method::Adams : CvodeSettings::Method::Bdf, rtol, atol, h0);
+  if (f.size() == 5) {
+    if (f[4] != "fixed" && f[4] != "serial") throw std::invalid_argument("--cvode " + text + ": VECTOR must be fixed or serial");
+    st.integrator.cvode.fixed_length_vector = f[4] == "fixed";
+    st.name += "_" + f[4];
+  }
+  return st;
+}
+
 Setting rk4(int substeps) {
   IntegratorConfig ic;
   ic.type = IntegratorConfig::Type::Rk4;
@@ -111,7 +130,8 @@ json describe(const IntegratorConfig& ic) {
           {"rtol", ic.cvode.rtol},
           {"atol", ic.cvode.atol},
           {"initial_step_s", ic.cvode.initial_step},
-          {"max_order", ic.cvode.max_order}};
+          {"max_order", ic.cvode.max_order},
+          {"vector", ic.cvode.fixed_length_vector ? "fixed" : "serial"}};
 }
 
 std::shared_ptr<const FlightModel> make_model(Config c, const IntegratorConfig& ic) {
@@ -269,13 +289,14 @@ json bench_montecarlo(const Config& base, const IntegratorConfig& ic, const quad
   double fps1 = 0;
   std::map<std::string, int> statuses;
   for (unsigned threads : thread_counts) {
-    std::vector<std::unique_ptr<Simulator>> sims;
-    for (unsigned w = 0; w < threads; ++w) sims.push_back(std::make_unique<Simulator>(model));
+    // Each worker builds its own simulator, as run_batch does (same-arena CVODE vectors false-share).
+    std::vector<std::unique_ptr<Simulator>> sims(threads);
     std::vector<quadsim::sim::FlightStatus> status(n);
     const double cpu0 = process_cpu_s();
     const auto w0 = std::chrono::steady_clock::now();
     quadsim::montecarlo::parallel_for(n, threads, [&](std::size_t i, unsigned worker) {
       const auto x0 = to_initial_state(quadsim::montecarlo::sample_initial_condition(sp, seed, i));
+      if (!sims[worker]) sims[worker] = std::make_unique<Simulator>(model);
       status[i] = sims[worker]->fly(x0).status;
     });
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
@@ -365,6 +386,10 @@ int main(int argc, char** argv) {
   app.add_flag("--trace-alloc", trace_alloc, "print a backtrace of the first allocations inside a flight loop");
   app.add_option("--filter", filter, "only integrator settings whose name contains this text");
   app.add_option("--sections", sections, "comma-separated subset of flights,montecarlo,allocations");
+  std::vector<std::string> extra;
+  app.add_option("--cvode", extra,
+                 "extra tuning setting METHOD,RTOL,ATOL[,H0[,VECTOR]] (METHOD adams|bdf, H0 in s or 'default' for "
+                 "the config's 1e-5*sqrt(rtol/1e-8), VECTOR fixed|serial); repeatable");
   CLI11_PARSE(app, argc, argv);
   const auto want = [&](const char* section) { return sections.find(section) != std::string::npos; };
   if (quick) {
@@ -392,6 +417,7 @@ int main(int argc, char** argv) {
         }
       for (int q : {2, 3, 5}) tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, 0.0, q));
     }
+    for (const std::string& e : extra) tuning.push_back(parse_setting(e));
 
     // The Monte-Carlo default's sampling (issue 5): uniform SO(3) attitude, position box, velocity and
     // body-rate balls.

@@ -89,6 +89,7 @@ IntegratorConfig parse_integrator(const JsonObject& o) {
     c.cvode.max_steps_per_period = o.integer("max_steps_per_period", c.cvode.max_steps_per_period, 10, 10'000'000);
     c.cvode.initial_step = o.nonnegative("initial_step", 1e-5 * std::sqrt(c.cvode.rtol / 1e-8));
     c.cvode.max_order = static_cast<int>(o.integer("max_order", 0, 0, m == "adams" ? 12 : 5));
+    c.cvode.fixed_length_vector = o.choice("vector", {"fixed", "serial"}, std::string("fixed")) == "fixed";
   } else {
     c.type = IntegratorConfig::Type::Rk4;
     c.rk4_substeps = static_cast<int>(o.integer("substeps", 1, 1, 100000));
@@ -391,7 +392,8 @@ json to_json(const Config& c) {
              {"atol", cv.atol},
              {"max_steps_per_period", cv.max_steps_per_period},
              {"initial_step", cv.initial_step},
-             {"max_order", cv.max_order}};
+             {"max_order", cv.max_order},
+             {"vector", cv.fixed_length_vector ? "fixed" : "serial"}};
   } else {
     integ = {{"type", "rk4"}, {"substeps", sim.integrator.rk4_substeps}};
   }

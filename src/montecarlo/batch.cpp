@@ -185,9 +185,11 @@ BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, cons
   res.records.resize(count);
   res.threads = opt.threads ? opt.threads : default_thread_count();
   res.threads = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(res.threads, count)));
-  // One simulator (one CVODE memory, one SUNContext) per worker; built up front, outside the hot path.
-  std::vector<std::unique_ptr<sim::Simulator>> sims;
-  for (unsigned w = 0; w < res.threads; ++w) sims.push_back(std::make_unique<sim::Simulator>(model));
+  // One simulator (one CVODE memory, one SUNContext) per worker, built by that worker at its first
+  // run. Building them all on this thread put the workers' CVODE vectors next to each other in one
+  // malloc arena, sharing cache lines: CVODE writes its vectors at every step, and the false sharing
+  // made two threads only 1.25x faster than one (measured; separate processes scaled 2.0x).
+  std::vector<std::unique_ptr<sim::Simulator>> sims(res.threads);
 
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
@@ -204,7 +206,11 @@ BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, cons
   }
   parallel_for(
       count, res.threads,
-      [&](std::size_t i, unsigned worker) { res.records[i] = fly_run(*sims[worker], mc, begin + i); }, opt.stop,
+      [&](std::size_t i, unsigned worker) {
+        if (!sims[worker]) sims[worker] = std::make_unique<sim::Simulator>(model);  // slot owned by this worker
+        res.records[i] = fly_run(*sims[worker], mc, begin + i);
+      },
+      opt.stop,
       progress, 0.5, &completed);
   for (std::size_t i = 0; i < count; ++i)
     if (!completed[i]) res.records[i] = RunRecord{};  // abandoned: not part of the report

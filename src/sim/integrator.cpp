@@ -1,6 +1,8 @@
 // SPEC.md §2 "Sampling": CVODE restarted at every sample, and fixed-step RK4.
 #include "quadsim/sim/integrator.hpp"
 
+#include "quadsim/sim/fixed_nvector.hpp"
+
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -14,6 +16,8 @@
 #include <stdexcept>
 
 namespace quadsim::sim {
+
+static_assert(kFixedLength == model::kStateSize, "fixed_nvector.hpp is compiled for the plant state");
 
 std::string cvode_flag_message(int flag) {
   switch (flag) {
@@ -87,6 +91,9 @@ struct CvodeIntegrator::Impl {
       check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
       y = N_VNew_Serial(model::kStateSize, ctx);
       if (!y) throw std::runtime_error("CVODE set-up failed: N_VNew_Serial");
+      // Before CVodeInit and the solvers: every vector CVODE clones from y inherits these ops.
+      if (s.fixed_length_vector && !install_fixed_length_ops(y))
+        throw std::runtime_error("CVODE set-up failed: fixed-length vector operations need a serial vector of length 13");
       N_VConst(0.0, y);
       // A unit quaternion keeps the first call's state admissible; the real state comes with ReInit.
       N_VGetArrayPointer(y)[model::StateIndex::kQuaternion] = 1.0;

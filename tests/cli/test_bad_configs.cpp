@@ -271,6 +271,8 @@ std::vector<BadCase> bad_cases() {
   add("atol too large", with(K, P("/simulation/integrator/atol"), 2), {"simulation.integrator.atol: must be in"});
   add("max order too high for adams", with(K, P("/simulation/integrator/max_order"), 13),
       {"simulation.integrator.max_order: must be in [0, 12]"});
+  add("unknown vector implementation", with(K, P("/simulation/integrator/vector"), "simd"),
+      {"simulation.integrator.vector: must be one of"});
   add("rk4 substeps zero", with(K, P("/simulation/integrator"), {{"type", "rk4"}, {"substeps", 0}}),
       {"simulation.integrator.substeps: must be in [1, 100000]"});
   add("rtol given to rk4", with(K, P("/simulation/integrator"), {{"type", "rk4"}, {"rtol", 1e-6}}),

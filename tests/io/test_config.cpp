@@ -79,6 +79,7 @@ void check_same(const io::Config& a, const io::Config& b) {
     SAME(simulation.integrator.cvode.max_steps_per_period);
     SAME(simulation.integrator.cvode.initial_step);
     SAME(simulation.integrator.cvode.max_order);
+    SAME(simulation.integrator.cvode.fixed_length_vector);
   } else {
     SAME(simulation.integrator.rk4_substeps);
   }
@@ -174,7 +175,7 @@ TEST_CASE("every shipped config round-trips through to_json", "[io]") {
 
 TEST_CASE("a config with every key set round-trips and each key reaches its field", "[io]") {
   const json cvode = {{"type", "cvode"}, {"method", "bdf"},          {"rtol", 1e-7},      {"atol", 1e-9},
-                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}};
+                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}, {"vector", "serial"}};
   const json rk4 = {{"type", "rk4"}, {"substeps", 7}};
   SECTION("velocity steps with cvode") {
     const json ref = {{"type", "velocity_steps"}, {"start_position", {1, 1, 1}},
@@ -195,6 +196,7 @@ TEST_CASE("a config with every key set round-trips and each key reaches its fiel
     CHECK(c.simulation.integrator.cvode.max_steps_per_period == 777);
     CHECK(c.simulation.integrator.cvode.initial_step == 1e-5);
     CHECK(c.simulation.integrator.cvode.max_order == 4);
+    CHECK_FALSE(c.simulation.integrator.cvode.fixed_length_vector);
     CHECK(c.simulation.divergence.max_position == 500);
     CHECK(c.simulation.divergence.max_velocity == 60);
     CHECK(c.simulation.divergence.max_body_rate == 700);

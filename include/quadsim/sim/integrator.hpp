@@ -47,6 +47,9 @@ struct CvodeSettings {
   /// than the estimate (docs/performance.md).
   double initial_step = 0.0;
   int max_order = 0;                 ///< CVodeSetMaxOrd (0: method default, 12 Adams / 5 BDF)
+  /// Use the fixed-length (13-element) vector operations of fixed_nvector.hpp instead of
+  /// nvector_serial's generic loops. Bit-identical results, fewer instructions per step.
+  bool fixed_length_vector = true;
 };
 
 /// Human-readable text of a CVODE return flag (e.g. CV_TOO_MUCH_WORK).

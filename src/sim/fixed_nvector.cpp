@@ -1,0 +1,215 @@
+// Fixed-length replacements for nvector_serial.c (SUNDIALS 6.4.1); see fixed_nvector.hpp for why
+// and for the bit-identity contract. Each function mirrors the serial function of the same name:
+// same branches, same per-element expression, same summation order. Do not "simplify" an
+// expression here (e.g. c*(x+y) into c*x + c*y): that changes the rounding and CVODE's results.
+#include "quadsim/sim/fixed_nvector.hpp"
+
+#include <nvector/nvector_serial.h>
+
+#include <cmath>
+
+namespace quadsim::sim {
+namespace {
+
+constexpr int N = kFixedLength;
+
+inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
+
+// --- private kernels of nvector_serial.c ---------------------------------------------------------
+inline void vaxpy(sunrealtype a, N_Vector x, N_Vector y) {  // Vaxpy_Serial: y <- a x + y
+  const sunrealtype* xd = data(x);
+  sunrealtype* yd = data(y);
+  if (a == 1.0) {
+    for (int i = 0; i < N; ++i) yd[i] += xd[i];
+    return;
+  }
+  if (a == -1.0) {
+    for (int i = 0; i < N; ++i) yd[i] -= xd[i];
+    return;
+  }
+  for (int i = 0; i < N; ++i) yd[i] += a * xd[i];
+}
+
+// --- operations ---------------------------------------------------------------------------------
+void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {  // N_VLinearSum_Serial
+  if (b == 1.0 && z == y) { vaxpy(a, x, y); return; }
+  if (a == 1.0 && z == x) { vaxpy(b, y, x); return; }
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype* zd = data(z);
+  if (a == 1.0 && b == 1.0) {  // VSum
+    for (int i = 0; i < N; ++i) zd[i] = xd[i] + yd[i];
+    return;
+  }
+  bool test;
+  if ((test = (a == 1.0 && b == -1.0)) || (a == -1.0 && b == 1.0)) {  // VDiff(v2, v1)
+    const sunrealtype* v1 = test ? yd : xd;
+    const sunrealtype* v2 = test ? xd : yd;
+    for (int i = 0; i < N; ++i) zd[i] = v2[i] - v1[i];
+    return;
+  }
+  if ((test = (a == 1.0)) || b == 1.0) {  // VLin1(c, v1, v2)
+    const sunrealtype c = test ? b : a;
+    const sunrealtype* v1 = test ? yd : xd;
+    const sunrealtype* v2 = test ? xd : yd;
+    for (int i = 0; i < N; ++i) zd[i] = (c * v1[i]) + v2[i];
+    return;
+  }
+  if ((test = (a == -1.0)) || b == -1.0) {  // VLin2(c, v1, v2)
+    const sunrealtype c = test ? b : a;
+    const sunrealtype* v1 = test ? yd : xd;
+    const sunrealtype* v2 = test ? xd : yd;
+    for (int i = 0; i < N; ++i) zd[i] = (c * v1[i]) - v2[i];
+    return;
+  }
+  if (a == b) {  // VScaleSum
+    for (int i = 0; i < N; ++i) zd[i] = a * (xd[i] + yd[i]);
+    return;
+  }
+  if (a == -b) {  // VScaleDiff
+    for (int i = 0; i < N; ++i) zd[i] = a * (xd[i] - yd[i]);
+    return;
+  }
+  for (int i = 0; i < N; ++i) zd[i] = (a * xd[i]) + (b * yd[i]);
+}
+
+void scale(sunrealtype c, N_Vector x, N_Vector z) {  // N_VScale_Serial
+  sunrealtype* zd = data(z);
+  if (z == x) {  // VScaleBy
+    for (int i = 0; i < N; ++i) zd[i] *= c;
+    return;
+  }
+  const sunrealtype* xd = data(x);
+  if (c == 1.0) {
+    for (int i = 0; i < N; ++i) zd[i] = xd[i];
+  } else if (c == -1.0) {
+    for (int i = 0; i < N; ++i) zd[i] = -xd[i];
+  } else {
+    for (int i = 0; i < N; ++i) zd[i] = c * xd[i];
+  }
+}
+
+void constant(sunrealtype c, N_Vector z) {
+  sunrealtype* zd = data(z);
+  for (int i = 0; i < N; ++i) zd[i] = c;
+}
+
+void prod(N_Vector x, N_Vector y, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype* zd = data(z);
+  for (int i = 0; i < N; ++i) zd[i] = xd[i] * yd[i];
+}
+
+void div(N_Vector x, N_Vector y, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype* zd = data(z);
+  for (int i = 0; i < N; ++i) zd[i] = xd[i] / yd[i];
+}
+
+void abs_(N_Vector x, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  sunrealtype* zd = data(z);
+  for (int i = 0; i < N; ++i) zd[i] = std::fabs(xd[i]);
+}
+
+void inv(N_Vector x, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  sunrealtype* zd = data(z);
+  for (int i = 0; i < N; ++i) zd[i] = 1.0 / xd[i];
+}
+
+void add_const(N_Vector x, sunrealtype b, N_Vector z) {
+  const sunrealtype* xd = data(x);
+  sunrealtype* zd = data(z);
+  for (int i = 0; i < N; ++i) zd[i] = xd[i] + b;
+}
+
+sunrealtype dot_prod(N_Vector x, N_Vector y) {  // sequential sum, as in the serial loop
+  const sunrealtype* xd = data(x);
+  const sunrealtype* yd = data(y);
+  sunrealtype sum = 0.0;
+  for (int i = 0; i < N; ++i) sum += xd[i] * yd[i];
+  return sum;
+}
+
+sunrealtype max_norm(N_Vector x) {
+  const sunrealtype* xd = data(x);
+  sunrealtype max = 0.0;
+  for (int i = 0; i < N; ++i)
+    if (std::fabs(xd[i]) > max) max = std::fabs(xd[i]);
+  return max;
+}
+
+sunrealtype wsqr_sum_local(N_Vector x, N_Vector w) {  // N_VWSqrSumLocal_Serial
+  const sunrealtype* xd = data(x);
+  const sunrealtype* wd = data(w);
+  sunrealtype sum = 0.0;
+  for (int i = 0; i < N; ++i) {
+    const sunrealtype prodi = xd[i] * wd[i];
+    sum += prodi * prodi;
+  }
+  return sum;
+}
+
+sunrealtype wrms_norm(N_Vector x, N_Vector w) {  // N_VWrmsNorm_Serial: SUNRsqrt(sum / N)
+  const sunrealtype mean = wsqr_sum_local(x, w) / static_cast<sunrealtype>(N);
+  return mean <= 0.0 ? 0.0 : std::sqrt(mean);
+}
+
+sunrealtype min_(N_Vector x) {
+  const sunrealtype* xd = data(x);
+  sunrealtype min = xd[0];
+  for (int i = 1; i < N; ++i)
+    if (xd[i] < min) min = xd[i];
+  return min;
+}
+
+// --- fused operations: the fallback loops of sundials_nvector.c ----------------------------------
+int linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
+  scale(c[0], X[0], z);
+  for (int i = 1; i < nvec; ++i) linear_sum(c[i], X[i], 1.0, z, z);
+  return 0;
+}
+
+int scale_add_multi(int nvec, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+  for (int i = 0; i < nvec; ++i) linear_sum(a[i], x, 1.0, Y[i], Z[i]);
+  return 0;
+}
+
+int scale_vector_array(int nvec, sunrealtype* c, N_Vector* X, N_Vector* Z) {
+  for (int i = 0; i < nvec; ++i) scale(c[i], X[i], Z[i]);
+  return 0;
+}
+
+}  // namespace
+
+bool install_fixed_length_ops(N_Vector v) {
+  if (v == nullptr || v->ops == nullptr || N_VGetVectorID(v) != SUNDIALS_NVEC_SERIAL ||
+      NV_LENGTH_S(v) != kFixedLength)
+    return false;
+  N_Vector_Ops o = v->ops;
+  o->nvlinearsum = linear_sum;
+  o->nvscale = scale;
+  o->nvconst = constant;
+  o->nvprod = prod;
+  o->nvdiv = div;
+  o->nvabs = abs_;
+  o->nvinv = inv;
+  o->nvaddconst = add_const;
+  o->nvdotprod = dot_prod;
+  o->nvmaxnorm = max_norm;
+  o->nvwrmsnorm = wrms_norm;
+  o->nvmin = min_;
+  o->nvwsqrsumlocal = wsqr_sum_local;
+  o->nvdotprodlocal = dot_prod;
+  o->nvmaxnormlocal = max_norm;
+  o->nvminlocal = min_;
+  o->nvlinearcombination = linear_combination;
+  o->nvscaleaddmulti = scale_add_multi;
+  o->nvscalevectorarray = scale_vector_array;
+  return true;
+}
+
+}  // namespace quadsim::sim
