@@ -15,6 +15,19 @@ option(QUADSIM_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(QUADSIM_FUZZ "Build the libFuzzer target (needs clang)" OFF)
 set(QUADSIM_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined or thread")
 
+# Link-time optimisation for optimised builds: the per-sample loop crosses translation units (plant,
+# controller, reference, monitor); LTO inlines across them (measured: RK4 flights -8 %, CVODE -3 %).
+option(QUADSIM_LTO "Link-time optimisation in Release builds" ON)
+if(QUADSIM_LTO AND NOT QUADSIM_SANITIZE AND NOT QUADSIM_FUZZ AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo)$")
+  include(CheckIPOSupported)
+  check_ipo_supported(RESULT quadsim_ipo_ok OUTPUT quadsim_ipo_msg LANGUAGES CXX)
+  if(quadsim_ipo_ok)
+    set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+  else()
+    message(STATUS "quadsim: LTO not supported here, building without it (${quadsim_ipo_msg})")
+  endif()
+endif()
+
 if(QUADSIM_SANITIZE)
   add_compile_options(-fsanitize=${QUADSIM_SANITIZE} -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=${QUADSIM_SANITIZE})

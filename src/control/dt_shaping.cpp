@@ -1,6 +1,7 @@
 // DT trajectory shaping — SPEC.md §3 (D13).
 #include "quadsim/control/dt_shaping.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -63,6 +64,15 @@ DtShaping DtShaping::build(const DtShapingParams& params, const DesiredSignals& 
   c.col(2) = (D.col(2) + 2 * a * c.col(1) - a * a * c.col(0)) / 2;
   c.col(3) = (D.col(3) + 6 * a * c.col(2) - 3 * a * a * c.col(1) + a * a * a * c.col(0)) / 6;
 
+  // δ⁽ᵏ⁾ e^{at} = Σ_j C(k,j) (−a)^{k−j} P⁽ʲ⁾(t), P⁽ʲ⁾(t) = Σ_p c_{p+j} (p+j)!/p! t^p.
+  const double binom[5][5] = {{1, 0, 0, 0, 0}, {1, 1, 0, 0, 0}, {1, 2, 1, 0, 0}, {1, 3, 3, 1, 0}, {1, 4, 6, 4, 1}};
+  const double fact[4] = {1, 1, 2, 6};
+  for (int k = 0; k <= 4; ++k)
+    for (int j = 0; j <= std::min(k, 3); ++j) {
+      const double w = binom[k][j] * std::pow(-a, k - j);
+      for (int p = 0; p + j <= 3; ++p) dt.poly_[k].col(p) += w * fact[p + j] / fact[p] * c.col(p + j);
+    }
+
   dt.enabled_ = true;
   dt.a_ = a;
   return dt;
@@ -71,29 +81,20 @@ DtShaping DtShaping::build(const DtShapingParams& params, const DesiredSignals& 
 DesiredSignals DtShaping::blend(double t) const noexcept {
   DesiredSignals d;
   if (!enabled_) return d;
-  // P⁽ʲ⁾(t) = c · basis_j(t), basis_j = d^j/dt^j [1, t, t², t³].
-  Matrix4d B;
-  B.col(0) = Vector4d(1.0, t, t * t, t * t * t);
-  B.col(1) = Vector4d(0.0, 1.0, 2 * t, 3 * t * t);
-  B.col(2) = Vector4d(0.0, 0.0, 2.0, 6 * t);
-  B.col(3) = Vector4d(0.0, 0.0, 0.0, 6.0);
-  const Matrix4d P = c_ * B;  // column j = P⁽ʲ⁾(t) for (x, y, z, ψ)
-
-  // Leibniz: δ⁽ᵏ⁾ = e^{−at} Σ_j C(k,j) (−a)^{k−j} P⁽ʲ⁾, binomials written out for k = 0..4.
-  const double e = std::exp(-a_ * t), m = -a_, m2 = m * m, m3 = m2 * m, m4 = m3 * m;
-  const Vector4d d0 = e * P.col(0);
-  const Vector4d d1 = e * (P.col(1) + m * P.col(0));
-  const Vector4d d2 = e * (P.col(2) + 2 * m * P.col(1) + m2 * P.col(0));
-  const Vector4d d3 = e * (P.col(3) + 3 * m * P.col(2) + 3 * m2 * P.col(1) + m3 * P.col(0));
-  const Vector4d d4 = e * (4 * m * P.col(3) + 6 * m2 * P.col(2) + 4 * m3 * P.col(1) + m4 * P.col(0));
-  d.x = d0.head<3>();
-  d.v = d1.head<3>();
-  d.a = d2.head<3>();
-  d.j = d3.head<3>();
-  d.s = d4.head<3>();
-  d.psi = d0[3];
-  d.psi_dot = d1[3];
-  d.psi_ddot = d2[3];
+  const double e = std::exp(-a_ * t);
+  Vector4d dk[5];
+  for (int k = 0; k < 5; ++k) {
+    const Matrix4d& A = poly_[k];
+    dk[k] = e * (A.col(0) + t * (A.col(1) + t * (A.col(2) + t * A.col(3))));
+  }
+  d.x = dk[0].head<3>();
+  d.v = dk[1].head<3>();
+  d.a = dk[2].head<3>();
+  d.j = dk[3].head<3>();
+  d.s = dk[4].head<3>();
+  d.psi = dk[0][3];
+  d.psi_dot = dk[1][3];
+  d.psi_ddot = dk[2][3];
   return d;
 }
 

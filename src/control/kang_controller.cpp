@@ -57,8 +57,9 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   if (!(o.nu >= kMinThrust)) return false;
   o.n = o.u_d / o.nu;
   o.f_t = mass_ * o.nu;
-  const Quat q = model::attitude_WB(x).normalized();
-  const Vector3d b3 = math::body_z(q);
+  o.q_WB = model::attitude_WB(x).normalized();
+  o.R_WB = math::rotation(o.q_WB);
+  const Vector3d b3 = o.R_WB.col(2);
   o.u_tilde = o.nu * (b3 - o.n);
 
   // Step 4: ė = A e + B ũ; u̇_d = x_d⁽³⁾ − K ė [D11]; u̇ = (n·u̇_d) b3 + ν R (ω × e_z);
@@ -71,7 +72,7 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   if (pos_mode) o.e_dot << x_tilde, v_tilde, v_tilde_dot;
   else o.e_dot.head<6>() << v_tilde, v_tilde_dot;
   const Vector3d w_B = model::body_rate_B(x);
-  const Vector3d u_dot = o.n.dot(o.u_d_dot) * b3 + o.nu * (math::rotation(q) * w_B.cross(math::e_z()));
+  const Vector3d u_dot = o.n.dot(o.u_d_dot) * b3 + o.nu * (o.R_WB * w_B.cross(math::e_z()));
   const Vector3d v_tilde_ddot = u_dot - o.u_d_dot - Ke_dot;
   const Vector3d Ke_ddot = p.K_i.cwiseProduct(v_tilde) * (pos_mode ? 1.0 : 0.0) +
                            p.K_x.cwiseProduct(v_tilde_dot) + p.K_v.cwiseProduct(v_tilde_ddot);
@@ -89,8 +90,8 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
 
 void KangController::attitude_terms(const model::StateVector& x, const Vector4d& rotor_prev, LawTerms& o) const {
   const KangParams& p = params_;
-  const Quat q = model::attitude_WB(x).normalized();
-  const Eigen::Matrix3d R = math::rotation(q);
+  const Quat& q = o.q_WB;
+  const Eigen::Matrix3d& R = o.R_WB;
   const Vector3d w = model::body_rate_B(x);
   const Vector3d& n = o.n;
 
@@ -144,12 +145,19 @@ void KangController::attitude_law(const model::StateVector& x, const Quat& q_d, 
   } else {
     // Mode T: q_d given (transported); heading feedback with sin e_ψ [D10].
     o.q_d = q_d;
-    const double e_psi = math::wrap(d.psi - math::heading(q_d));
+    // e_ψ = ψ_d − heading(q_d), heading = 2 atan2(q3, q0), enters only through sin and cos: with
+    // (cos 2φ, sin 2φ) = (q0² − q3², 2 q0 q3)/(q0² + q3²) no atan2 is needed (one sincos of ψ_d).
+    // heading(q_d) = 0 when q0 = q3 = 0, as atan2(0, 0) = 0.
+    const double hw = q_d.w(), hz = q_d.z(), r2 = hw * hw + hz * hz;
+    const double cos_h = r2 > 0.0 ? (hw * hw - hz * hz) / r2 : 1.0;
+    const double sin_h = r2 > 0.0 ? 2.0 * hw * hz / r2 : 0.0;
+    const double sin_pd = std::sin(d.psi), cos_pd = std::cos(d.psi);
+    const double sin_e = sin_pd * cos_h - cos_pd * sin_h;  // sin(ψ_d − heading)
+    const double cos_e = cos_pd * cos_h + sin_pd * sin_h;  // cos(ψ_d − heading)
     const double w_psi = 0.5 * one_nz;
     const double k = params_.k_psi;
-    o.s = d.psi_dot + k * w_psi * std::sin(e_psi);
-    o.s_dot = d.psi_ddot +
-              k * (0.5 * o.n_dot.z() * std::sin(e_psi) + std::cos(e_psi) * (w_psi * (d.psi_dot - o.s) - 0.5 * o.h));
+    o.s = d.psi_dot + k * w_psi * sin_e;
+    o.s_dot = d.psi_ddot + k * (0.5 * o.n_dot.z() * sin_e + cos_e * (w_psi * (d.psi_dot - o.s) - 0.5 * o.h));
   }
   attitude_terms(x, rotor_prev, o);
 }
@@ -183,8 +191,8 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
     // SPEC §5: steps 6–9 replaced by (31)–(33) [D9]; ω̇_r by a backward difference.
     ok = thrust_terms(t, x, st.dt, st.w_int, o);
     if (ok) {
-      const Quat q = model::attitude_WB(x).normalized();
-      const Eigen::Matrix3d R = math::rotation(q);
+      const Quat& q = o.q_WB;
+      const Eigen::Matrix3d& R = o.R_WB;
       const Vector3d w = model::body_rate_B(x);
       const Vector3d u_hat = R.transpose() * o.n;                        // (31)
       const Vector3d u_hat_dot = R.transpose() * o.n_dot - w.cross(u_hat);  // (33) corrected
@@ -213,8 +221,8 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
             q_d = math::p_min(o.n) * math::q_z(o.desired.psi);
           } else {
             // n = −e_z exactly: p_min is singular; take the measured attitude turned minimally onto n.
-            const Quat q = model::attitude_WB(x).normalized();
-            const Vector3d b3 = math::body_z(q);
+            const Quat& q = o.q_WB;
+            const Vector3d b3 = o.R_WB.col(2);
             q_d = b3.dot(o.n) > -1.0 + 1e-12 ? Quat(math::p_between(b3, o.n) * q) : q;
           }
         } else {
@@ -244,18 +252,18 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
     const Vector3d& n = o.n;
     const double one_nz = 1.0 + n.z();
     if (one_nz > 1e-9) {
-      const Quat q = model::attitude_WB(x).normalized();
+      const Quat& q = o.q_WB;
       const Quat qdE = math::p_min(n) * math::q_z(o.desired.psi);
       const double sE = o.desired.psi_dot - o.h / one_nz;
       const Vector3d OmegaE = n.cross(o.n_dot) + sE * n;
-      diag.attitude_error_deg = math::rotation_angle(qdE.conjugate() * q) * 180.0 / math::kPi;
-      diag.rate_error = (model::body_rate_B(x) - math::rotation(q).transpose() * OmegaE).norm();
+      diag.attitude_error = qdE.conjugate() * q;
+      diag.rate_error = (model::body_rate_B(x) - o.R_WB.transpose() * OmegaE).norm();
     } else {
-      diag.attitude_error_deg = std::nan("");
+      diag.attitude_error.coeffs().setConstant(std::nan(""));
       diag.rate_error = std::nan("");
     }
   } else {
-    diag.attitude_error_deg = math::rotation_angle(o.q_tilde) * 180.0 / math::kPi;
+    diag.attitude_error = o.q_tilde;
     diag.rate_error = o.w_tilde_B.norm();
   }
 

@@ -14,8 +14,8 @@ void QuadrotorPlant::derivatives(const double* xp, const PlantInput& u, double* 
   const Eigen::Vector3d w = body_rate_B(x);
 
   position_W(xdot) = velocity_W(x);                                               // (6)
-  velocity_W(xdot) = (u.f_t / vehicle_.mass) * math::body_z(q)                    // (7) [D1]
-                     - vehicle_.gravity * Eigen::Vector3d::UnitZ();
+  velocity_W(xdot) = (u.f_t / vehicle_.mass) * math::body_z(q);                   // (7) [D1]
+  xdot[StateIndex::kVelocity + 2] -= vehicle_.gravity;
 
   // (8): q̇ = ½ q ⊗ [0; ω]  ⇒  q̇0 = −½ qv·ω,  q̇v = ½ (q0 ω + qv × ω).
   const Eigen::Vector3d qv = q.vec();
@@ -25,7 +25,7 @@ void QuadrotorPlant::derivatives(const double* xp, const PlantInput& u, double* 
 
   // (9),(10) [D2][D3]: I ω̇ = τ − ω × Iω − ω × h_r e_z.
   const Eigen::Vector3d Iw = vehicle_.inertia.cwiseProduct(w);
-  const Eigen::Vector3d G_a = w.cross(Eigen::Vector3d(0.0, 0.0, u.h_r));
+  const Eigen::Vector3d G_a(w.y() * u.h_r, -w.x() * u.h_r, 0.0);  // ω × (h_r e_z), written out
   body_rate_B(xdot) = inertia_inv_.cwiseProduct(u.tau_B - w.cross(Iw) - G_a);
 }
 

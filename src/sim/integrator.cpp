@@ -59,7 +59,8 @@ struct RhsData {
 
 int rhs(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
   const auto* d = static_cast<const RhsData*>(user_data);
-  d->plant->derivatives(N_VGetArrayPointer(y), *d->input, N_VGetArrayPointer(ydot));
+  // NV_DATA_S, not N_VGetArrayPointer: every vector here is serial, and this runs ~10 times a sample.
+  d->plant->derivatives(NV_DATA_S(y), *d->input, NV_DATA_S(ydot));
   return 0;
 }
 

@@ -80,9 +80,13 @@ std::variant<CvodeIntegrator, Rk4Integrator> make_integrator(const FlightModel& 
 /// Why a state is not admissible, or nullptr.
 const char* divergence_reason(const model::StateVector& x, const io::DivergenceLimits& lim) {
   if (!x.allFinite()) return "state is not finite";
-  if (model::position_W(x).norm() > lim.max_position) return "|x| exceeds simulation.divergence.max_position";
-  if (model::velocity_W(x).norm() > lim.max_velocity) return "|v| exceeds simulation.divergence.max_velocity";
-  if (model::body_rate_B(x).norm() > lim.max_body_rate) return "|w| exceeds simulation.divergence.max_body_rate";
+  // Squared norms against squared limits: no square roots in the per-sample check.
+  if (model::position_W(x).squaredNorm() > lim.max_position * lim.max_position)
+    return "|x| exceeds simulation.divergence.max_position";
+  if (model::velocity_W(x).squaredNorm() > lim.max_velocity * lim.max_velocity)
+    return "|v| exceeds simulation.divergence.max_velocity";
+  if (model::body_rate_B(x).squaredNorm() > lim.max_body_rate * lim.max_body_rate)
+    return "|w| exceeds simulation.divergence.max_body_rate";
   return nullptr;
 }
 

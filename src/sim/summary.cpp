@@ -16,7 +16,7 @@ FinalErrors final_errors(const FlightResult& r) {
   }
   e.position_error = (model::position_W(r.final_state) - d.x_d_W).norm();
   e.velocity_error = (model::velocity_W(r.final_state) - d.v_d_W).norm();
-  e.attitude_error_deg = d.attitude_error_deg;
+  e.attitude_error_deg = d.attitude_error_deg();
   e.body_rate_error = d.rate_error;
   return e;
 }

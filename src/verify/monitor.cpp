@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace quadsim::verify {
 
@@ -30,11 +31,21 @@ const Verdict& verdict(const MonitorResult& r, int i) {
 
 double lyapunov_value(const MonitorSetup& s, const control::Diagnostics& d) {
   const Eigen::Vector3d& w = d.w_tilde_r_B;
-  const double e_term = d.e.dot(s.P * d.e);  // e is zero beyond e_dim, P zero-padded
+  // eᵀ P e over the first e_dim entries (the rest of e and of the padded P are zero). Fixed-size lazy
+  // products: Eigen would send the 9×9 product to its generic gemv (4× the instructions).
+  double e_term;
+  if (d.e_dim == 6) {
+    const auto e6 = d.e.head<6>();
+    e_term = e6.dot(s.P.topLeftCorner<6, 6>().lazyProduct(e6));
+  } else {
+    e_term = d.e.dot(s.P.lazyProduct(d.e));
+  }
   return 0.5 * w.dot(s.inertia.cwiseProduct(w)) + 2.0 * s.k_q * (1.0 - d.q_tilde.w()) + e_term;
 }
 
-FlightMonitor::FlightMonitor(const MonitorSetup& setup) : setup_(&setup), fit_(setup.checks.lyapunov_floor) {}
+FlightMonitor::FlightMonitor(const MonitorSetup& setup)
+    : setup_(&setup), attitude_bound_(setup.checks.converged_attitude_deg * math::kPi / 180.0),
+      fit_(setup.checks.lyapunov_floor) {}
 
 double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   const Eigen::Vector3d& a_d = d.a_d_W;
@@ -68,23 +79,31 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   // The decay fit runs from the last maximum of V: a DT start has V(0) ≈ 0 and the zero-order hold
   // lifts V by O(T²) first (measured: 10× the rate ⇒ 100× smaller peak), so the exponential phase
   // starts at the peak.
+  // One logarithm per sample serves both envelopes (in log form, no exp in the loop).
+  const double log_V = V > 0.0 ? std::log(V) : -std::numeric_limits<double>::infinity();
   if (V > V_peak_) {
     V_peak_ = V;
+    log_V_peak_ = log_V;
     t_peak_ = t;
     fit_ = LogLinearFit(c.lyapunov_floor);
     r_.envelope_log_excess = 0.0;
   }
   fit_.add(t, V);
   if (!fit_.closed() && V > c.lyapunov_floor && V_peak_ > 0)
-    r_.envelope_log_excess = std::max(r_.envelope_log_excess, std::log(V / V_peak_) + c.min_decay_rate * (t - t_peak_));
+    r_.envelope_log_excess = std::max(r_.envelope_log_excess, log_V - log_V_peak_ + c.min_decay_rate * (t - t_peak_));
   if (setup_->certificate.gamma > 0 && r_.V0 > 0) {
+    // max_t V(t) / (V0 e^{−γ t}) = exp(max_t [ln V(t) + γ t] − ln V0)
+    if (!r_.envelope_checked) log_V0_ = std::log(r_.V0);
     r_.envelope_checked = true;
-    r_.envelope_worst_ratio = std::max(r_.envelope_worst_ratio, V / (r_.V0 * std::exp(-setup_->certificate.gamma * t)));
+    const double log_ratio = log_V + setup_->certificate.gamma * t - log_V0_;
+    if (log_ratio > max_log_ratio_) {  // rare once V decays: the exp stays out of the common path
+      max_log_ratio_ = log_ratio;
+      r_.envelope_worst_ratio = std::exp(log_ratio);
+    }
   }
   const double pos = d.e.segment<3>(d.e_dim == 9 ? 3 : 0).norm();
   const double vel = d.e.segment<3>(d.e_dim == 9 ? 6 : 3).norm();
-  const double att = d.attitude_error_deg;
-  if (pos > c.converged_position || vel > c.converged_velocity || !(att <= c.converged_attitude_deg) ||
+  if (pos > c.converged_position || vel > c.converged_velocity || !attitude_bound_.holds(d.attitude_error) ||
       !(d.rate_error <= c.converged_body_rate))
     r_.convergence_time = t;
   else if (!std::isfinite(r_.convergence_time) && r_.samples == 1)

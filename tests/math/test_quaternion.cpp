@@ -75,3 +75,44 @@ TEST_CASE("q_axis and skew", "[math][quaternion]") {
   CHECK((skew(v) * w - v.cross(w)).norm() < 1e-15);
   CHECK(tilt_angle(q_axis(Vector3d::UnitX(), 0.5)) == Approx(0.5));
 }
+
+SCENARIO("AngleBound decides rotation_angle(q) <= θ without an atan2", "[math][quaternion]") {
+  GIVEN("random unit quaternions, both signs, and thresholds across (0, 2π)") {
+    int decided = 0;
+    for (unsigned s = 1; s < 400; ++s) {
+      const Quat q = random_unit(s);
+      const Quat mq(-q.w(), -q.x(), -q.y(), -q.z());
+      for (double theta : {1e-3, 0.017, 0.5, 1.0, 2.0, 3.0, 3.14159, kPi, 4.0, 6.0}) {
+        const double angle = rotation_angle(q);
+        if (std::abs(angle - theta) < 1e-12) continue;  // rounding decides at the boundary itself
+        const AngleBound b(theta);
+        CHECK(b.holds(q) == (angle <= theta));
+        CHECK(b.holds(mq) == (angle <= theta));  // q and −q are the same rotation
+        ++decided;
+      }
+    }
+    THEN("every case was decided") { CHECK(decided > 3900); }
+  }
+  GIVEN("rotations just inside and just outside a 1 degree bound") {
+    const double theta = kPi / 180.0;
+    const AngleBound b(theta);
+    const Vector3d axis = Vector3d(1, -2, 0.5).normalized();
+    const Quat inside(Eigen::AngleAxisd(theta * (1 - 1e-9), axis));
+    const Quat outside(Eigen::AngleAxisd(theta * (1 + 1e-9), axis));
+    THEN("they fall on the right sides") {
+      CHECK(b.holds(inside));
+      CHECK_FALSE(b.holds(outside));
+      CHECK(b.holds(Quat::Identity()));
+    }
+  }
+  GIVEN("a NaN quaternion (an undefined error)") {
+    Quat n;
+    n.coeffs().setConstant(std::nan(""));
+    THEN("no bound holds, not even θ >= π") {
+      CHECK_FALSE(AngleBound(0.1).holds(n));
+      CHECK_FALSE(AngleBound(4.0).holds(n));
+      CHECK(AngleBound(4.0).holds(quat(0, 1, 0, 0)));  // a half turn is within θ >= π
+      CHECK_FALSE(AngleBound(3.0).holds(quat(0, 1, 0, 0)));
+    }
+  }
+}

@@ -30,10 +30,13 @@ struct Diagnostics {
   Eigen::Matrix<double, 9, 1> e = Eigen::Matrix<double, 9, 1>::Zero();  ///< error state (first e_dim entries)
   int e_dim = 0;                                     ///< 6 (velocity mode) or 9 (position mode)
   bool sign_flipped = false;                         ///< step 7 flipped q̃ at this sample
-  /// Full attitude and rate errors [deg], [rad/s] against (n, ψ_d): the angle of q̃ and |ω̃| in modes T/E;
-  /// in mode P, whose q̃ ignores yaw (SPEC §5), against mode E's q_d = p_min(n) ⊗ q_z(ψ_d) and its Ω_d,
-  /// so a drifting heading or a ramping yaw rate is seen.
-  double attitude_error_deg = 0.0;
+  /// Full attitude and rate errors against (n, ψ_d): q̃ and |ω̃| in modes T/E; in mode P, whose q̃
+  /// ignores yaw (SPEC §5), against mode E's q_d = p_min(n) ⊗ q_z(ψ_d) and its Ω_d, so a drifting
+  /// heading or a ramping yaw rate is seen. The error is kept as a rotation (NaN where undefined) and
+  /// its angle computed on demand: the per-sample monitor compares it without an atan2.
+  math::Quat attitude_error = math::Quat::Identity();
+  /// Rotation angle of attitude_error [deg], NaN where undefined.
+  double attitude_error_deg() const { return math::rotation_angle(attitude_error) * 180.0 / math::kPi; }
   double rate_error = 0.0;
 };
 

@@ -59,6 +59,10 @@ class DtShaping {
   bool enabled_ = false;
   double a_ = 0.0;
   Eigen::Matrix4d c_ = Eigen::Matrix4d::Zero();
+  /// δ⁽ᵏ⁾(t) e^{a t} as a cubic in t, k = 0..4: column p of poly_[k] multiplies t^p. Expanded from the
+  /// Leibniz sum at build time so blend() is five Horner evaluations and one exp.
+  Eigen::Matrix4d poly_[5] = {Eigen::Matrix4d::Zero(), Eigen::Matrix4d::Zero(), Eigen::Matrix4d::Zero(),
+                              Eigen::Matrix4d::Zero(), Eigen::Matrix4d::Zero()};
 };
 
 /// Lower bound of ‖u_d(t)‖ = ‖ẍ_d + g e_z‖ along the (ideally tracked) DT path for a start at rest at

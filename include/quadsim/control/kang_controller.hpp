@@ -22,6 +22,8 @@ namespace quadsim::control {
 
 /// Every intermediate of one evaluation of the law (SPEC §4 symbols; inertial unless _B).
 struct LawTerms {
+  math::Quat q_WB = math::Quat::Identity();   ///< measured attitude, normalised (set by thrust_terms)
+  Eigen::Matrix3d R_WB = Eigen::Matrix3d::Identity();  ///< R(q_WB), computed once per sample
   DesiredSignals desired;
   Eigen::Matrix<double, 9, 1> e = Eigen::Matrix<double, 9, 1>::Zero();  ///< error state, first e_dim used
   Eigen::Matrix<double, 9, 1> e_dot = Eigen::Matrix<double, 9, 1>::Zero();

@@ -88,6 +88,22 @@ inline double rotation_angle(const Quat& q) {
   return 2.0 * std::atan2(v, std::abs(q.w()));
 }
 
+/// The test rotation_angle(q) <= θ for a fixed θ [rad], without the atan2 (for per-sample checks):
+/// 2 atan2(|q_v|, |q0|) <= θ  <=>  |q_v| <= tan(θ/2) |q0| for θ < π; θ >= π admits every finite q.
+/// A NaN quaternion never satisfies it.
+class AngleBound {
+ public:
+  explicit AngleBound(double theta) : any_(!(0.5 * theta < 0.5 * kPi)), tan_half_(any_ ? 0.0 : std::tan(0.5 * theta)) {}
+  bool holds(const Quat& q) const {
+    const double v = q.vec().norm(), w = std::abs(q.w());
+    return any_ ? !std::isnan(v) && !std::isnan(w) : v <= tan_half_ * w;
+  }
+
+ private:
+  bool any_;
+  double tan_half_;
+};
+
 /// Tilt of the body z axis from inertial z, in [0, π] rad.
 inline double tilt_angle(const Quat& q) {
   const double c = body_z(q).z();

@@ -82,10 +82,14 @@ class FlightMonitor {
 
  private:
   const MonitorSetup* setup_;
+  math::AngleBound attitude_bound_;  ///< checks.converged_attitude_deg
   MonitorResult r_;
   LogLinearFit fit_;
   double V_prev_ = 0.0;
   double V_peak_ = -1.0, t_peak_ = 0.0;
+  double log_V_peak_ = 0.0;                                         ///< ln V_peak_
+  double log_V0_ = 0.0;                                             ///< ln V(0), once V(0) > 0
+  double max_log_ratio_ = -std::numeric_limits<double>::infinity();  ///< max ln[V e^{γt} / V0]
   bool have_prev_ = false;
 };
 
