@@ -5,7 +5,9 @@
 //    a random-attitude flight (same config, initial state from the Monte-Carlo sampler), every
 //    integrator setting's CPU time per flight (median over repeats, thread CPU time), work counters
 //    and its accuracy against a tight reference flight, compared at every controller sample.
-//  * montecarlo: flights/s of a batch on 1 and 2 threads (parallel_for, one Simulator per worker).
+//  * montecarlo: flights/s of montecarlo::run_batch (the path of `quadsim montecarlo`, report writing
+//    aside) on the first runs of the embedded default study, at 1 and 2 threads, with the study's CVODE
+//    integrator and with RK4.
 //  * allocations: heap allocations per controller sample inside Simulator::fly.
 //
 // Timings are CPU time of the measuring thread (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), so other
@@ -34,6 +36,7 @@
 
 #include "alloc_counter.hpp"
 #include "quadsim/io/config.hpp"
+#include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/montecarlo/sampler.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
 #include "quadsim/sim/simulation.hpp"
@@ -78,24 +81,36 @@ struct Setting {
   IntegratorConfig integrator;
 };
 
-Setting cvode(CvodeSettings::Method method, double rtol, double atol, double h0 = 0.0, int max_order = 0) {
+// h0 < 0: the config's default initial step 1e-5 s·sqrt(rtol/1e-8) (no name suffix); 0: CVODE's own
+// estimate at every restart ("_h0_estimate"); > 0: that step.
+constexpr double kConfigH0 = -1.0;
+double config_h0(double rtol) { return 1e-5 * std::sqrt(rtol / 1e-8); }
+
+Setting cvode(CvodeSettings::Method method, double rtol, double atol, double h0 = kConfigH0, int max_order = 0) {
   IntegratorConfig ic;
   ic.type = IntegratorConfig::Type::Cvode;
   ic.cvode.method = method;
   ic.cvode.rtol = rtol;
   ic.cvode.atol = atol;
-  ic.cvode.initial_step = h0;
+  ic.cvode.initial_step = h0 < 0 ? config_h0(rtol) : h0;
   ic.cvode.max_order = max_order;
   char name[128];
   std::snprintf(name, sizeof name, "cvode_%s_rtol%.0e_atol%.0e", method == CvodeSettings::Method::Adams ? "adams" : "bdf",
                 rtol, atol);
   std::string s = name;
+  if (h0 == 0.0) s += "_h0_estimate";
   if (h0 > 0) {
     std::snprintf(name, sizeof name, "_h0_%.0e", h0);
     s += name;
   }
   if (max_order > 0) s += "_maxord" + std::to_string(max_order);
   return {s, ic};
+}
+
+Setting serial_vector(Setting st) {
+  st.integrator.cvode.fixed_length_vector = false;
+  st.name += "_serial";
+  return st;
 }
 
 // "--cvode METHOD,RTOL,ATOL[,H0[,VECTOR]]".
@@ -106,7 +121,7 @@ Setting parse_setting(const std::string& text) {
   if (f.size() < 3 || f.size() > 5 || (f[0] != "adams" && f[0] != "bdf"))
     throw std::invalid_argument("--cvode " + text + ": expected METHOD,RTOL,ATOL[,H0[,VECTOR]]");
   const double rtol = std::stod(f[1]), atol = std::stod(f[2]);
-  const double h0 = f.size() < 4 || f[3] == "default" ? 1e-5 * std::sqrt(rtol / 1e-8) : std::stod(f[3]);
+  const double h0 = f.size() < 4 || f[3] == "default" ? kConfigH0 : std::stod(f[3]);
   Setting st = cvode(f[0] == "adams" ? CvodeSettings::Method::Adams : CvodeSettings::Method::Bdf, rtol, atol, h0);
   if (f.size() == 5) {
     if (f[4] != "fixed" && f[4] != "serial") throw std::invalid_argument("--cvode " + text + ": VECTOR must be fixed or serial");
@@ -239,7 +254,7 @@ json state_json(const quadsim::io::InitialStateConfig& s) {
 json bench_flight(const std::string& name, const Config& base, const quadsim::io::InitialStateConfig& x0,
                   const std::vector<Setting>& settings, const std::vector<Setting>& tuning, int repeats) {
   // Reference: CVODE Adams at rtol 1e-12 / atol 1e-14, cross-checked against RK4 with 64 substeps.
-  const Setting ref_setting = cvode(CvodeSettings::Method::Adams, 1e-12, 1e-14);
+  const Setting ref_setting = cvode(CvodeSettings::Method::Adams, 1e-12, 1e-14, 0.0);
   TrajectoryLog ref, ref_rk4;
   double ref_cpu_us = 0;
   {
@@ -282,39 +297,57 @@ json bench_flight(const std::string& name, const Config& base, const quadsim::io
 
 // ---- Monte-Carlo throughput ----
 
-json bench_montecarlo(const Config& base, const IntegratorConfig& ic, const quadsim::montecarlo::SamplerParams& sp,
-                      std::uint64_t seed, std::size_t n, const std::vector<unsigned>& thread_counts) {
-  auto model = make_model(base, ic);
+// The embedded default study of `quadsim montecarlo` (configs/montecarlo_default.json), with its
+// integrator section replaced by `integrator` when that is not null.
+std::pair<Config, quadsim::montecarlo::MonteCarloConfig> default_study(const json& integrator) {
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  if (!integrator.is_null()) doc["simulation"]["integrator"] = integrator;
+  return {quadsim::io::parse_config(doc, "<embedded default>"), quadsim::montecarlo::parse_montecarlo(doc)};
+}
+
+// Throughput of run_batch (the code path of `quadsim montecarlo`, without writing the report) on the
+// default study's first n runs.
+json bench_montecarlo(const json& integrator, std::size_t n, const std::vector<unsigned>& thread_counts) {
+  auto [config, mc] = default_study(integrator);
+  mc.n = n;
+  const json integ = quadsim::io::to_json(config)["simulation"]["integrator"];
+  auto model = std::make_shared<const FlightModel>(std::move(config));
   json runs = json::array();
   double fps1 = 0;
   std::map<std::string, int> statuses;
+  long theorem2_first = -1;
+  bool same_verdicts = true;
   for (unsigned threads : thread_counts) {
-    // Each worker builds its own simulator, as run_batch does (same-arena CVODE vectors false-share).
-    std::vector<std::unique_ptr<Simulator>> sims(threads);
-    std::vector<quadsim::sim::FlightStatus> status(n);
+    quadsim::montecarlo::BatchOptions opt;
+    opt.threads = threads;
     const double cpu0 = process_cpu_s();
-    const auto w0 = std::chrono::steady_clock::now();
-    quadsim::montecarlo::parallel_for(n, threads, [&](std::size_t i, unsigned worker) {
-      const auto x0 = to_initial_state(quadsim::montecarlo::sample_initial_condition(sp, seed, i));
-      if (!sims[worker]) sims[worker] = std::make_unique<Simulator>(model);
-      status[i] = sims[worker]->fly(x0).status;
-    });
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const auto res = quadsim::montecarlo::run_batch(model, mc, opt);
     const double cpu = process_cpu_s() - cpu0;
-    const double fps = n / wall;
+    const double fps = n / res.wall_s;
     if (threads == 1) fps1 = fps;
+    long theorem2 = 0;
+    for (const auto& r : res.records) theorem2 += r.theorem2_claims();
+    if (theorem2_first < 0) theorem2_first = theorem2;
+    same_verdicts = same_verdicts && theorem2 == theorem2_first;
     if (statuses.empty())
-      for (auto s : status) ++statuses[quadsim::sim::to_string(s)];
-    json r = {{"threads", threads},
-              {"wall_s", wall},
+      for (const auto& r : res.records) ++statuses[r.status];
+    json r = {{"threads", res.threads},
+              {"wall_s", res.wall_s},
               {"cpu_s", cpu},
               {"flights_per_s", fps},
               {"cpu_us_per_flight", 1e6 * cpu / n},
-              {"projected_wall_s_for_10000_flights", 10000.0 / fps}};
+              {"projected_wall_s_for_10000_flights", 10000.0 / fps},
+              {"theorem2_claims_hold", theorem2}};
     if (fps1 > 0 && threads > 1) r["scaling_vs_1_thread"] = fps / fps1;
     runs.push_back(r);
   }
-  return {{"integrator", describe(ic)}, {"flights", n}, {"seed", seed}, {"statuses", statuses}, {"runs", runs}};
+  return {{"integrator", integ},
+          {"study", "embedded default (configs/montecarlo_default.json), runs 0..n-1"},
+          {"flights", n},
+          {"seed", mc.seed},
+          {"statuses", statuses},
+          {"same_verdicts_for_all_thread_counts", same_verdicts},
+          {"runs", runs}};
 }
 
 // ---- allocations per sample ----
@@ -380,8 +413,8 @@ int main(int argc, char** argv) {
   std::string config_path = std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json";
   app.add_flag("--quick", quick, "few repeats and a small batch (CI smoke test)");
   app.add_option("--repeats", repeats, "timed flights per setting (median reported)")->check(CLI::PositiveNumber);
-  app.add_option("--mc-flights", mc_flights, "flights in the Monte-Carlo throughput batch")->check(CLI::PositiveNumber);
-  app.add_option("--seed", seed, "Monte-Carlo sampler seed");
+  app.add_option("--mc-flights", mc_flights, "runs of the default study in the CVODE throughput batch (5x as many with RK4)")->check(CLI::PositiveNumber);
+  app.add_option("--seed", seed, "sampler seed of the random-attitude flight (the Monte-Carlo section runs the default study)");
   app.add_option("--config", config_path, "flight configuration (its integrator section is overridden)");
   app.add_flag("--trace-alloc", trace_alloc, "print a backtrace of the first allocations inside a flight loop");
   app.add_option("--filter", filter, "only integrator settings whose name contains this text");
@@ -406,21 +439,23 @@ int main(int argc, char** argv) {
       for (double rtol : {1e-6, 1e-8, 1e-10}) settings.push_back(cvode(m, rtol, rtol / 100));
     for (int n : {1, 2, 4}) settings.push_back(rk4(n));
 
-    // Tuning candidates around the default (Adams 1e-8/1e-10): fixed initial step (CVodeSetInitStep
-    // survives CVodeReInit, it skips CVODE's h0 estimate at every restart) and a capped order.
+    // Tuning candidates around the default (Adams 1e-8/1e-10, h0 by the config rule, fixed-length
+    // vector): nvector_serial instead (same results), CVODE's own h0 estimate at every restart,
+    // other fixed initial steps (CVodeSetInitStep survives CVodeReInit), tolerances and a capped order.
     std::vector<Setting> tuning;
     if (!quick) {
-      for (double rtol : {1e-6, 1e-7, 5e-9, 1e-8})
-        for (double h0 : {0.0, T / 256, T / 64, T / 16}) {
-          if (h0 == 0.0 && (rtol == 1e-6 || rtol == 1e-8)) continue;  // already in the main table
-          tuning.push_back(cvode(M::Adams, rtol, rtol / 100, h0));
-        }
-      for (int q : {2, 3, 5}) tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, 0.0, q));
+      tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10)));
+      tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, 0.0));
+      tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10, 0.0)));
+      for (double h0 : {T / 64, T / 16}) tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, h0));
+      for (double rtol : {1e-7, 5e-9}) tuning.push_back(cvode(M::Adams, rtol, rtol / 100));
+      tuning.push_back(cvode(M::Adams, 1e-8, 1e-9));
+      for (int q : {2, 3, 5}) tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, kConfigH0, q));
     }
     for (const std::string& e : extra) tuning.push_back(parse_setting(e));
 
-    // The Monte-Carlo default's sampling (issue 5): uniform SO(3) attitude, position box, velocity and
-    // body-rate balls.
+    // The random-attitude flight: run 0 (of --seed) of a uniform-SO(3) sampler with a ±1 m position
+    // box and 1 m/s, 1 rad/s velocity and body-rate balls (rates twice the default study's).
     quadsim::montecarlo::SamplerParams sp;
     sp.attitude = quadsim::montecarlo::AttitudeDistribution::UniformSO3;
     sp.position_min = Eigen::Vector3d::Constant(-1.0);
@@ -447,6 +482,12 @@ int main(int argc, char** argv) {
     keep(tuning);
 
     json flights = json::array();
+    if (want("flights") && !quick) {
+      // Warm-up: the first setting measured in a fresh process ran ~30 % slow (clock ramp, page faults,
+      // measured); fly the default for about a second of CPU before anything is timed.
+      Simulator warm(make_model(base, cvode(M::Adams, 1e-8, 1e-10).integrator));
+      for (const double c0 = thread_cpu_s(); thread_cpu_s() - c0 < 1.0;) warm.fly(base.initial_state);
+    }
     if (want("flights")) {
       flights.push_back(bench_flight("tilt30_recovery", base, base.initial_state, settings, tuning, repeats));
       flights.push_back(bench_flight("random_attitude", base, x_random, settings, tuning, repeats));
@@ -456,15 +497,10 @@ int main(int argc, char** argv) {
     const std::vector<unsigned> threads = {1, 2};
     json mc = json::array();
     if (want("montecarlo")) {
-      mc.push_back(bench_montecarlo(base, IntegratorConfig{}, sp, seed, mc_flights, threads));
-      mc.push_back(bench_montecarlo(base, rk4(1).integrator, sp, seed, mc_flights * 5, threads));
+      mc.push_back(bench_montecarlo(nullptr, mc_flights, threads));  // the study's own integrator (CVODE default)
+      mc.push_back(bench_montecarlo({{"type", "rk4"}, {"substeps", 1}}, mc_flights * 5, threads));
     }
-    out["montecarlo"] = {{"sampler",
-                          {{"attitude", "uniform_so3"},
-                           {"position_box_m", {-1.0, 1.0}},
-                           {"velocity_radius_m_per_s", sp.velocity_radius},
-                           {"body_rate_radius_rad_per_s", sp.body_rate_radius}}},
-                         {"batches", mc}};
+    out["montecarlo"] = {{"batches", mc}};
 
     json allocs = json::array();
     if (want("allocations"))

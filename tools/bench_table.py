@@ -90,6 +90,25 @@ def targets(runs, default="cvode_adams_rtol1e-08_atol1e-10"):
     return "\n".join(out)
 
 
+def mc_targets(runs):
+    """Issue 7's Monte-Carlo targets from the 2-thread batches: projected wall time of 10 000 runs of the
+    default study (CVODE: target <= 30 s; RK4: <= 5 s) and the 1 -> 2 thread scaling (>= 1.9)."""
+    out = ["| SUNDIALS | integrator | 10 000 runs, projected wall on 2 threads [s] | target | scaling 1→2 threads (target ≥ 1.9) |",
+           "|---|---|---|---|---|"]
+    for r in runs:
+        for b in r["montecarlo"]["batches"]:
+            ic = b["integrator"]
+            two = next((t for t in b["runs"] if t["threads"] == 2), None)
+            if two is None:
+                continue
+            rk4 = ic["type"] == "rk4"
+            name = f"rk4 ×{ic['substeps']}" if rk4 else f"cvode {ic['method']} {ic['rtol']:g}/{ic['atol']:g} (default)"
+            sc = two.get("scaling_vs_1_thread")
+            out.append(f"| {label(r)} | {name} | {two['projected_wall_s_for_10000_flights']:.1f} | ≤ {5 if rk4 else 30} | "
+                       f"{'' if sc is None else f'{sc:.2f}×'} |")
+    return "\n".join(out)
+
+
 def render(runs, command):
     r0 = runs[0]
     parts = [f"Measured with `{command}` on a {r0['machine']['hardware_threads']}-thread machine "
@@ -107,12 +126,15 @@ def render(runs, command):
         parts.append(flight_table(runs, f["name"], "settings"))
         tune = flight_table(runs, f["name"], "tuning")
         if tune:
-            parts.append("\nTuning around the default (h0 = CVodeSetInitStep, kept across CVodeReInit; maxord = CVodeSetMaxOrd):\n")
+            parts.append("\nTuning around the default (h0 = CVodeSetInitStep, kept across CVodeReInit, `_h0_estimate` = CVODE's own "
+                         "estimate at every restart; `_serial` = nvector_serial instead of the fixed-length ops; maxord = CVodeSetMaxOrd):\n")
             parts.append(tune)
-    parts.append("\n#### Targets of issue 7 (default = CVODE Adams rtol 1e-8, atol 1e-10)\n")
+    parts.append("\n#### Targets of issue 7 (default = CVODE Adams rtol 1e-8, atol 1e-10, h0 1e-5 s, fixed-length vector)\n")
     parts.append(targets(runs))
-    parts.append("\n#### Monte-Carlo throughput (parallel_for, one Simulator per worker, uniform-SO(3) sampler)\n")
+    parts.append("\n#### Monte-Carlo throughput (run_batch on the embedded default study, one Simulator per worker)\n")
     parts.append(mc_table(runs))
+    parts.append("\n#### Monte-Carlo targets of issue 7\n")
+    parts.append(mc_targets(runs))
     parts.append("\n#### Heap allocations per controller sample\n")
     parts.append(alloc_table(r0))
     return "\n".join(parts) + "\n"

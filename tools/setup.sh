@@ -34,7 +34,7 @@ install_missing() {
 }
 
 build() {
-  # Optimised SUNDIALS (issue 7): the same 6.4.1 source as Debian's package, built at -O2 in the build
+  # Optimised SUNDIALS (issue 7): the same 6.4.1 source as Debian's package, built at -O3 in the build
   # tree (CVODE ~3x faster, bit-identical results; Debian's binaries are unoptimised). Falls back to
   # Debian's libsundials-dev if the source build fails. QUADSIM_SUNDIALS_SOURCE=0 skips it.
   local sundials_args=(-USUNDIALS_DIR) sundials_dir

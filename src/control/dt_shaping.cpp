@@ -78,15 +78,22 @@ DtShaping DtShaping::build(const DtShapingParams& params, const DesiredSignals& 
   return dt;
 }
 
+namespace {
+// δ⁽ᵏ⁾(t) for k = 0..4 (rows x, y, z, ψ) from the expanded cubics: five Horner evaluations, one exp.
+inline void blend_terms(const Matrix4d (&poly)[5], double a, double t, Vector4d (&dk)[5]) {
+  const double e = std::exp(-a * t);
+  for (int k = 0; k < 5; ++k) {
+    const Matrix4d& A = poly[k];
+    dk[k] = e * (A.col(0) + t * (A.col(1) + t * (A.col(2) + t * A.col(3))));
+  }
+}
+}  // namespace
+
 DesiredSignals DtShaping::blend(double t) const noexcept {
   DesiredSignals d;
   if (!enabled_) return d;
-  const double e = std::exp(-a_ * t);
   Vector4d dk[5];
-  for (int k = 0; k < 5; ++k) {
-    const Matrix4d& A = poly_[k];
-    dk[k] = e * (A.col(0) + t * (A.col(1) + t * (A.col(2) + t * A.col(3))));
-  }
+  blend_terms(poly_, a_, t, dk);
   d.x = dk[0].head<3>();
   d.v = dk[1].head<3>();
   d.a = dk[2].head<3>();
@@ -100,15 +107,18 @@ DesiredSignals DtShaping::blend(double t) const noexcept {
 
 DesiredSignals DtShaping::apply(const DesiredSignals& r, double t) const noexcept {
   if (!enabled_) return r;
-  DesiredSignals d = blend(t);
-  d.x += r.x;
-  d.v += r.v;
-  d.a += r.a;
-  d.j += r.j;
-  d.s += r.s;
-  d.psi += r.psi;
-  d.psi_dot += r.psi_dot;
-  d.psi_ddot += r.psi_ddot;
+  // The blend is added in place (same sums as r + blend(t), without the intermediate signals).
+  Vector4d dk[5];
+  blend_terms(poly_, a_, t, dk);
+  DesiredSignals d = r;
+  d.x += dk[0].head<3>();
+  d.v += dk[1].head<3>();
+  d.a += dk[2].head<3>();
+  d.j += dk[3].head<3>();
+  d.s += dk[4].head<3>();
+  d.psi += dk[0][3];
+  d.psi_dot += dk[1][3];
+  d.psi_ddot += dk[2][3];
   return d;
 }
 

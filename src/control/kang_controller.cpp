@@ -44,15 +44,22 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   // Step 2: errors; e = [x̃; ṽ] (velocity mode) or [w; x̃; ṽ] (position mode) [D8].
   const Vector3d x_tilde = model::position_W(x) - d.x;
   const Vector3d v_tilde = model::velocity_W(x) - d.v;
+  // (segment writes, not Eigen's comma initialiser: this runs at every sample)
   o.e_dim = pos_mode ? 9 : 6;
-  o.e.setZero();
-  if (pos_mode) o.e << w_int, x_tilde, v_tilde;
-  else o.e.head<6>() << x_tilde, v_tilde;
+  const int io = pos_mode ? 3 : 0;  // offset of x̃ in e
+  if (pos_mode) o.e.head<3>() = w_int;
+  o.e.segment<3>(io) = x_tilde;
+  o.e.segment<3>(io + 3) = v_tilde;
+  if (!pos_mode) o.e.tail<3>().setZero();
 
   // Step 3: u_d = ẍ_d + g e_z − K e  (24)/(38).
-  const Vector3d Ke = p.K_i.cwiseProduct(w_int) * (pos_mode ? 1.0 : 0.0) + p.K_x.cwiseProduct(x_tilde) +
-                      p.K_v.cwiseProduct(v_tilde);
-  o.u_d = d.a + gravity_ * math::e_z() - Ke;
+  // Sums in the order of K_i w + K_x x̃ + K_v ṽ and (ẍ_d + g e_z) − K e (the velocity-mode K_i term is absent).
+  Vector3d Ke = p.K_x.cwiseProduct(x_tilde);
+  if (pos_mode) Ke = p.K_i.cwiseProduct(w_int) + Ke;
+  Ke += p.K_v.cwiseProduct(v_tilde);
+  o.u_d = d.a;
+  o.u_d.z() += gravity_;
+  o.u_d -= Ke;
   o.nu = o.u_d.norm();
   if (!(o.nu >= kMinThrust)) return false;
   o.n = o.u_d / o.nu;
@@ -65,17 +72,20 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   // Step 4: ė = A e + B ũ; u̇_d = x_d⁽³⁾ − K ė [D11]; u̇ = (n·u̇_d) b3 + ν R (ω × e_z);
   //         ë = A ė + B (u̇ − u̇_d); ü_d = x_d⁽⁴⁾ − K ë [D12].
   const Vector3d v_tilde_dot = o.u_tilde - Ke;  // last block row of A e + B ũ
-  const Vector3d Ke_dot = p.K_i.cwiseProduct(x_tilde) * (pos_mode ? 1.0 : 0.0) + p.K_x.cwiseProduct(v_tilde) +
-                          p.K_v.cwiseProduct(v_tilde_dot);
+  Vector3d Ke_dot = p.K_x.cwiseProduct(v_tilde);
+  if (pos_mode) Ke_dot = p.K_i.cwiseProduct(x_tilde) + Ke_dot;
+  Ke_dot += p.K_v.cwiseProduct(v_tilde_dot);
   o.u_d_dot = d.j - Ke_dot;
-  o.e_dot.setZero();
-  if (pos_mode) o.e_dot << x_tilde, v_tilde, v_tilde_dot;
-  else o.e_dot.head<6>() << v_tilde, v_tilde_dot;
+  if (pos_mode) o.e_dot.head<3>() = x_tilde;
+  o.e_dot.segment<3>(io) = v_tilde;
+  o.e_dot.segment<3>(io + 3) = v_tilde_dot;
+  if (!pos_mode) o.e_dot.tail<3>().setZero();
   const Vector3d w_B = model::body_rate_B(x);
   const Vector3d u_dot = o.n.dot(o.u_d_dot) * b3 + o.nu * (o.R_WB * w_B.cross(math::e_z()));
   const Vector3d v_tilde_ddot = u_dot - o.u_d_dot - Ke_dot;
-  const Vector3d Ke_ddot = p.K_i.cwiseProduct(v_tilde) * (pos_mode ? 1.0 : 0.0) +
-                           p.K_x.cwiseProduct(v_tilde_dot) + p.K_v.cwiseProduct(v_tilde_ddot);
+  Vector3d Ke_ddot = p.K_x.cwiseProduct(v_tilde_dot);
+  if (pos_mode) Ke_ddot = p.K_i.cwiseProduct(v_tilde) + Ke_ddot;
+  Ke_ddot += p.K_v.cwiseProduct(v_tilde_ddot);
   o.u_d_ddot = d.s - Ke_ddot;
 
   // Step 5: thrust-direction derivatives.

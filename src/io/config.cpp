@@ -90,6 +90,11 @@ IntegratorConfig parse_integrator(const JsonObject& o) {
     c.cvode.initial_step = o.nonnegative("initial_step", 1e-5 * std::sqrt(c.cvode.rtol / 1e-8));
     c.cvode.max_order = static_cast<int>(o.integer("max_order", 0, 0, m == "adams" ? 12 : 5));
     c.cvode.fixed_length_vector = o.choice("vector", {"fixed", "serial"}, std::string("fixed")) == "fixed";
+    // CVODE's own default. 0.5 saves 8 % of a default flight's instructions at unchanged accuracy at
+    // rtol 1e-8, but makes the closed-form yaw spin-up at 1e-10 4.5x less accurate (docs/performance.md).
+    c.cvode.nonlinear_conv_coef = o.positive("nonlinear_conv_coef", 0.1);
+    if (c.cvode.nonlinear_conv_coef > 1.0)
+      o.fail("nonlinear_conv_coef", "must be in (0, 1] (got " + fmt(c.cvode.nonlinear_conv_coef) + ")");
   } else {
     c.type = IntegratorConfig::Type::Rk4;
     c.rk4_substeps = static_cast<int>(o.integer("substeps", 1, 1, 100000));
@@ -393,7 +398,8 @@ json to_json(const Config& c) {
              {"max_steps_per_period", cv.max_steps_per_period},
              {"initial_step", cv.initial_step},
              {"max_order", cv.max_order},
-             {"vector", cv.fixed_length_vector ? "fixed" : "serial"}};
+             {"vector", cv.fixed_length_vector ? "fixed" : "serial"},
+             {"nonlinear_conv_coef", cv.nonlinear_conv_coef}};
   } else {
     integ = {{"type", "rk4"}, {"substeps", sim.integrator.rk4_substeps}};
   }

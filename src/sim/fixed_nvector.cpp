@@ -167,6 +167,8 @@ sunrealtype min_(N_Vector x) {
 }
 
 // --- fused operations: the fallback loops of sundials_nvector.c ----------------------------------
+// (A one-pass version of these, element-wise identical, was measured: no fewer instructions, as
+// CVODE calls them with 2–4 vectors.)
 int linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
   scale(c[0], X[0], z);
   for (int i = 1; i < nvec; ++i) linear_sum(c[i], X[i], 1.0, z, z);

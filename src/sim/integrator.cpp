@@ -108,6 +108,7 @@ struct CvodeIntegrator::Impl {
       check(CVodeSetMaxNumSteps(mem, s.max_steps_per_period), "CVodeSetMaxNumSteps");
       if (s.initial_step > 0) check(CVodeSetInitStep(mem, s.initial_step), "CVodeSetInitStep");
       if (s.max_order > 0) check(CVodeSetMaxOrd(mem, s.max_order), "CVodeSetMaxOrd");
+      check(CVodeSetNonlinConvCoef(mem, s.nonlinear_conv_coef), "CVodeSetNonlinConvCoef");
       if (s.method == CvodeSettings::Method::Adams) {
         // CVodeInit attached a Newton solver; the non-stiff Adams default is fixed-point iteration.
         NLS = SUNNonlinSol_FixedPoint(y, 0, ctx);

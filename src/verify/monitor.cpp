@@ -65,7 +65,8 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
     r_.min_qtilde0 = d.q_tilde.w();
     r_.t_min_qtilde0 = t;
   }
-  r_.ud_min_dt_path = std::min(r_.ud_min_dt_path, (a_d + setup_->gravity * Eigen::Vector3d::UnitZ()).norm());
+  // min ‖ẍ_d + g e_z‖ tracked squared (the root is taken in finish()).
+  ud_min_dt_path_sq_ = std::min(ud_min_dt_path_sq_, Eigen::Vector3d(a_d.x(), a_d.y(), a_d.z() + setup_->gravity).squaredNorm());
   if (d.sign_flipped) ++r_.flips;
   // A flip changes q̃ → −q̃ and so ω̃_r: V jumps there (D7); judge monotonicity between flips only.
   if (have_prev_ && !d.sign_flipped && V_prev_ > c.lyapunov_floor && V > V_prev_) {
@@ -101,9 +102,10 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
       r_.envelope_worst_ratio = std::exp(log_ratio);
     }
   }
-  const double pos = d.e.segment<3>(d.e_dim == 9 ? 3 : 0).norm();
-  const double vel = d.e.segment<3>(d.e_dim == 9 ? 6 : 3).norm();
-  if (pos > c.converged_position || vel > c.converged_velocity || !attitude_bound_.holds(d.attitude_error) ||
+  const double pos_sq = d.e.segment<3>(d.e_dim == 9 ? 3 : 0).squaredNorm();
+  const double vel_sq = d.e.segment<3>(d.e_dim == 9 ? 6 : 3).squaredNorm();
+  if (pos_sq > c.converged_position * c.converged_position || vel_sq > c.converged_velocity * c.converged_velocity ||
+      !attitude_bound_.holds(d.attitude_error) ||
       !(d.rate_error <= c.converged_body_rate))
     r_.convergence_time = t;
   else if (!std::isfinite(r_.convergence_time) && r_.samples == 1)
@@ -118,6 +120,7 @@ MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, dou
   const Certificate& cert = setup_->certificate;
   MonitorResult& r = r_;
   r.fit = fit_.result();
+  r.ud_min_dt_path = std::sqrt(ud_min_dt_path_sq_);
 
   r.ud_bounded_away_from_zero = {ok && r.min_ud_norm >= c.min_ud_norm, r.min_ud_norm, c.min_ud_norm};
   r.qtilde0_bounded_away_from_zero = {ok && r.min_qtilde0 >= c.min_qtilde0, r.min_qtilde0, c.min_qtilde0};

@@ -273,6 +273,8 @@ std::vector<BadCase> bad_cases() {
       {"simulation.integrator.max_order: must be in [0, 12]"});
   add("unknown vector implementation", with(K, P("/simulation/integrator/vector"), "simd"),
       {"simulation.integrator.vector: must be one of"});
+  add("nonlinear convergence coefficient above 1", with(K, P("/simulation/integrator/nonlinear_conv_coef"), 2.0),
+      {"simulation.integrator.nonlinear_conv_coef: must be in (0, 1]"});
   add("rk4 substeps zero", with(K, P("/simulation/integrator"), {{"type", "rk4"}, {"substeps", 0}}),
       {"simulation.integrator.substeps: must be in [1, 100000]"});
   add("rtol given to rk4", with(K, P("/simulation/integrator"), {{"type", "rk4"}, {"rtol", 1e-6}}),

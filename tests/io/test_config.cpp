@@ -80,6 +80,7 @@ void check_same(const io::Config& a, const io::Config& b) {
     SAME(simulation.integrator.cvode.initial_step);
     SAME(simulation.integrator.cvode.max_order);
     SAME(simulation.integrator.cvode.fixed_length_vector);
+    SAME(simulation.integrator.cvode.nonlinear_conv_coef);
   } else {
     SAME(simulation.integrator.rk4_substeps);
   }
@@ -175,7 +176,7 @@ TEST_CASE("every shipped config round-trips through to_json", "[io]") {
 
 TEST_CASE("a config with every key set round-trips and each key reaches its field", "[io]") {
   const json cvode = {{"type", "cvode"}, {"method", "bdf"},          {"rtol", 1e-7},      {"atol", 1e-9},
-                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}, {"vector", "serial"}};
+                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}, {"vector", "serial"}, {"nonlinear_conv_coef", 0.25}};
   const json rk4 = {{"type", "rk4"}, {"substeps", 7}};
   SECTION("velocity steps with cvode") {
     const json ref = {{"type", "velocity_steps"}, {"start_position", {1, 1, 1}},
@@ -197,6 +198,7 @@ TEST_CASE("a config with every key set round-trips and each key reaches its fiel
     CHECK(c.simulation.integrator.cvode.initial_step == 1e-5);
     CHECK(c.simulation.integrator.cvode.max_order == 4);
     CHECK_FALSE(c.simulation.integrator.cvode.fixed_length_vector);
+    CHECK(c.simulation.integrator.cvode.nonlinear_conv_coef == 0.25);
     CHECK(c.simulation.divergence.max_position == 500);
     CHECK(c.simulation.divergence.max_velocity == 60);
     CHECK(c.simulation.divergence.max_body_rate == 700);
@@ -377,4 +379,17 @@ TEST_CASE("describe stays short for huge and deeply nested values", "[io]") {
   const std::string ds = io::describe(json(s));
   CHECK(ds.size() <= 60);
   CHECK_NOTHROW(json(ds).dump());  // valid UTF-8
+}
+
+TEST_CASE("CVODE defaults: h0 by the sqrt(rtol) rule, fixed-length vector, CVODE's convergence coefficient", "[io]") {
+  const json st = {{"attitude", {{"quaternion", {1, 0, 0, 0}}}}};
+  const io::Config adams = io::parse_config(
+      testing::open_loop_json(testing::sim_vehicle_json(), {500, 500, 500, 500}, st, 1.0, {{"type", "cvode"}}));
+  const io::Config bdf = io::parse_config(testing::open_loop_json(
+      testing::sim_vehicle_json(), {500, 500, 500, 500}, st, 1.0, {{"type", "cvode"}, {"method", "bdf"}, {"rtol", 1e-10}}));
+  CHECK(adams.simulation.integrator.cvode.nonlinear_conv_coef == 0.1);
+  CHECK(bdf.simulation.integrator.cvode.nonlinear_conv_coef == 0.1);
+  CHECK(adams.simulation.integrator.cvode.initial_step == Approx(1e-5));
+  CHECK(bdf.simulation.integrator.cvode.initial_step == Approx(1e-6));
+  CHECK(adams.simulation.integrator.cvode.fixed_length_vector);
 }

@@ -133,6 +133,21 @@ SCENARIO("Fixed-length vector ops reproduce nvector_serial bit for bit", "[sim][
       }
       THEN("the results are identical") { CHECK(t.same()); }
     }
+    WHEN("the fused operations write over one of their inputs") {
+      double c[3] = {0.7, -1.0, 1.0};
+      for (int out : {0, 1}) {  // z == X[0] (read once, first) and z == X[1] (read after z is written)
+        t.fill(rng);
+        N_VLinearCombination(3, c, t.ser.data(), t.ser[out]);
+        N_VLinearCombination(3, c, t.fix.data(), t.fix[out]);
+        REQUIRE(t.same());
+      }
+      t.fill(rng);
+      N_Vector Ys[2] = {t.ser[1], t.ser[2]}, Zs[2] = {t.ser[0], t.ser[3]};  // Z[0] == x
+      N_Vector Yf[2] = {t.fix[1], t.fix[2]}, Zf[2] = {t.fix[0], t.fix[3]};
+      N_VScaleAddMulti(2, c, t.ser[0], Ys, Zs);
+      N_VScaleAddMulti(2, c, t.fix[0], Yf, Zf);
+      THEN("they still agree with the fallback order") { CHECK(t.same()); }
+    }
   }
   GIVEN("a serial vector of another length") {
     SUNContext ctx = nullptr;

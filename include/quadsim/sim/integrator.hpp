@@ -47,6 +47,11 @@ struct CvodeSettings {
   /// than the estimate (docs/performance.md).
   double initial_step = 0.0;
   int max_order = 0;                 ///< CVodeSetMaxOrd (0: method default, 12 Adams / 5 BDF)
+  /// CVodeSetNonlinConvCoef: the corrector iteration stops when its estimated error is below this
+  /// fraction of the local error tolerance (CVODE's default 0.1, kept: 0.5 needs 20 % fewer RHS
+  /// evaluations at rtol 1e-8 with unchanged accuracy there, but the closed-form yaw spin-up at
+  /// rtol 1e-10 becomes 4.5x less accurate; docs/performance.md).
+  double nonlinear_conv_coef = 0.1;
   /// Use the fixed-length (13-element) vector operations of fixed_nvector.hpp instead of
   /// nvector_serial's generic loops. Bit-identical results, fewer instructions per step.
   bool fixed_length_vector = true;

@@ -87,6 +87,7 @@ class FlightMonitor {
   LogLinearFit fit_;
   double V_prev_ = 0.0;
   double V_peak_ = -1.0, t_peak_ = 0.0;
+  double ud_min_dt_path_sq_ = std::numeric_limits<double>::infinity();  ///< min ‖ẍ_d + g e_z‖²
   double log_V_peak_ = 0.0;                                         ///< ln V_peak_
   double log_V0_ = 0.0;                                             ///< ln V(0), once V(0) > 0
   double max_log_ratio_ = -std::numeric_limits<double>::infinity();  ///< max ln[V e^{γt} / V0]
