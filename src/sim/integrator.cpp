@@ -11,6 +11,8 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <sunnonlinsol/sunnonlinsol_newton.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -55,12 +57,33 @@ namespace {
 struct RhsData {
   const model::QuadrotorPlant* plant = nullptr;
   const model::PlantInput* input = nullptr;
+  double rtol = 0.0, atol = 0.0;  ///< for error_weights
 };
 
 int rhs(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
   const auto* d = static_cast<const RhsData*>(user_data);
   // NV_DATA_S, not N_VGetArrayPointer: every vector here is serial, and this runs ~10 times a sample.
   d->plant->derivatives(NV_DATA_S(y), *d->input, NV_DATA_S(ydot));
+  return 0;
+}
+
+// CVODE's error weights for scalar tolerances, w_i = 1/(rtol |y_i| + atol), in one pass. cvEwtSetSS
+// computes the same per element with four vector calls (N_VAbs, N_VScale, N_VAddConst, N_VInv) at
+// every step: 5 % of a flight's instructions. Same operations, so bit-identical results
+// (tests/sim/test_fixed_nvector.cpp compares whole flights against the serial path, which keeps
+// CVodeSStolerances). A non-positive weight denominator is reported as CVODE expects (−1).
+int error_weights(N_Vector y, N_Vector ewt, void* user_data) {
+  const auto* d = static_cast<const RhsData*>(user_data);
+  const double* yd = NV_DATA_S(y);
+  double* w = NV_DATA_S(ewt);
+  double t[model::kStateSize];
+  double t_min = 1.0;
+  for (int i = 0; i < model::kStateSize; ++i) {
+    t[i] = std::fabs(yd[i]) * d->rtol + d->atol;
+    t_min = std::min(t_min, t[i]);
+  }
+  if (!(t_min > 0.0)) return -1;
+  for (int i = 0; i < model::kStateSize; ++i) w[i] = 1.0 / t[i];
   return 0;
 }
 
@@ -104,7 +127,10 @@ struct CvodeIntegrator::Impl {
       check(CVodeSetErrHandlerFn(mem, &Impl::error_handler, this), "CVodeSetErrHandlerFn");
       check(CVodeInit(mem, rhs, 0.0, y), "CVodeInit");
       check(CVodeSetUserData(mem, &data), "CVodeSetUserData");
-      check(CVodeSStolerances(mem, s.rtol, s.atol), "CVodeSStolerances");
+      data.rtol = s.rtol;
+      data.atol = s.atol;
+      if (s.fixed_length_vector) check(CVodeWFtolerances(mem, error_weights), "CVodeWFtolerances");
+      else check(CVodeSStolerances(mem, s.rtol, s.atol), "CVodeSStolerances");
       check(CVodeSetMaxNumSteps(mem, s.max_steps_per_period), "CVodeSetMaxNumSteps");
       if (s.initial_step > 0) check(CVodeSetInitStep(mem, s.initial_step), "CVodeSetInitStep");
       if (s.max_order > 0) check(CVodeSetMaxOrd(mem, s.max_order), "CVodeSetMaxOrd");

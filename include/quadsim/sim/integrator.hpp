@@ -53,7 +53,8 @@ struct CvodeSettings {
   /// rtol 1e-10 becomes 4.5x less accurate; docs/performance.md).
   double nonlinear_conv_coef = 0.1;
   /// Use the fixed-length (13-element) vector operations of fixed_nvector.hpp instead of
-  /// nvector_serial's generic loops. Bit-identical results, fewer instructions per step.
+  /// nvector_serial's generic loops, and one-pass error weights (CVodeWFtolerances) instead of
+  /// CVODE's four-call cvEwtSetSS. Bit-identical results, fewer instructions per step.
   bool fixed_length_vector = true;
 };
 
