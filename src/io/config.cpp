@@ -93,6 +93,12 @@ IntegratorConfig parse_integrator(const JsonObject& o) {
     // CVODE's own default. 0.5 saves 8 % of a default flight's instructions at unchanged accuracy at
     // rtol 1e-8, but makes the closed-form yaw spin-up at 1e-10 4.5x less accurate (docs/performance.md).
     c.cvode.nonlinear_conv_coef = o.positive("nonlinear_conv_coef", 0.1);
+    // CVODE's default 10. The default Monte-Carlo study sets 4 (measured on its flights: 8 % fewer
+    // instructions, same accuracy); not the general default because the closed-form yaw spin-up at
+    // rtol 1e-10 is 1.6x less accurate with 4 (docs/performance.md).
+    c.cvode.eta_max_early_step = o.number("eta_max_early_step", 10.0);
+    if (!(c.cvode.eta_max_early_step > 1.0 && c.cvode.eta_max_early_step <= 1e4))
+      o.fail("eta_max_early_step", "must be in (1, 1e4] (got " + fmt(c.cvode.eta_max_early_step) + ")");
     if (c.cvode.nonlinear_conv_coef > 1.0)
       o.fail("nonlinear_conv_coef", "must be in (0, 1] (got " + fmt(c.cvode.nonlinear_conv_coef) + ")");
   } else {
@@ -399,7 +405,8 @@ json to_json(const Config& c) {
              {"initial_step", cv.initial_step},
              {"max_order", cv.max_order},
              {"vector", cv.fixed_length_vector ? "fixed" : "serial"},
-             {"nonlinear_conv_coef", cv.nonlinear_conv_coef}};
+             {"nonlinear_conv_coef", cv.nonlinear_conv_coef},
+             {"eta_max_early_step", cv.eta_max_early_step}};
   } else {
     integ = {{"type", "rk4"}, {"substeps", sim.integrator.rk4_substeps}};
   }

@@ -135,6 +135,7 @@ struct CvodeIntegrator::Impl {
       if (s.initial_step > 0) check(CVodeSetInitStep(mem, s.initial_step), "CVodeSetInitStep");
       if (s.max_order > 0) check(CVodeSetMaxOrd(mem, s.max_order), "CVodeSetMaxOrd");
       check(CVodeSetNonlinConvCoef(mem, s.nonlinear_conv_coef), "CVodeSetNonlinConvCoef");
+      check(CVodeSetEtaMaxEarlyStep(mem, s.eta_max_early_step), "CVodeSetEtaMaxEarlyStep");
       if (s.method == CvodeSettings::Method::Adams) {
         // CVodeInit attached a Newton solver; the non-stiff Adams default is fixed-point iteration.
         NLS = SUNNonlinSol_FixedPoint(y, 0, ctx);

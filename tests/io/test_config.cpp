@@ -81,6 +81,7 @@ void check_same(const io::Config& a, const io::Config& b) {
     SAME(simulation.integrator.cvode.max_order);
     SAME(simulation.integrator.cvode.fixed_length_vector);
     SAME(simulation.integrator.cvode.nonlinear_conv_coef);
+    SAME(simulation.integrator.cvode.eta_max_early_step);
   } else {
     SAME(simulation.integrator.rk4_substeps);
   }
@@ -176,7 +177,7 @@ TEST_CASE("every shipped config round-trips through to_json", "[io]") {
 
 TEST_CASE("a config with every key set round-trips and each key reaches its field", "[io]") {
   const json cvode = {{"type", "cvode"}, {"method", "bdf"},          {"rtol", 1e-7},      {"atol", 1e-9},
-                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}, {"vector", "serial"}, {"nonlinear_conv_coef", 0.25}};
+                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}, {"vector", "serial"}, {"nonlinear_conv_coef", 0.25}, {"eta_max_early_step", 6}};
   const json rk4 = {{"type", "rk4"}, {"substeps", 7}};
   SECTION("velocity steps with cvode") {
     const json ref = {{"type", "velocity_steps"}, {"start_position", {1, 1, 1}},
@@ -199,6 +200,7 @@ TEST_CASE("a config with every key set round-trips and each key reaches its fiel
     CHECK(c.simulation.integrator.cvode.max_order == 4);
     CHECK_FALSE(c.simulation.integrator.cvode.fixed_length_vector);
     CHECK(c.simulation.integrator.cvode.nonlinear_conv_coef == 0.25);
+    CHECK(c.simulation.integrator.cvode.eta_max_early_step == 6);
     CHECK(c.simulation.divergence.max_position == 500);
     CHECK(c.simulation.divergence.max_velocity == 60);
     CHECK(c.simulation.divergence.max_body_rate == 700);
@@ -381,7 +383,7 @@ TEST_CASE("describe stays short for huge and deeply nested values", "[io]") {
   CHECK_NOTHROW(json(ds).dump());  // valid UTF-8
 }
 
-TEST_CASE("CVODE defaults: h0 by the sqrt(rtol) rule, fixed-length vector, CVODE's convergence coefficient", "[io]") {
+TEST_CASE("CVODE defaults: h0 by the sqrt(rtol) rule, fixed-length vector, convergence coefficient, CVODE's early-step growth", "[io]") {
   const json st = {{"attitude", {{"quaternion", {1, 0, 0, 0}}}}};
   const io::Config adams = io::parse_config(
       testing::open_loop_json(testing::sim_vehicle_json(), {500, 500, 500, 500}, st, 1.0, {{"type", "cvode"}}));
@@ -389,6 +391,8 @@ TEST_CASE("CVODE defaults: h0 by the sqrt(rtol) rule, fixed-length vector, CVODE
       testing::sim_vehicle_json(), {500, 500, 500, 500}, st, 1.0, {{"type", "cvode"}, {"method", "bdf"}, {"rtol", 1e-10}}));
   CHECK(adams.simulation.integrator.cvode.nonlinear_conv_coef == 0.1);
   CHECK(bdf.simulation.integrator.cvode.nonlinear_conv_coef == 0.1);
+  CHECK(adams.simulation.integrator.cvode.eta_max_early_step == 10.0);
+  CHECK(bdf.simulation.integrator.cvode.eta_max_early_step == 10.0);
   CHECK(adams.simulation.integrator.cvode.initial_step == Approx(1e-5));
   CHECK(bdf.simulation.integrator.cvode.initial_step == Approx(1e-6));
   CHECK(adams.simulation.integrator.cvode.fixed_length_vector);

@@ -52,6 +52,14 @@ struct CvodeSettings {
   /// evaluations at rtol 1e-8 with unchanged accuracy there, but the closed-form yaw spin-up at
   /// rtol 1e-10 becomes 4.5x less accurate; docs/performance.md).
   double nonlinear_conv_coef = 0.1;
+  /// CVodeSetEtaMaxEarlyStep: largest step growth factor during the first 10 steps after a start
+  /// (CVODE's default 10, kept as the default). quadsim restarts at every sample, so every step is an
+  /// "early" one; with 4 (Adams) the step sequence of a restart reaches the sample end without the
+  /// error-test failure that the 10x jump at the order 1 -> 2 change causes at nearly every sample
+  /// (0.9 failures per sample -> 0.01, 8 % fewer instructions, same accuracy at rtol 1e-6..1e-10 on
+  /// the bench flights). The default Monte-Carlo study uses 4; the closed-form yaw spin-up at rtol
+  /// 1e-10 is 1.6x less accurate with it, BDF 1.5x at 1e-8. docs/performance.md.
+  double eta_max_early_step = 10.0;
   /// Use the fixed-length (13-element) vector operations of fixed_nvector.hpp instead of
   /// nvector_serial's generic loops, and one-pass error weights (CVodeWFtolerances) instead of
   /// CVODE's four-call cvEwtSetSS. Bit-identical results, fewer instructions per step.
