@@ -107,6 +107,14 @@ Setting cvode(CvodeSettings::Method method, double rtol, double atol, double h0 
   return {s, ic};
 }
 
+Setting early_step_growth(Setting st, double eta) {
+  st.integrator.cvode.eta_max_early_step = eta;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "_es%g", eta);
+  st.name += buf;
+  return st;
+}
+
 Setting serial_vector(Setting st) {
   st.integrator.cvode.fixed_length_vector = false;
   st.name += "_serial";
@@ -118,16 +126,17 @@ Setting parse_setting(const std::string& text) {
   std::vector<std::string> f;
   std::stringstream ss(text);
   for (std::string item; std::getline(ss, item, ',');) f.push_back(item);
-  if (f.size() < 3 || f.size() > 5 || (f[0] != "adams" && f[0] != "bdf"))
-    throw std::invalid_argument("--cvode " + text + ": expected METHOD,RTOL,ATOL[,H0[,VECTOR]]");
+  if (f.size() < 3 || f.size() > 6 || (f[0] != "adams" && f[0] != "bdf"))
+    throw std::invalid_argument("--cvode " + text + ": expected METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES]]]");
   const double rtol = std::stod(f[1]), atol = std::stod(f[2]);
   const double h0 = f.size() < 4 || f[3] == "default" ? kConfigH0 : std::stod(f[3]);
   Setting st = cvode(f[0] == "adams" ? CvodeSettings::Method::Adams : CvodeSettings::Method::Bdf, rtol, atol, h0);
-  if (f.size() == 5) {
+  if (f.size() >= 5) {
     if (f[4] != "fixed" && f[4] != "serial") throw std::invalid_argument("--cvode " + text + ": VECTOR must be fixed or serial");
     st.integrator.cvode.fixed_length_vector = f[4] == "fixed";
     st.name += "_" + f[4];
   }
+  if (f.size() == 6) st = early_step_growth(st, std::stod(f[5]));
   return st;
 }
 
@@ -146,7 +155,9 @@ json describe(const IntegratorConfig& ic) {
           {"atol", ic.cvode.atol},
           {"initial_step_s", ic.cvode.initial_step},
           {"max_order", ic.cvode.max_order},
-          {"vector", ic.cvode.fixed_length_vector ? "fixed" : "serial"}};
+          {"vector", ic.cvode.fixed_length_vector ? "fixed" : "serial"},
+          {"nonlinear_conv_coef", ic.cvode.nonlinear_conv_coef},
+          {"eta_max_early_step", ic.cvode.eta_max_early_step}};
 }
 
 std::shared_ptr<const FlightModel> make_model(Config c, const IntegratorConfig& ic) {
@@ -421,8 +432,9 @@ int main(int argc, char** argv) {
   app.add_option("--sections", sections, "comma-separated subset of flights,montecarlo,allocations");
   std::vector<std::string> extra;
   app.add_option("--cvode", extra,
-                 "extra tuning setting METHOD,RTOL,ATOL[,H0[,VECTOR]] (METHOD adams|bdf, H0 in s or 'default' for "
-                 "the config's 1e-5*sqrt(rtol/1e-8), VECTOR fixed|serial); repeatable");
+                 "extra tuning setting METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES]]] (METHOD adams|bdf, H0 in s or "
+                 "'default' for the config's 1e-5*sqrt(rtol/1e-8), VECTOR fixed|serial, ETA_ES the early-step "
+                 "growth limit); repeatable");
   CLI11_PARSE(app, argc, argv);
   const auto want = [&](const char* section) { return sections.find(section) != std::string::npos; };
   if (quick) {
@@ -444,6 +456,8 @@ int main(int argc, char** argv) {
     // other fixed initial steps (CVodeSetInitStep survives CVodeReInit), tolerances and a capped order.
     std::vector<Setting> tuning;
     if (!quick) {
+      for (double rtol : {1e-6, 1e-8, 1e-10}) tuning.push_back(early_step_growth(cvode(M::Adams, rtol, rtol / 100), 4));
+      tuning.push_back(early_step_growth(cvode(M::Bdf, 1e-8, 1e-10), 4));
       tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10)));
       tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, 0.0));
       tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10, 0.0)));

@@ -50,13 +50,22 @@ def flight_table(runs, name, key):
     return "\n".join(out)
 
 
+def integ_name(ic):
+    if ic["type"] == "rk4":
+        return f"rk4 ×{ic['substeps']}"
+    n = f"cvode {ic['method']} {ic['rtol']:g}/{ic['atol']:g}"
+    if ic.get("eta_max_early_step", 10) != 10:
+        n += f", early-step growth {ic['eta_max_early_step']:g}"
+    return n
+
+
 def mc_table(runs):
     out = ["| SUNDIALS | integrator | flights | threads | flights/s | scaling | CPU ms/flight | projected wall for 10 000 [s] |",
            "|---|---|---|---|---|---|---|---|"]
     for r in runs:
         for b in r["montecarlo"]["batches"]:
             ic = b["integrator"]
-            name = f"rk4 ×{ic['substeps']}" if ic["type"] == "rk4" else f"cvode {ic['method']} {ic['rtol']:g}/{ic['atol']:g}"
+            name = integ_name(ic)
             for t in b["runs"]:
                 sc = t.get("scaling_vs_1_thread")
                 out.append(f"| {label(r)} | {name} | {b['flights']} | {t['threads']} | {t['flights_per_s']:.1f} | "
@@ -102,7 +111,7 @@ def mc_targets(runs):
             if two is None:
                 continue
             rk4 = ic["type"] == "rk4"
-            name = f"rk4 ×{ic['substeps']}" if rk4 else f"cvode {ic['method']} {ic['rtol']:g}/{ic['atol']:g} (default)"
+            name = integ_name(ic) + ("" if rk4 else " (the study's own)")
             sc = two.get("scaling_vs_1_thread")
             out.append(f"| {label(r)} | {name} | {two['projected_wall_s_for_10000_flights']:.1f} | ≤ {5 if rk4 else 30} | "
                        f"{'' if sc is None else f'{sc:.2f}×'} |")
