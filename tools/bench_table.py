@@ -18,7 +18,15 @@ BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
 
 def label(run):
     lib = run["machine"]["sundials_cvode_library"]
-    return "SUNDIALS -O2 (source build)" if "sundials-install" in lib else "Debian libsundials"
+    if "sundials-install" not in lib:
+        return "Debian libsundials"
+    # tools/build_sundials.sh leaves a stamp with its compiler flags next to the library directory.
+    stamp = os.path.join(os.path.dirname(os.path.dirname(lib)), ".quadsim-sundials-stamp")
+    try:
+        flags = open(stamp).read().split("cflags=", 1)[1].strip()
+        return f"SUNDIALS source build ({flags})"
+    except (OSError, IndexError):
+        return "SUNDIALS source build"
 
 
 def ms(us):
