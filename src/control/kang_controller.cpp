@@ -155,15 +155,9 @@ void KangController::attitude_law(const model::StateVector& x, const Quat& q_d, 
   } else {
     // Mode T: q_d given (transported); heading feedback with sin e_ψ [D10].
     o.q_d = q_d;
-    // e_ψ = ψ_d − heading(q_d), heading = 2 atan2(q3, q0), enters only through sin and cos: with
-    // (cos 2φ, sin 2φ) = (q0² − q3², 2 q0 q3)/(q0² + q3²) no atan2 is needed (one sincos of ψ_d).
-    // heading(q_d) = 0 when q0 = q3 = 0, as atan2(0, 0) = 0.
-    const double hw = q_d.w(), hz = q_d.z(), r2 = hw * hw + hz * hz;
-    const double cos_h = r2 > 0.0 ? (hw * hw - hz * hz) / r2 : 1.0;
-    const double sin_h = r2 > 0.0 ? 2.0 * hw * hz / r2 : 0.0;
-    const double sin_pd = std::sin(d.psi), cos_pd = std::cos(d.psi);
-    const double sin_e = sin_pd * cos_h - cos_pd * sin_h;  // sin(ψ_d − heading)
-    const double cos_e = cos_pd * cos_h + sin_pd * sin_h;  // cos(ψ_d − heading)
+    // e_ψ = ψ_d − heading(q_d) enters only through its sine and cosine: no atan2 needed.
+    double sin_e, cos_e;
+    math::heading_error_sin_cos(q_d, d.psi, sin_e, cos_e);
     const double w_psi = 0.5 * one_nz;
     const double k = params_.k_psi;
     o.s = d.psi_dot + k * w_psi * sin_e;

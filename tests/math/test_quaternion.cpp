@@ -116,3 +116,29 @@ SCENARIO("AngleBound decides rotation_angle(q) <= θ without an atan2", "[math][
     }
   }
 }
+
+SCENARIO("heading_error_sin_cos equals sin/cos of psi - heading(q)", "[math][quaternion]") {
+  GIVEN("random attitudes of both signs and headings across several turns") {
+    for (unsigned s = 1; s < 300; ++s) {
+      const Quat q = random_unit(s);
+      const Quat mq(-q.w(), -q.x(), -q.y(), -q.z());
+      for (double psi : {-7.0, -3.1, -0.4, 0.0, 0.9, 2.5, 6.5}) {
+        double se = 0, ce = 0, sm = 0, cm = 0;
+        heading_error_sin_cos(q, psi, se, ce);
+        heading_error_sin_cos(mq, psi, sm, cm);
+        CHECK(se == Approx(std::sin(psi - heading(q))).margin(1e-13));
+        CHECK(ce == Approx(std::cos(psi - heading(q))).margin(1e-13));
+        CHECK(sm == Approx(se).margin(1e-15));  // q and −q: heading differs by 2π only
+        CHECK(cm == Approx(ce).margin(1e-15));
+      }
+    }
+  }
+  GIVEN("a half turn about a horizontal axis (q0 = q3 = 0, heading 0 by atan2(0, 0))") {
+    double se = 0, ce = 0;
+    heading_error_sin_cos(quat(0, 1, 0, 0), 0.7, se, ce);
+    THEN("the error is ψ itself") {
+      CHECK(se == Approx(std::sin(0.7)));
+      CHECK(ce == Approx(std::cos(0.7)));
+    }
+  }
+}

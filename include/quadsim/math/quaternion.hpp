@@ -82,6 +82,18 @@ inline double wrap(double alpha) {
 /// heading(q) = 2 atan2(q3, q0): the twist of q about inertial z (not the ZYX yaw); range (−2π, 2π].
 inline double heading(const Quat& q) { return 2.0 * std::atan2(q.z(), q.w()); }
 
+/// sin and cos of ψ − heading(q) without the atan2: with φ = atan2(q3, q0), (cos 2φ, sin 2φ) =
+/// (q0² − q3², 2 q0 q3)/(q0² + q3²); heading(q) = 0 when q0 = q3 = 0, as atan2(0, 0) = 0. Equal to
+/// std::sin/std::cos(psi − heading(q)) up to rounding, for either sign of q.
+inline void heading_error_sin_cos(const Quat& q, double psi, double& sin_e, double& cos_e) {
+  const double w = q.w(), z = q.z(), r2 = w * w + z * z;
+  const double cos_h = r2 > 0.0 ? (w * w - z * z) / r2 : 1.0;
+  const double sin_h = r2 > 0.0 ? 2.0 * w * z / r2 : 0.0;
+  const double sin_p = std::sin(psi), cos_p = std::cos(psi);
+  sin_e = sin_p * cos_h - cos_p * sin_h;
+  cos_e = cos_p * cos_h + sin_p * sin_h;
+}
+
 /// Rotation angle of a unit quaternion in [0, π] (sign-invariant: q and −q give the same angle).
 inline double rotation_angle(const Quat& q) {
   const double v = q.vec().norm();
