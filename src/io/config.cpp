@@ -97,6 +97,9 @@ IntegratorConfig parse_integrator(const JsonObject& o) {
     // instructions, same accuracy); not the general default because the closed-form yaw spin-up at
     // rtol 1e-10 is 1.6x less accurate with 4 (docs/performance.md).
     c.cvode.eta_max_early_step = o.number("eta_max_early_step", 10.0);
+    if (m == "bdf")
+      c.cvode.analytic_jacobian =
+          o.choice("jacobian", {"analytic", "difference_quotient"}, std::string("analytic")) == "analytic";
     if (!(c.cvode.eta_max_early_step > 1.0 && c.cvode.eta_max_early_step <= 1e4))
       o.fail("eta_max_early_step", "must be in (1, 1e4] (got " + fmt(c.cvode.eta_max_early_step) + ")");
     if (c.cvode.nonlinear_conv_coef > 1.0)
@@ -407,6 +410,8 @@ json to_json(const Config& c) {
              {"vector", cv.fixed_length_vector ? "fixed" : "serial"},
              {"nonlinear_conv_coef", cv.nonlinear_conv_coef},
              {"eta_max_early_step", cv.eta_max_early_step}};
+    if (cv.method == sim::CvodeSettings::Method::Bdf)
+      integ["jacobian"] = cv.analytic_jacobian ? "analytic" : "difference_quotient";
   } else {
     integ = {{"type", "rk4"}, {"substeps", sim.integrator.rk4_substeps}};
   }

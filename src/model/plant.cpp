@@ -29,6 +29,37 @@ void QuadrotorPlant::derivatives(const double* xp, const PlantInput& u, double* 
   body_rate_B(xdot) = inertia_inv_.cwiseProduct(u.tau_B - w.cross(Iw) - G_a);
 }
 
+void QuadrotorPlant::jacobian(const double* x, const PlantInput& u, double* J) const {
+  constexpr int n = kStateSize, iv = StateIndex::kVelocity, iq = StateIndex::kQuaternion,
+                iw = StateIndex::kBodyRate;
+  for (int k = 0; k < n * n; ++k) J[k] = 0.0;
+  auto at = [J](int i, int j) -> double& { return J[i + n * j]; };
+  const double q0 = x[iq], q1 = x[iq + 1], q2 = x[iq + 2], q3 = x[iq + 3];
+  const double wx = x[iw], wy = x[iw + 1], wz = x[iw + 2];
+
+  // (6): ṗ = v.
+  for (int i = 0; i < 3; ++i) at(StateIndex::kPosition + i, iv + i) = 1.0;
+  // (7): v̇ = a b3(q), a = f_t/m, b3 = (2(q1q3 + q0q2), 2(q2q3 − q0q1), 1 − 2(q1² + q2²)).
+  const double a = u.f_t / vehicle_.mass;
+  const double db3[3][4] = {{2 * q2, 2 * q3, 2 * q0, 2 * q1}, {-2 * q1, -2 * q0, 2 * q3, 2 * q2}, {0.0, -4 * q1, -4 * q2, 0.0}};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 4; ++j) at(iv + i, iq + j) = a * db3[i][j];
+  // (8): q̇0 = −½ qv·ω, q̇v = ½ (q0 ω + qv × ω).
+  const double dq_dq[4][4] = {{0.0, -wx, -wy, -wz}, {wx, 0.0, wz, -wy}, {wy, -wz, 0.0, wx}, {wz, wy, -wx, 0.0}};
+  const double dq_dw[4][3] = {{-q1, -q2, -q3}, {q0, -q3, q2}, {q3, q0, -q1}, {-q2, q1, q0}};
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) at(iq + i, iq + j) = 0.5 * dq_dq[i][j];
+    for (int j = 0; j < 3; ++j) at(iq + i, iw + j) = 0.5 * dq_dw[i][j];
+  }
+  // (9),(10): ω̇ = I⁻¹ (τ − ω × Iω − h_r (ω_y, −ω_x, 0)).
+  const Eigen::Vector3d& I = vehicle_.inertia;
+  const double kx = I.z() - I.y(), ky = I.x() - I.z(), kz = I.y() - I.x();  // (ω × Iω)_x = kx ω_y ω_z, ...
+  const double h = u.h_r;
+  const double dc[3][3] = {{0.0, kx * wz + h, kx * wy}, {ky * wz - h, 0.0, ky * wx}, {kz * wy, kz * wx, 0.0}};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) at(iw + i, iw + j) = -inertia_inv_[i] * dc[i][j];
+}
+
 PlantInput QuadrotorPlant::input_from_rotor_speeds(const Eigen::Vector4d& rotor_speed) const {
   const Eigen::Vector4d mu = mixer_.wrench(rotor_speed.cwiseAbs2());
   PlantInput u;

@@ -87,6 +87,14 @@ int error_weights(N_Vector y, N_Vector ewt, void* user_data) {
   return 0;
 }
 
+// ∂f/∂y for BDF's Newton iteration (the dense matrix is column-major with leading dimension 13).
+int jacobian(sunrealtype /*t*/, N_Vector y, N_Vector /*fy*/, SUNMatrix J, void* user_data, N_Vector, N_Vector,
+             N_Vector) {
+  const auto* d = static_cast<const RhsData*>(user_data);
+  d->plant->jacobian(NV_DATA_S(y), *d->input, SUNDenseMatrix_Data(J));
+  return 0;
+}
+
 void check(int flag, const char* what) {
   if (flag < 0) throw std::runtime_error(std::string("CVODE set-up failed in ") + what + ": " + cvode_flag_message(flag));
 }
@@ -149,6 +157,7 @@ struct CvodeIntegrator::Impl {
         LS = SUNLinSol_Dense(y, A, ctx);
         if (!A || !LS) throw std::runtime_error("CVODE set-up failed: dense linear solver");
         check(CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver");
+        if (s.analytic_jacobian) check(CVodeSetJacFn(mem, jacobian), "CVodeSetJacFn");
       }
     } catch (...) {
       release();

@@ -277,6 +277,8 @@ std::vector<BadCase> bad_cases() {
       {"simulation.integrator.nonlinear_conv_coef: must be in (0, 1]"});
   add("early-step growth limit of 1", with(K, P("/simulation/integrator/eta_max_early_step"), 1.0),
       {"simulation.integrator.eta_max_early_step: must be in (1, 1e4]"});
+  add("a Jacobian choice for Adams (fixed-point iteration has none)", with(K, P("/simulation/integrator/jacobian"), "analytic"),
+      {"simulation.integrator.jacobian: unknown key"});
   add("rk4 substeps zero", with(K, P("/simulation/integrator"), {{"type", "rk4"}, {"substeps", 0}}),
       {"simulation.integrator.substeps: must be in [1, 100000]"});
   add("rtol given to rk4", with(K, P("/simulation/integrator"), {{"type", "rk4"}, {"rtol", 1e-6}}),

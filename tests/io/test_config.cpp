@@ -82,6 +82,7 @@ void check_same(const io::Config& a, const io::Config& b) {
     SAME(simulation.integrator.cvode.fixed_length_vector);
     SAME(simulation.integrator.cvode.nonlinear_conv_coef);
     SAME(simulation.integrator.cvode.eta_max_early_step);
+    SAME(simulation.integrator.cvode.analytic_jacobian);
   } else {
     SAME(simulation.integrator.rk4_substeps);
   }
@@ -177,7 +178,7 @@ TEST_CASE("every shipped config round-trips through to_json", "[io]") {
 
 TEST_CASE("a config with every key set round-trips and each key reaches its field", "[io]") {
   const json cvode = {{"type", "cvode"}, {"method", "bdf"},          {"rtol", 1e-7},      {"atol", 1e-9},
-                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}, {"vector", "serial"}, {"nonlinear_conv_coef", 0.25}, {"eta_max_early_step", 6}};
+                      {"max_steps_per_period", 777}, {"initial_step", 1e-5}, {"max_order", 4}, {"vector", "serial"}, {"nonlinear_conv_coef", 0.25}, {"eta_max_early_step", 6}, {"jacobian", "difference_quotient"}};
   const json rk4 = {{"type", "rk4"}, {"substeps", 7}};
   SECTION("velocity steps with cvode") {
     const json ref = {{"type", "velocity_steps"}, {"start_position", {1, 1, 1}},
@@ -201,6 +202,7 @@ TEST_CASE("a config with every key set round-trips and each key reaches its fiel
     CHECK_FALSE(c.simulation.integrator.cvode.fixed_length_vector);
     CHECK(c.simulation.integrator.cvode.nonlinear_conv_coef == 0.25);
     CHECK(c.simulation.integrator.cvode.eta_max_early_step == 6);
+    CHECK_FALSE(c.simulation.integrator.cvode.analytic_jacobian);
     CHECK(c.simulation.divergence.max_position == 500);
     CHECK(c.simulation.divergence.max_velocity == 60);
     CHECK(c.simulation.divergence.max_body_rate == 700);
@@ -393,6 +395,7 @@ TEST_CASE("CVODE defaults: h0 by the sqrt(rtol) rule, fixed-length vector, conve
   CHECK(bdf.simulation.integrator.cvode.nonlinear_conv_coef == 0.1);
   CHECK(adams.simulation.integrator.cvode.eta_max_early_step == 10.0);
   CHECK(bdf.simulation.integrator.cvode.eta_max_early_step == 10.0);
+  CHECK(bdf.simulation.integrator.cvode.analytic_jacobian);
   CHECK(adams.simulation.integrator.cvode.initial_step == Approx(1e-5));
   CHECK(bdf.simulation.integrator.cvode.initial_step == Approx(1e-6));
   CHECK(adams.simulation.integrator.cvode.fixed_length_vector);

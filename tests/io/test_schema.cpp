@@ -119,7 +119,7 @@ std::vector<json> every_key_docs() {
                        {"heading", heading}, {"dt_shaping", dt}}));
   docs.push_back(with(full, "/simulation/integrator",
                       {{"type", "cvode"}, {"method", "bdf"}, {"rtol", 1e-6}, {"atol", 1e-8},
-                       {"max_steps_per_period", 500}, {"initial_step", 0}, {"max_order", 5}, {"vector", "fixed"}, {"nonlinear_conv_coef", 0.1}, {"eta_max_early_step", 10}}));
+                       {"max_steps_per_period", 500}, {"initial_step", 0}, {"max_order", 5}, {"vector", "fixed"}, {"nonlinear_conv_coef", 0.1}, {"eta_max_early_step", 10}, {"jacobian", "difference_quotient"}}));
   docs.push_back(with(full, "/simulation/integrator", {{"type", "rk4"}, {"substeps", 4}}));
   json open = without(full, "/reference");
   open["controller"] = {{"type", "open_loop"}, {"rate_hz", 400}, {"rotor_speeds", {500, 500, 500, 500}}};

@@ -111,3 +111,39 @@ SCENARIO("Plant right-hand side", "[model][plant]") {
     CHECK(model::rotor_momentum(v, Vector4d(100, 0, 0, 0)) == Approx(-v.rotor_inertia * 100));
   }
 }
+
+SCENARIO("The analytic Jacobian of the plant matches central differences", "[model][plant][jacobian]") {
+  const model::VehicleParams v = vehicle();
+  const model::QuadrotorPlant plant(v);
+  constexpr int n = model::kStateSize;
+  for (unsigned seed : {1u, 2u, 3u}) {
+    GIVEN("a random state (non-unit quaternion of either sign) and input with rotor momentum, seed " << seed) {
+      srand(seed);
+      model::StateVector x = model::StateVector::Random() * 2.0;
+      if (seed == 2) x.segment<4>(model::StateIndex::kQuaternion) *= -1.0;
+      model::PlantInput u;
+      u.f_t = 8.0 + seed;
+      u.tau_B = Vector3d(0.02, -0.01, 0.004) * seed;
+      u.h_r = 0.03 * seed;
+      double J[n * n];
+      plant.jacobian(x.data(), u, J);
+      THEN("every entry agrees with a central difference of derivatives()") {
+        const double h = 1e-6;
+        double worst = 0.0;
+        for (int j = 0; j < n; ++j) {
+          model::StateVector xp = x, xm = x, fp, fm;
+          xp[j] += h;
+          xm[j] -= h;
+          plant.derivatives(xp.data(), u, fp.data());
+          plant.derivatives(xm.data(), u, fm.data());
+          for (int i = 0; i < n; ++i) {
+            const double fd = (fp[i] - fm[i]) / (2 * h);
+            worst = std::max(worst, std::abs(J[i + n * j] - fd) / (1.0 + std::abs(fd)));
+          }
+        }
+        // f is at most quadratic in x: the central difference is exact up to rounding (~1e-10 here).
+        CHECK(worst < 1e-8);
+      }
+    }
+  }
+}

@@ -32,6 +32,11 @@ class QuadrotorPlant {
   /// The quaternion is used as given (no normalisation): the integrators normalise at samples.
   void derivatives(const double* x, const PlantInput& u, double* xdot) const;
 
+  /// The Jacobian ∂f/∂x at (x, u), written column-major into `J` (kStateSize² doubles, every entry
+  /// set; J[i + kStateSize j] = ∂f_i/∂x_j). Used by CVODE BDF's Newton iteration instead of its
+  /// difference quotients (13 extra right-hand sides and 3 heap allocations per Jacobian).
+  void jacobian(const double* x, const PlantInput& u, double* J) const;
+
   /// Input of a rotor-speed command Ω [rad/s] through the mixer (used by the open-loop controller).
   PlantInput input_from_rotor_speeds(const Eigen::Vector4d& rotor_speed) const;
 

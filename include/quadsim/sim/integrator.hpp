@@ -60,6 +60,9 @@ struct CvodeSettings {
   /// the bench flights). The default Monte-Carlo study uses 4; the closed-form yaw spin-up at rtol
   /// 1e-10 is 1.6x less accurate with it, BDF 1.5x at 1e-8. docs/performance.md.
   double eta_max_early_step = 10.0;
+  /// BDF only: the plant's analytic Jacobian (CVodeSetJacFn) instead of CVODE's difference quotients,
+  /// which cost 13 extra right-hand sides per Jacobian and allocate 3 times per sample.
+  bool analytic_jacobian = true;
   /// Use the fixed-length (13-element) vector operations of fixed_nvector.hpp instead of
   /// nvector_serial's generic loops, and one-pass error weights (CVodeWFtolerances) instead of
   /// CVODE's four-call cvEwtSetSS. Bit-identical results, fewer instructions per step.
