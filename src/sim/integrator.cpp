@@ -69,7 +69,7 @@ int rhs(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
 
 // CVODE's error weights for scalar tolerances, w_i = 1/(rtol |y_i| + atol), in one pass. cvEwtSetSS
 // computes the same per element with four vector calls (N_VAbs, N_VScale, N_VAddConst, N_VInv) at
-// every step: 5 % of a flight's instructions. Same operations, so bit-identical results
+// every step, 4.6 % of a flight's instructions; this pass saves 1.5 %. Same operations, so bit-identical results
 // (tests/sim/test_fixed_nvector.cpp compares whole flights against the serial path, which keeps
 // CVodeSStolerances). A non-positive weight denominator is reported as CVODE expects (−1).
 int error_weights(N_Vector y, N_Vector ewt, void* user_data) {
