@@ -147,18 +147,8 @@ Setting rk4(int substeps) {
   return {"rk4_x" + std::to_string(substeps), ic};
 }
 
-json describe(const IntegratorConfig& ic) {
-  if (ic.type == IntegratorConfig::Type::Rk4) return {{"type", "rk4"}, {"substeps", ic.rk4_substeps}};
-  return {{"type", "cvode"},
-          {"method", ic.cvode.method == CvodeSettings::Method::Adams ? "adams" : "bdf"},
-          {"rtol", ic.cvode.rtol},
-          {"atol", ic.cvode.atol},
-          {"initial_step_s", ic.cvode.initial_step},
-          {"max_order", ic.cvode.max_order},
-          {"vector", ic.cvode.fixed_length_vector ? "fixed" : "serial"},
-          {"nonlinear_conv_coef", ic.cvode.nonlinear_conv_coef},
-          {"eta_max_early_step", ic.cvode.eta_max_early_step}};
-}
+// The integrator as the config writes it (every key resolved).
+json describe(const IntegratorConfig& ic) { return quadsim::io::to_json(ic); }
 
 std::shared_ptr<const FlightModel> make_model(Config c, const IntegratorConfig& ic) {
   c.simulation.integrator = ic;
@@ -321,7 +311,7 @@ std::pair<Config, quadsim::montecarlo::MonteCarloConfig> default_study(const jso
 json bench_montecarlo(const json& integrator, std::size_t n, const std::vector<unsigned>& thread_counts) {
   auto [config, mc] = default_study(integrator);
   mc.n = n;
-  const json integ = quadsim::io::to_json(config)["simulation"]["integrator"];
+  const json integ = describe(config.simulation.integrator);
   auto model = std::make_shared<const FlightModel>(std::move(config));
   json runs = json::array();
   double fps1 = 0;

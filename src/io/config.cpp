@@ -380,6 +380,24 @@ Config load_config(const std::string& path) {
 namespace {
 }  // namespace
 
+json to_json(const IntegratorConfig& ic) {
+  if (ic.type != IntegratorConfig::Type::Cvode) return {{"type", "rk4"}, {"substeps", ic.rk4_substeps}};
+  const auto& cv = ic.cvode;
+  json integ = {{"type", "cvode"},
+                {"method", cv.method == sim::CvodeSettings::Method::Adams ? "adams" : "bdf"},
+                {"rtol", cv.rtol},
+                {"atol", cv.atol},
+                {"max_steps_per_period", cv.max_steps_per_period},
+                {"initial_step", cv.initial_step},
+                {"max_order", cv.max_order},
+                {"vector", cv.fixed_length_vector ? "fixed" : "serial"},
+                {"nonlinear_conv_coef", cv.nonlinear_conv_coef},
+                {"eta_max_early_step", cv.eta_max_early_step}};
+  if (cv.method == sim::CvodeSettings::Method::Bdf)
+    integ["jacobian"] = cv.analytic_jacobian ? "analytic" : "difference_quotient";
+  return integ;
+}
+
 json to_json(const Config& c) {
   json j;
   const auto& v = c.vehicle;
@@ -397,27 +415,9 @@ json to_json(const Config& c) {
                         {"body_rate", json_array(s.body_rate_B)},
                         {"attitude", {{"quaternion", json_array(math::to_wxyz(s.attitude_WB))}}}};
   const auto& sim = c.simulation;
-  json integ;
-  if (sim.integrator.type == IntegratorConfig::Type::Cvode) {
-    const auto& cv = sim.integrator.cvode;
-    integ = {{"type", "cvode"},
-             {"method", cv.method == sim::CvodeSettings::Method::Adams ? "adams" : "bdf"},
-             {"rtol", cv.rtol},
-             {"atol", cv.atol},
-             {"max_steps_per_period", cv.max_steps_per_period},
-             {"initial_step", cv.initial_step},
-             {"max_order", cv.max_order},
-             {"vector", cv.fixed_length_vector ? "fixed" : "serial"},
-             {"nonlinear_conv_coef", cv.nonlinear_conv_coef},
-             {"eta_max_early_step", cv.eta_max_early_step}};
-    if (cv.method == sim::CvodeSettings::Method::Bdf)
-      integ["jacobian"] = cv.analytic_jacobian ? "analytic" : "difference_quotient";
-  } else {
-    integ = {{"type", "rk4"}, {"substeps", sim.integrator.rk4_substeps}};
-  }
   j["simulation"] = {{"duration", sim.duration},
                      {"output_rate_hz", sim.output_rate_hz},
-                     {"integrator", integ},
+                     {"integrator", to_json(sim.integrator)},
                      {"divergence",
                       {{"max_position", sim.divergence.max_position},
                        {"max_velocity", sim.divergence.max_velocity},

@@ -80,6 +80,9 @@ Config load_config(const std::string& path);
 /// The fully resolved configuration (defaults filled in): parse_config(to_json(c)) reproduces c.
 nlohmann::json to_json(const Config& config);
 
+/// The `simulation.integrator` section of to_json(Config), every key resolved.
+nlohmann::json to_json(const IntegratorConfig& integrator);
+
 /// Reads a text file; throws ConfigError(path, "cannot read ...") on failure.
 std::string read_text_file(const std::string& path);
 
