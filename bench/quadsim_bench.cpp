@@ -115,19 +115,27 @@ Setting early_step_growth(Setting st, double eta) {
   return st;
 }
 
+Setting convergence_coefficient(Setting st, double coef) {
+  st.integrator.cvode.nonlinear_conv_coef = coef;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "_ncc%g", coef);
+  st.name += buf;
+  return st;
+}
+
 Setting serial_vector(Setting st) {
   st.integrator.cvode.fixed_length_vector = false;
   st.name += "_serial";
   return st;
 }
 
-// "--cvode METHOD,RTOL,ATOL[,H0[,VECTOR]]".
+// "--cvode METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES[,NCC]]]]".
 Setting parse_setting(const std::string& text) {
   std::vector<std::string> f;
   std::stringstream ss(text);
   for (std::string item; std::getline(ss, item, ',');) f.push_back(item);
-  if (f.size() < 3 || f.size() > 6 || (f[0] != "adams" && f[0] != "bdf"))
-    throw std::invalid_argument("--cvode " + text + ": expected METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES]]]");
+  if (f.size() < 3 || f.size() > 7 || (f[0] != "adams" && f[0] != "bdf"))
+    throw std::invalid_argument("--cvode " + text + ": expected METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES[,NCC]]]]");
   const double rtol = std::stod(f[1]), atol = std::stod(f[2]);
   const double h0 = f.size() < 4 || f[3] == "default" ? kConfigH0 : std::stod(f[3]);
   Setting st = cvode(f[0] == "adams" ? CvodeSettings::Method::Adams : CvodeSettings::Method::Bdf, rtol, atol, h0);
@@ -136,7 +144,8 @@ Setting parse_setting(const std::string& text) {
     st.integrator.cvode.fixed_length_vector = f[4] == "fixed";
     st.name += "_" + f[4];
   }
-  if (f.size() == 6) st = early_step_growth(st, std::stod(f[5]));
+  if (f.size() >= 6) st = early_step_growth(st, std::stod(f[5]));
+  if (f.size() == 7) st = convergence_coefficient(st, std::stod(f[6]));
   return st;
 }
 
@@ -422,9 +431,9 @@ int main(int argc, char** argv) {
   app.add_option("--sections", sections, "comma-separated subset of flights,montecarlo,allocations");
   std::vector<std::string> extra;
   app.add_option("--cvode", extra,
-                 "extra tuning setting METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES]]] (METHOD adams|bdf, H0 in s or "
+                 "extra tuning setting METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES[,NCC]]]] (METHOD adams|bdf, H0 in s or "
                  "'default' for the config's 1e-5*sqrt(rtol/1e-8), VECTOR fixed|serial, ETA_ES the early-step "
-                 "growth limit); repeatable");
+                 "growth limit, NCC the nonlinear convergence coefficient); repeatable");
   CLI11_PARSE(app, argc, argv);
   const auto want = [&](const char* section) { return sections.find(section) != std::string::npos; };
   if (quick) {
@@ -448,6 +457,9 @@ int main(int argc, char** argv) {
     if (!quick) {
       for (double rtol : {1e-6, 1e-8, 1e-10}) tuning.push_back(early_step_growth(cvode(M::Adams, rtol, rtol / 100), 4));
       tuning.push_back(early_step_growth(cvode(M::Bdf, 1e-8, 1e-10), 4));
+      // The default Monte-Carlo study's setting: growth limit 4 and convergence coefficient 0.2.
+      for (double rtol : {1e-8, 1e-10})
+        tuning.push_back(convergence_coefficient(early_step_growth(cvode(M::Adams, rtol, rtol / 100), 4), 0.2));
       tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10)));
       tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, 0.0));
       tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10, 0.0)));

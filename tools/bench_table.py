@@ -64,6 +64,8 @@ def integ_name(ic):
     n = f"cvode {ic['method']} {ic['rtol']:g}/{ic['atol']:g}"
     if ic.get("eta_max_early_step", 10) != 10:
         n += f", early-step growth {ic['eta_max_early_step']:g}"
+    if ic.get("nonlinear_conv_coef", 0.1) != 0.1:
+        n += f", convergence coefficient {ic['nonlinear_conv_coef']:g}"
     return n
 
 

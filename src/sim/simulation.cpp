@@ -18,6 +18,24 @@ const char* to_string(FlightStatus s) {
   return "unknown";
 }
 
+const char* divergence_reason(const model::StateVector& x, const io::DivergenceLimits& lim) {
+  // Common case first, in one pass: a finite sum of the four squared norms proves every component
+  // finite (a NaN or inf makes it NaN or inf, and s − s is then NaN); with the three norms within
+  // their limits the state is admissible. Otherwise the checks below name the reason.
+  const double p_sq = model::position_W(x).squaredNorm(), v_sq = model::velocity_W(x).squaredNorm();
+  const double w_sq = model::body_rate_B(x).squaredNorm();
+  const double sum = p_sq + v_sq + w_sq + model::attitude_WB(x).squaredNorm();
+  if (sum - sum == 0.0 && p_sq <= lim.max_position * lim.max_position &&
+      v_sq <= lim.max_velocity * lim.max_velocity && w_sq <= lim.max_body_rate * lim.max_body_rate)
+    return nullptr;
+  if (!x.allFinite()) return "state is not finite";
+  // Squared norms against squared limits: no square roots in the per-sample check.
+  if (p_sq > lim.max_position * lim.max_position) return "|x| exceeds simulation.divergence.max_position";
+  if (v_sq > lim.max_velocity * lim.max_velocity) return "|v| exceeds simulation.divergence.max_velocity";
+  if (w_sq > lim.max_body_rate * lim.max_body_rate) return "|w| exceeds simulation.divergence.max_body_rate";
+  return nullptr;
+}
+
 namespace {
 
 ControllerVariant make_controller(const io::Config& c, const model::QuadrotorPlant& plant) {
@@ -77,18 +95,6 @@ std::variant<CvodeIntegrator, Rk4Integrator> make_integrator(const FlightModel& 
   return std::variant<CvodeIntegrator, Rk4Integrator>(std::in_place_index<1>, m.plant(), ic.rk4_substeps);
 }
 
-/// Why a state is not admissible, or nullptr.
-const char* divergence_reason(const model::StateVector& x, const io::DivergenceLimits& lim) {
-  if (!x.allFinite()) return "state is not finite";
-  // Squared norms against squared limits: no square roots in the per-sample check.
-  if (model::position_W(x).squaredNorm() > lim.max_position * lim.max_position)
-    return "|x| exceeds simulation.divergence.max_position";
-  if (model::velocity_W(x).squaredNorm() > lim.max_velocity * lim.max_velocity)
-    return "|v| exceeds simulation.divergence.max_velocity";
-  if (model::body_rate_B(x).squaredNorm() > lim.max_body_rate * lim.max_body_rate)
-    return "|w| exceeds simulation.divergence.max_body_rate";
-  return nullptr;
-}
 
 template <class Controller, class Integrator>
 FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& integ,

@@ -9,11 +9,16 @@ namespace quadsim::verify {
 
 bool LogLinearFit::add(double t, double V) {
   if (closed_) return false;
+  return add(t, V, V > floor_ ? std::log(V) : 0.0);
+}
+
+bool LogLinearFit::add(double t, double V, double log_V) {
+  if (closed_) return false;
   if (!(V > floor_) || !std::isfinite(V) || !std::isfinite(t)) {  // also rejects V ≤ 0 (no logarithm)
     closed_ = true;
     return false;
   }
-  const double y = std::log(V);
+  const double y = log_V;
   if (n_ == 0) t0_ = t;
   t1_ = t;
   // Welford update of means and co-moments: avoids the cancellation of raw Σt², Σty for t far from 0.

@@ -80,7 +80,7 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   // The decay fit runs from the last maximum of V: a DT start has V(0) ≈ 0 and the zero-order hold
   // lifts V by O(T²) first (measured: 10× the rate ⇒ 100× smaller peak), so the exponential phase
   // starts at the peak.
-  // One logarithm per sample serves both envelopes (in log form, no exp in the loop).
+  // One logarithm per sample serves both envelopes (in log form, no exp in the loop) and the fit.
   const double log_V = V > 0.0 ? std::log(V) : -std::numeric_limits<double>::infinity();
   if (V > V_peak_) {
     V_peak_ = V;
@@ -89,7 +89,7 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
     fit_ = LogLinearFit(c.lyapunov_floor);
     r_.envelope_log_excess = 0.0;
   }
-  fit_.add(t, V);
+  fit_.add(t, V, log_V);
   if (!fit_.closed() && V > c.lyapunov_floor && V_peak_ > 0)
     r_.envelope_log_excess = std::max(r_.envelope_log_excess, log_V - log_V_peak_ + c.min_decay_rate * (t - t_peak_));
   if (setup_->certificate.gamma > 0 && r_.V0 > 0) {

@@ -111,6 +111,16 @@ SCENARIO("Streaming accumulation equals the batch fit", "[verify][decay_fit]") {
   CHECK(s.rate == Approx(b.rate).epsilon(1e-12));
   CHECK(s.intercept == Approx(b.intercept).epsilon(1e-12));
   CHECK(s.r_squared == Approx(b.r_squared).epsilon(1e-12));
+  // The overload taking the caller's ln V (the monitor's path) gives the same fit exactly, closes alike.
+  LogLinearFit with_log(1e-3);
+  for (std::size_t i = 0; i < tr.t.size(); ++i) CHECK(with_log.add(tr.t[i], tr.V[i], std::log(tr.V[i])));
+  CHECK_FALSE(with_log.add(4.0, 1e-4, std::log(1e-4)));
+  CHECK(with_log.closed());
+  const DecayFit w = with_log.result();
+  CHECK(w.points == s.points);
+  CHECK(w.rate == s.rate);
+  CHECK(w.intercept == s.intercept);
+  CHECK(w.r_squared == s.r_squared);
   // Against the textbook normal equations (independent formula).
   double St = 0, Sy = 0, Stt = 0, Sty = 0;
   const double n = static_cast<double>(tr.t.size());

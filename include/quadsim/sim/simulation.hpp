@@ -25,6 +25,10 @@ namespace quadsim::sim {
 enum class FlightStatus { Ok, Diverged, SolverFailure, ControllerFailure };
 const char* to_string(FlightStatus s);
 
+/// Why state x is not admissible at a sample — "state is not finite" or the divergence limit it
+/// exceeds (|x|, |v|, |ω| against simulation.divergence, each bound inclusive) — or nullptr if it is.
+const char* divergence_reason(const model::StateVector& x, const io::DivergenceLimits& lim);
+
 struct FlightResult {
   FlightStatus status = FlightStatus::Ok;
   std::string message;              ///< empty when ok

@@ -28,6 +28,9 @@ class LogLinearFit {
 
   /// Adds (t [s], V). Returns true if the sample was used (false once closed).
   bool add(double t, double V);
+  /// The same with ln V supplied by a caller that has it already. Precondition: log_V == std::log(V)
+  /// (it is used only when V is above the floor).
+  bool add(double t, double V, double log_V);
   bool closed() const { return closed_; }
   DecayFit result() const;
 
