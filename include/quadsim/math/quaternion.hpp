@@ -14,6 +14,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "quadsim/math/elementary.hpp"
+
 namespace quadsim::math {
 
 using Quat = Eigen::Quaterniond;
@@ -48,24 +50,6 @@ inline Matrix3d rotation(const Quat& q) {
 inline Vector3d body_z(const Quat& q) {
   const double q0 = q.w(), q1 = q.x(), q2 = q.y(), q3 = q.z();
   return Vector3d(2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2));
-}
-
-/// Below this |x| [rad], sin_cos() uses its Taylor polynomials.
-inline constexpr double kSmallAngle = 1.0 / 32.0;
-
-/// sin x and cos x. For |x| < kSmallAngle by Taylor polynomials (sin to x⁹, cos to x⁸: the first
-/// omitted terms are below 1e-21 relative), within 1 ulp of std::sin/std::cos and ~10× cheaper
-/// than glibc's sincos; mode T's transport angle T s/2 (SPEC §4 step 6) is always in this range at
-/// 400 Hz. Otherwise std::sin/std::cos. NaN in, NaN out.
-inline void sin_cos(double x, double& s, double& c) {
-  if (std::abs(x) < kSmallAngle) {
-    const double x2 = x * x;
-    s = x + x * (x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0)))));
-    c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 * (1.0 / 40320.0))));
-    return;
-  }
-  s = std::sin(x);
-  c = std::cos(x);
 }
 
 /// q_axis(a, θ) = [cos(θ/2); sin(θ/2) a], a a unit vector, θ in rad.
@@ -108,7 +92,8 @@ inline void heading_error_sin_cos(const Quat& q, double psi, double& sin_e, doub
   const double w = q.w(), z = q.z(), r2 = w * w + z * z;
   const double cos_h = r2 > 0.0 ? (w * w - z * z) / r2 : 1.0;
   const double sin_h = r2 > 0.0 ? 2.0 * w * z / r2 : 0.0;
-  const double sin_p = std::sin(psi), cos_p = std::cos(psi);
+  double sin_p, cos_p;
+  sin_cos(psi, sin_p, cos_p);
   sin_e = sin_p * cos_h - cos_p * sin_h;
   cos_e = cos_p * cos_h + sin_p * sin_h;
 }
