@@ -81,7 +81,7 @@ DtShaping DtShaping::build(const DtShapingParams& params, const DesiredSignals& 
 namespace {
 // δ⁽ᵏ⁾(t) for k = 0..4 (rows x, y, z, ψ) from the expanded cubics: five Horner evaluations, one exp.
 inline void blend_terms(const Matrix4d (&poly)[5], double a, double t, Vector4d (&dk)[5]) {
-  const double e = math::exp_fast(-a * t);  // within 1 ulp of std::exp, ~3x cheaper (math/elementary.hpp)
+  const double e = std::exp(-a * t);
   for (int k = 0; k < 5; ++k) {
     const Matrix4d& A = poly[k];
     dk[k] = e * (A.col(0) + t * (A.col(1) + t * (A.col(2) + t * A.col(3))));

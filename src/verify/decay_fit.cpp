@@ -1,8 +1,6 @@
 // Exponential decay-rate fit — see include/quadsim/verify/decay_fit.hpp.
 #include "quadsim/verify/decay_fit.hpp"
 
-#include "quadsim/math/elementary.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,7 +9,7 @@ namespace quadsim::verify {
 
 bool LogLinearFit::add(double t, double V) {
   if (closed_) return false;
-  return add(t, V, V > floor_ ? math::log_fast(V) : 0.0);  // the monitor's logarithm (math/elementary.hpp)
+  return add(t, V, V > floor_ ? std::log(V) : 0.0);
 }
 
 bool LogLinearFit::add(double t, double V, double log_V) {

@@ -2,7 +2,6 @@
 #include "quadsim/verify/monitor.hpp"
 
 #include "quadsim/io/json_util.hpp"
-#include "quadsim/math/elementary.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -83,7 +82,7 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   // lifts V by O(T²) first (measured: 10× the rate ⇒ 100× smaller peak), so the exponential phase
   // starts at the peak.
   // One logarithm per sample serves both envelopes (in log form, no exp in the loop) and the fit.
-  const double log_V = V > 0.0 ? math::log_fast(V) : -std::numeric_limits<double>::infinity();
+  const double log_V = V > 0.0 ? std::log(V) : -std::numeric_limits<double>::infinity();
   if (V > V_peak_) {
     V_peak_ = V;
     log_V_peak_ = log_V;
@@ -96,7 +95,7 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
     r_.envelope_log_excess = std::max(r_.envelope_log_excess, log_V - log_V_peak_ + c.min_decay_rate * (t - t_peak_));
   if (setup_->certificate.gamma > 0 && r_.V0 > 0) {
     // max_t V(t) / (V0 e^{−γ t}) = exp(max_t [ln V(t) + γ t] − ln V0)
-    if (!r_.envelope_checked) log_V0_ = math::log_fast(r_.V0);  // the same log as log_V: ratio 1 at t = 0
+    if (!r_.envelope_checked) log_V0_ = std::log(r_.V0);
     r_.envelope_checked = true;
     const double log_ratio = log_V + setup_->certificate.gamma * t - log_V0_;
     if (log_ratio > max_log_ratio_) {  // rare once V decays: the exp stays out of the common path

@@ -1,12 +1,11 @@
 // Tests for math/elementary.hpp against long double references (independent of the double
-// polynomials and of glibc's double functions), to the 1-ulp contract, plus the fallbacks.
+// polynomial and of glibc's double functions), to the 1-ulp contract, plus the fallback.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <limits>
 
 #include "quadsim/math/elementary.hpp"
 #include "quadsim/math/quaternion.hpp"
@@ -72,77 +71,5 @@ SCENARIO("sin_cos: Taylor polynomials below kSmallAngle, std::sin/cos above", "[
       CHECK((q.vec() - ref.vec()).norm() < 1e-18);
       CHECK(std::abs(q.norm() - 1.0) < 2e-16);
     }
-  }
-}
-
-
-SCENARIO("exp_fast is within 1 ulp of e^x on |x| < 700 and std::exp outside", "[math][elementary]") {
-  GIVEN("a dense grid over the whole range and a fine one where the DT blend lives (e^{-a t})") {
-    long worst = 0;
-    double worst_x = 0;
-    auto probe = [&](double x) {
-      const double ref = static_cast<double>(std::exp(static_cast<long double>(x)));
-      const long u = ulps(exp_fast(x), ref);
-      if (u > worst) {
-        worst = u;
-        worst_x = x;
-      }
-    };
-    for (int i = -700000; i < 700000; ++i) probe(i * 1e-3 + 3.7e-7);
-    for (int i = -200000; i <= 200000; ++i) probe(i * 1.25e-4);
-    // reduction boundaries: x near k ln2 / 2 for several k
-    for (int k = -40; k <= 40; ++k)
-      for (double d : {-1e-12, 0.0, 1e-12}) probe(0.5 * k * 0.6931471805599453 + d);
-    THEN("the worst case is 1 ulp") {
-      INFO("worst at x = " << worst_x);
-      CHECK(worst <= 1);
-    }
-  }
-  GIVEN("special values") {
-    const double inf = std::numeric_limits<double>::infinity();
-    CHECK(exp_fast(0.0) == 1.0);
-    CHECK(exp_fast(-inf) == 0.0);
-    CHECK(exp_fast(inf) == inf);
-    CHECK(std::isnan(exp_fast(std::nan(""))));
-    CHECK(exp_fast(-745.0) == std::exp(-745.0));  // subnormal result: the library's
-    CHECK(exp_fast(709.5) == std::exp(709.5));
-    CHECK(exp_fast(1.0) == Approx(2.718281828459045).epsilon(1e-16));
-  }
-}
-
-SCENARIO("log_fast is within 1 ulp of ln x for normal x > 0 and std::log otherwise", "[math][elementary]") {
-  GIVEN("a logarithmic grid over the normal range and a fine grid around 1 and around √2") {
-    long worst = 0;
-    double worst_x = 0;
-    auto probe = [&](double x) {
-      const double ref = static_cast<double>(std::log(static_cast<long double>(x)));
-      const long u = ulps(log_fast(x), ref);
-      if (u > worst) {
-        worst = u;
-        worst_x = x;
-      }
-    };
-    for (int i = -307000; i <= 308000; ++i) probe(std::pow(10.0, i * 1e-3 + 1.3e-7));
-    for (int i = -100000; i <= 100000; ++i) probe(1.0 + i * 1e-6);
-    for (int i = -100000; i <= 100000; ++i) probe(1.4142135623730951 + i * 1e-9);
-    for (int i = 1; i <= 1000; ++i) probe(std::nextafter(1.0, 2.0) + i * 2.2e-16);
-    THEN("the worst case is 1 ulp") {
-      INFO("worst at x = " << worst_x);
-      CHECK(worst <= 1);
-    }
-  }
-  GIVEN("exact and special values") {
-    const double inf = std::numeric_limits<double>::infinity();
-    CHECK(log_fast(1.0) == 0.0);
-    CHECK(log_fast(2.0) == Approx(0.6931471805599453).epsilon(1e-16));
-    CHECK(log_fast(0.0) == -inf);
-    CHECK(std::isnan(log_fast(-1.0)));
-    CHECK(std::isnan(log_fast(std::nan(""))));
-    CHECK(log_fast(inf) == inf);
-    CHECK(log_fast(1e-310) == std::log(1e-310));  // subnormal: the library's
-    CHECK(log_fast(std::numeric_limits<double>::max()) == Approx(709.782712893384).epsilon(1e-15));
-  }
-  GIVEN("exp_fast and log_fast together") {
-    for (double x : {-30.0, -2.5, 0.1, 7.0, 300.0}) CHECK(log_fast(exp_fast(x)) == Approx(x).epsilon(1e-15));
   }
 }

@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <vector>
 
-#include "quadsim/math/elementary.hpp"
 #include "quadsim/verify/decay_fit.hpp"
 
 using namespace quadsim::verify;
@@ -114,8 +113,8 @@ SCENARIO("Streaming accumulation equals the batch fit", "[verify][decay_fit]") {
   CHECK(s.r_squared == Approx(b.r_squared).epsilon(1e-12));
   // The overload taking the caller's ln V (the monitor's path) gives the same fit exactly, closes alike.
   LogLinearFit with_log(1e-3);
-  for (std::size_t i = 0; i < tr.t.size(); ++i) CHECK(with_log.add(tr.t[i], tr.V[i], quadsim::math::log_fast(tr.V[i])));
-  CHECK_FALSE(with_log.add(4.0, 1e-4, quadsim::math::log_fast(1e-4)));
+  for (std::size_t i = 0; i < tr.t.size(); ++i) CHECK(with_log.add(tr.t[i], tr.V[i], std::log(tr.V[i])));
+  CHECK_FALSE(with_log.add(4.0, 1e-4, std::log(1e-4)));
   CHECK(with_log.closed());
   const DecayFit w = with_log.result();
   CHECK(w.points == s.points);
