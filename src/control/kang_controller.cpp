@@ -62,9 +62,11 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   o.u_d -= Ke;
   o.nu = o.u_d.norm();
   if (!(o.nu >= kMinThrust)) return false;
-  o.n = o.u_d / o.nu;
+  // One division: ν, its reciprocal and their products feed a dependent chain (n, ṅ, n̈, Ω_d, …).
+  const double inv_nu = 1.0 / o.nu;
+  o.n = o.u_d * inv_nu;
   o.f_t = mass_ * o.nu;
-  o.q_WB = model::attitude_WB(x).normalized();
+  o.q_WB = math::normalized(model::attitude_WB(x));
   o.R_WB = math::rotation(o.q_WB);
   const Vector3d b3 = o.R_WB.col(2);
   o.u_tilde = o.nu * (b3 - o.n);
@@ -91,8 +93,8 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   // Step 5: thrust-direction derivatives.
   const Vector3d& n = o.n;
   const double n_ud = n.dot(o.u_d_dot);
-  o.n_dot = (o.u_d_dot - n_ud * n) / o.nu;
-  o.n_ddot = (o.u_d_ddot - n.dot(o.u_d_ddot) * n) / o.nu - 2.0 * n_ud / o.nu * o.n_dot - o.n_dot.squaredNorm() * n;
+  o.n_dot = (o.u_d_dot - n_ud * n) * inv_nu;
+  o.n_ddot = (o.u_d_ddot - n.dot(o.u_d_ddot) * n) * inv_nu - 2.0 * n_ud * inv_nu * o.n_dot - o.n_dot.squaredNorm() * n;
   o.h = n.x() * o.n_dot.y() - n.y() * o.n_dot.x();
   o.h_dot = n.x() * o.n_ddot.y() - n.y() * o.n_ddot.x();
   return true;
@@ -230,7 +232,7 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
             q_d = b3.dot(o.n) > -1.0 + 1e-12 ? Quat(math::p_between(b3, o.n) * q) : q;
           }
         } else {
-          q_d = (math::q_axis(o.n, T_ * st.s_prev) * math::p_between(st.n_prev, o.n) * st.q_d_prev).normalized();
+          q_d = math::normalized(math::q_axis(o.n, T_ * st.s_prev) * math::p_between(st.n_prev, o.n) * st.q_d_prev);
         }
       }
       attitude_law(x, q_d, st.rotor_prev, o);

@@ -4,7 +4,7 @@
 namespace quadsim::model {
 
 QuadrotorPlant::QuadrotorPlant(const VehicleParams& vehicle)
-    : vehicle_(vehicle), mixer_(vehicle), inertia_inv_(vehicle.inertia.cwiseInverse()) {}
+    : vehicle_(vehicle), mixer_(vehicle), inertia_inv_(vehicle.inertia.cwiseInverse()), inv_mass_(1.0 / vehicle.mass) {}
 
 void QuadrotorPlant::derivatives(const double* xp, const PlantInput& u, double* xdotp) const {
   Eigen::Map<const StateVector> x(xp);
@@ -14,7 +14,7 @@ void QuadrotorPlant::derivatives(const double* xp, const PlantInput& u, double* 
   const Eigen::Vector3d w = body_rate_B(x);
 
   position_W(xdot) = velocity_W(x);                                               // (6)
-  velocity_W(xdot) = (u.f_t / vehicle_.mass) * math::body_z(q);                   // (7) [D1]
+  velocity_W(xdot) = (u.f_t * inv_mass_) * math::body_z(q);                       // (7) [D1]
   xdot[StateIndex::kVelocity + 2] -= vehicle_.gravity;
 
   // (8): q̇ = ½ q ⊗ [0; ω]  ⇒  q̇0 = −½ qv·ω,  q̇v = ½ (q0 ω + qv × ω).
@@ -40,7 +40,7 @@ void QuadrotorPlant::jacobian(const double* x, const PlantInput& u, double* J) c
   // (6): ṗ = v.
   for (int i = 0; i < 3; ++i) at(StateIndex::kPosition + i, iv + i) = 1.0;
   // (7): v̇ = a b3(q), a = f_t/m, b3 = (2(q1q3 + q0q2), 2(q2q3 − q0q1), 1 − 2(q1² + q2²)).
-  const double a = u.f_t / vehicle_.mass;
+  const double a = u.f_t * inv_mass_;
   const double db3[3][4] = {{2 * q2, 2 * q3, 2 * q0, 2 * q1}, {-2 * q1, -2 * q0, 2 * q3, 2 * q2}, {0.0, -4 * q1, -4 * q2, 0.0}};
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 4; ++j) at(iv + i, iq + j) = a * db3[i][j];

@@ -10,7 +10,12 @@ double VehicleParams::hover_rotor_speed() const {
 }
 
 Mixer::Mixer(const VehicleParams& v)
-    : b_(v.thrust_coefficient), bl_(v.thrust_coefficient * v.arm_length), kappa_(v.torque_coefficient) {
+    : b_(v.thrust_coefficient),
+      bl_(v.thrust_coefficient * v.arm_length),
+      kappa_(v.torque_coefficient),
+      inv_4b_(1.0 / (4.0 * b_)),
+      inv_2bl_(1.0 / (2.0 * bl_)),
+      inv_4kappa_(1.0 / (4.0 * kappa_)) {
   // (11) with D4: rows τ_x, τ_y, τ_z, f_t; columns rotors 1..4.
   M_ << 0.0, bl_, 0.0, -bl_,
         bl_, 0.0, -bl_, 0.0,
@@ -21,10 +26,11 @@ Mixer::Mixer(const VehicleParams& v)
 Eigen::Vector4d Mixer::wrench(const Eigen::Vector4d& w2) const { return M_ * w2; }
 
 Eigen::Vector4d Mixer::rotor_speed_sq(const Eigen::Vector3d& tau, double f_t) const {
-  const double f = f_t / (4.0 * b_);
-  const double x = tau.x() / (2.0 * bl_);
-  const double y = tau.y() / (2.0 * bl_);
-  const double z = tau.z() / (4.0 * kappa_);
+  // Reciprocals precomputed in the constructor: four divisions fewer per sample.
+  const double f = f_t * inv_4b_;
+  const double x = tau.x() * inv_2bl_;
+  const double y = tau.y() * inv_2bl_;
+  const double z = tau.z() * inv_4kappa_;
   return Eigen::Vector4d(f + y + z, f + x - z, f - y + z, f - x - z);
 }
 

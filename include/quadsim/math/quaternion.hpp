@@ -52,6 +52,13 @@ inline Vector3d body_z(const Quat& q) {
   return Vector3d(2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2));
 }
 
+/// q/|q| with one division (Eigen's normalized() divides each of the four components). Precondition:
+/// q ≠ 0 (as Eigen's, which returns q unchanged for q = 0; this returns NaN).
+inline Quat normalized(const Quat& q) {
+  const double k = 1.0 / q.norm();
+  return Quat(q.w() * k, q.x() * k, q.y() * k, q.z() * k);
+}
+
 /// q_axis(a, θ) = [cos(θ/2); sin(θ/2) a], a a unit vector, θ in rad.
 inline Quat q_axis(const Vector3d& a, double theta) {
   double s, c;
@@ -90,8 +97,9 @@ inline double heading(const Quat& q) { return 2.0 * std::atan2(q.z(), q.w()); }
 /// std::sin/std::cos(psi − heading(q)) up to rounding, for either sign of q.
 inline void heading_error_sin_cos(const Quat& q, double psi, double& sin_e, double& cos_e) {
   const double w = q.w(), z = q.z(), r2 = w * w + z * z;
-  const double cos_h = r2 > 0.0 ? (w * w - z * z) / r2 : 1.0;
-  const double sin_h = r2 > 0.0 ? 2.0 * w * z / r2 : 0.0;
+  const double inv_r2 = r2 > 0.0 ? 1.0 / r2 : 0.0;
+  const double cos_h = r2 > 0.0 ? (w * w - z * z) * inv_r2 : 1.0;
+  const double sin_h = 2.0 * w * z * inv_r2;
   double sin_p, cos_p;
   sin_cos(psi, sin_p, cos_p);
   sin_e = sin_p * cos_h - cos_p * sin_h;

@@ -47,6 +47,7 @@ class QuadrotorPlant {
   VehicleParams vehicle_;
   Mixer mixer_;
   Eigen::Vector3d inertia_inv_;
+  double inv_mass_;  ///< 1/m: a multiplication instead of a division in every right-hand side
 };
 
 }  // namespace quadsim::model

@@ -44,6 +44,7 @@ class Mixer {
 
  private:
   double b_, bl_, kappa_;
+  double inv_4b_, inv_2bl_, inv_4kappa_;  ///< 1/(4b), 1/(2bl), 1/(4κ) for rotor_speed_sq()
   Eigen::Matrix4d M_;
 };
 
