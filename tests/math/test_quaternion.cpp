@@ -1,6 +1,7 @@
 // Tests for SPEC.md §0 quaternion helpers, against independent formulas.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "quadsim/math/quaternion.hpp"
@@ -67,6 +68,45 @@ TEST_CASE("heading is the twist about inertial z", "[math][quaternion]") {
   CHECK(wrap(kPi) == Approx(-kPi));
   CHECK(wrap(-kPi) == Approx(-kPi));
   CHECK(wrap(7.0) == Approx(7.0 - 2 * kPi));
+}
+
+SCENARIO("inverse_norm and normalized: 1/sqrt by a series near 1, exact elsewhere", "[math][quaternion]") {
+  GIVEN("squared norms across the series' range and both sides of its edge") {
+    double worst_series = 0.0, worst_exact = 0.0;  // relative errors against long double
+    for (int i = -2000; i <= 2000; ++i) {
+      for (double scale : {1e-17, 1e-14, 1e-11, 5e-9, 9.99e-9, 1.001e-8, 1e-6, 1e-3, 0.3}) {
+        const double n2 = 1.0 + i * scale / 2000.0;
+        const long double ref = 1.0L / std::sqrt(static_cast<long double>(n2));
+        const double err = static_cast<double>(std::abs((inverse_norm(n2) - ref) / ref));
+        double& worst = std::abs(n2 - 1.0) < 1e-8 ? worst_series : worst_exact;
+        worst = std::max(worst, err);
+      }
+    }
+    THEN("the series rounds correctly (half an ulp) and the exact branch is within an ulp") {
+      INFO("worst relative errors: series " << worst_series << ", exact " << worst_exact);
+      CHECK(worst_series <= 1.12e-16);
+      CHECK(worst_exact <= 2.3e-16);
+    }
+  }
+  GIVEN("quaternions slightly off unit norm (as after an integration period) and far from it") {
+    for (unsigned seed = 1; seed < 200; ++seed) {
+      const Quat u = random_unit(seed);
+      for (double stretch : {1.0, 1.0 + 3e-11, 1.0 - 4e-9, 1.0 + 2e-8, 0.5, 3.0}) {
+        const Quat q(u.w() * stretch, u.x() * stretch, u.y() * stretch, u.z() * stretch);
+        const Quat n = normalized(q);
+        const Quat e = q.normalized();  // Eigen: sqrt and four divisions
+        THEN("it is unit and equals Eigen's to rounding, the sign kept") {
+          CHECK(std::abs(n.squaredNorm() - 1.0) < 5e-16);
+          CHECK((n.coeffs() - e.coeffs()).cwiseAbs().maxCoeff() < 3e-16);
+        }
+      }
+    }
+  }
+  GIVEN("a zero quaternion") {
+    THEN("the result is not finite (precondition violated), not silently zero") {
+      CHECK_FALSE(normalized(Quat(0, 0, 0, 0)).coeffs().allFinite());
+    }
+  }
 }
 
 TEST_CASE("q_axis and skew", "[math][quaternion]") {

@@ -52,10 +52,21 @@ inline Vector3d body_z(const Quat& q) {
   return Vector3d(2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2));
 }
 
-/// q/|q| with one division (Eigen's normalized() divides each of the four components). Precondition:
-/// q ≠ 0 (as Eigen's, which returns q unchanged for q = 0; this returns NaN).
+/// 1/sqrt(n2) for a squared norm n2 > 0. Near 1 (|n2 − 1| < 1e-8: a unit quaternion after one
+/// integration period, or one already normalised) by the series 1 − d/2 + 3d²/8, d = n2 − 1, whose
+/// truncation (5/16)|d|³ < 4e-25 is far below an ulp: no square root and no division on the
+/// sample loop's critical path. Otherwise 1/std::sqrt(n2).
+inline double inverse_norm(double n2) {
+  const double d = n2 - 1.0;
+  if (std::abs(d) < 1e-8) return 1.0 + d * (-0.5 + 0.375 * d);
+  return 1.0 / std::sqrt(n2);
+}
+
+/// q/|q| by inverse_norm (Eigen's normalized() takes a square root and divides each of the four
+/// components). Within 1 ulp of q/|q| per component. Precondition: q ≠ 0 (Eigen's returns q unchanged
+/// for q = 0; this returns NaN or inf).
 inline Quat normalized(const Quat& q) {
-  const double k = 1.0 / q.norm();
+  const double k = inverse_norm(q.squaredNorm());
   return Quat(q.w() * k, q.x() * k, q.y() * k, q.z() * k);
 }
 

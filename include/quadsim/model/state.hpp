@@ -44,7 +44,7 @@ template <class S> void set_attitude_WB(S&& s, const math::Quat& q) {
 /// Rescales the quaternion block to unit norm (done at every controller sample, SPEC §2).
 template <class S> void normalize_attitude(S&& s) {
   auto qv = s.template segment<4>(StateIndex::kQuaternion);
-  qv *= 1.0 / qv.norm();  // one division, not four
+  qv *= math::inverse_norm(qv.squaredNorm());  // no sqrt or division when |q| ≈ 1 (math/quaternion.hpp)
 }
 
 /// Builds a state from its parts.
