@@ -120,8 +120,9 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
 
   for (long k = 0;; ++k) {
     const double t = k * T;  // k T, not a running sum: no drift over long flights
-    model::normalize_attitude(x);
     res.t_end = t;
+    // Checked before the normalisation, which changes only q's scale (x0 is normalised above): the
+    // check then reads the integrator's output without waiting for the rescaled quaternion.
     if (const char* why = divergence_reason(x, c.simulation.divergence)) {
       res.status = FlightStatus::Diverged;
       std::ostringstream msg;
@@ -129,6 +130,7 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
       res.message = msg.str();
       break;
     }
+    model::normalize_attitude(x);
     if (k == N) {
       // Final sample: evaluate the controller for the diagnostics only (nothing is applied).
       const bool ok = ctrl.update(t, x, cs, out, diag);
