@@ -192,10 +192,9 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
                             Diagnostics& diag) const {
   LawTerms o;
   const KangParams& p = params_;
-  bool ok = false;
+  const bool ok = thrust_terms(t, x, st.dt, st.w_int, o);  // steps 1–5, common to every mode
   if (p.attitude_mode == AttitudeMode::Paper) {
     // SPEC §5: steps 6–9 replaced by (31)–(33) [D9]; ω̇_r by a backward difference.
-    ok = thrust_terms(t, x, st.dt, st.w_int, o);
     if (ok) {
       const Quat& q = o.q_WB;
       const Eigen::Matrix3d& R = o.R_WB;
@@ -218,7 +217,6 @@ bool KangController::update(double t, const model::StateVector& x, State& st, Co
     }
   } else {
     // Step 6, mode T: q_d at k = 0 from (n, ψ_d); afterwards transported along n with s⁻.
-    ok = thrust_terms(t, x, st.dt, st.w_int, o);
     if (ok) {
       Quat q_d = st.q_d_prev;
       if (p.attitude_mode == AttitudeMode::Transport) {
