@@ -13,6 +13,12 @@ namespace {
 
 constexpr int N = kFixedLength;
 
+// Element-wise loops: the arrays of two N_Vectors either are the same array (CVODE's in-place
+// operations, e.g. z == x) or do not overlap (each vector owns its data), so element i is read and
+// written only at index i and the compiler's runtime overlap checks are dead weight. ivdep drops
+// them; the per-element operations, and so the results, are unchanged.
+#define QUADSIM_ELEMENTWISE _Pragma("GCC ivdep")
+
 inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
 
 // --- private kernels of nvector_serial.c ---------------------------------------------------------
@@ -20,13 +26,16 @@ inline void vaxpy(sunrealtype a, N_Vector x, N_Vector y) {  // Vaxpy_Serial: y <
   const sunrealtype* xd = data(x);
   sunrealtype* yd = data(y);
   if (a == 1.0) {
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) yd[i] += xd[i];
     return;
   }
   if (a == -1.0) {
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) yd[i] -= xd[i];
     return;
   }
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) yd[i] += a * xd[i];
 }
 
@@ -38,6 +47,7 @@ void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
   if (a == 1.0 && b == 1.0) {  // VSum
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = xd[i] + yd[i];
     return;
   }
@@ -45,6 +55,7 @@ void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z
   if ((test = (a == 1.0 && b == -1.0)) || (a == -1.0 && b == 1.0)) {  // VDiff(v2, v1)
     const sunrealtype* v1 = test ? yd : xd;
     const sunrealtype* v2 = test ? xd : yd;
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = v2[i] - v1[i];
     return;
   }
@@ -52,6 +63,7 @@ void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z
     const sunrealtype c = test ? b : a;
     const sunrealtype* v1 = test ? yd : xd;
     const sunrealtype* v2 = test ? xd : yd;
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = (c * v1[i]) + v2[i];
     return;
   }
@@ -59,38 +71,47 @@ void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z
     const sunrealtype c = test ? b : a;
     const sunrealtype* v1 = test ? yd : xd;
     const sunrealtype* v2 = test ? xd : yd;
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = (c * v1[i]) - v2[i];
     return;
   }
   if (a == b) {  // VScaleSum
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = a * (xd[i] + yd[i]);
     return;
   }
   if (a == -b) {  // VScaleDiff
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = a * (xd[i] - yd[i]);
     return;
   }
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) zd[i] = (a * xd[i]) + (b * yd[i]);
 }
 
 void scale(sunrealtype c, N_Vector x, N_Vector z) {  // N_VScale_Serial
   sunrealtype* zd = data(z);
   if (z == x) {  // VScaleBy
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] *= c;
     return;
   }
   const sunrealtype* xd = data(x);
   if (c == 1.0) {
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = xd[i];
   } else if (c == -1.0) {
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = -xd[i];
   } else {
+    QUADSIM_ELEMENTWISE
     for (int i = 0; i < N; ++i) zd[i] = c * xd[i];
   }
 }
 
 void constant(sunrealtype c, N_Vector z) {
   sunrealtype* zd = data(z);
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) zd[i] = c;
 }
 
@@ -98,6 +119,7 @@ void prod(N_Vector x, N_Vector y, N_Vector z) {
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) zd[i] = xd[i] * yd[i];
 }
 
@@ -105,24 +127,28 @@ void div(N_Vector x, N_Vector y, N_Vector z) {
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) zd[i] = xd[i] / yd[i];
 }
 
 void abs_(N_Vector x, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) zd[i] = std::fabs(xd[i]);
 }
 
 void inv(N_Vector x, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) zd[i] = 1.0 / xd[i];
 }
 
 void add_const(N_Vector x, sunrealtype b, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
+  QUADSIM_ELEMENTWISE
   for (int i = 0; i < N; ++i) zd[i] = xd[i] + b;
 }
 
