@@ -60,7 +60,8 @@ struct RhsData {
   double rtol = 0.0, atol = 0.0;  ///< for error_weights
 };
 
-int rhs(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
+// flatten: the plant's right-hand side is inlined into CVODE's callback (one call fewer per evaluation).
+__attribute__((flatten)) int rhs(sunrealtype /*t*/, N_Vector y, N_Vector ydot, void* user_data) {
   const auto* d = static_cast<const RhsData*>(user_data);
   // NV_DATA_S, not N_VGetArrayPointer: every vector here is serial, and this runs ~10 times a sample.
   d->plant->derivatives(NV_DATA_S(y), *d->input, NV_DATA_S(ydot));
