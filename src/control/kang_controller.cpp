@@ -78,10 +78,6 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   if (pos_mode) Ke_dot = p.K_i.cwiseProduct(x_tilde) + Ke_dot;
   Ke_dot += p.K_v.cwiseProduct(v_tilde_dot);
   o.u_d_dot = d.j - Ke_dot;
-  if (pos_mode) o.e_dot.head<3>() = x_tilde;
-  o.e_dot.segment<3>(io) = v_tilde;
-  o.e_dot.segment<3>(io + 3) = v_tilde_dot;
-  if (!pos_mode) o.e_dot.tail<3>().setZero();
   const Vector3d w_B = model::body_rate_B(x);
   const Vector3d u_dot = o.n.dot(o.u_d_dot) * b3 + o.nu * (o.R_WB * w_B.cross(math::e_z()));
   const Vector3d v_tilde_ddot = u_dot - o.u_d_dot - Ke_dot;

@@ -26,7 +26,6 @@ struct LawTerms {
   Eigen::Matrix3d R_WB = Eigen::Matrix3d::Identity();  ///< R(q_WB), computed once per sample
   DesiredSignals desired;
   Eigen::Matrix<double, 9, 1> e = Eigen::Matrix<double, 9, 1>::Zero();  ///< error state, first e_dim used
-  Eigen::Matrix<double, 9, 1> e_dot = Eigen::Matrix<double, 9, 1>::Zero();
   int e_dim = 6;
   Eigen::Vector3d u_d, u_d_dot, u_d_ddot;     ///< (24)/(38) and its derivatives [m/s², /s, /s²]
   double nu = 0.0;                            ///< ‖u_d‖

@@ -78,8 +78,6 @@ class FlightMonitor {
   MonitorResult finish(bool flight_ok, double position_error, double velocity_error, double attitude_error_deg,
                        double body_rate_error);
 
-  const MonitorResult& partial() const { return r_; }
-
  private:
   const MonitorSetup* setup_;
   math::AngleBound attitude_bound_;  ///< checks.converged_attitude_deg
