@@ -32,6 +32,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "alloc_counter.hpp"
@@ -107,20 +108,21 @@ Setting cvode(CvodeSettings::Method method, double rtol, double atol, double h0 
   return {s, ic};
 }
 
-Setting early_step_growth(Setting st, double eta) {
-  st.integrator.cvode.eta_max_early_step = eta;
+// One CVODE setting changed, and the setting's name suffixed with tag and value (e.g. "_es4").
+Setting with_cvode(Setting st, double CvodeSettings::*field, const char* tag, double value) {
+  st.integrator.cvode.*field = value;
   char buf[32];
-  std::snprintf(buf, sizeof buf, "_es%g", eta);
+  std::snprintf(buf, sizeof buf, "_%s%g", tag, value);
   st.name += buf;
   return st;
 }
 
+Setting early_step_growth(Setting st, double eta) {
+  return with_cvode(std::move(st), &CvodeSettings::eta_max_early_step, "es", eta);
+}
+
 Setting convergence_coefficient(Setting st, double coef) {
-  st.integrator.cvode.nonlinear_conv_coef = coef;
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "_ncc%g", coef);
-  st.name += buf;
-  return st;
+  return with_cvode(std::move(st), &CvodeSettings::nonlinear_conv_coef, "ncc", coef);
 }
 
 Setting serial_vector(Setting st) {
