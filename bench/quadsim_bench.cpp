@@ -96,12 +96,12 @@ Setting cvode(CvodeSettings::Method method, double rtol, double atol, double h0 
   ic.cvode.initial_step = h0 < 0 ? config_h0(rtol) : h0;
   ic.cvode.max_order = max_order;
   char name[128];
-  std::snprintf(name, sizeof name, "cvode_%s_rtol%.0e_atol%.0e", method == CvodeSettings::Method::Adams ? "adams" : "bdf",
+  std::snprintf(name, sizeof name, "cvode_%s_rtol%g_atol%g", method == CvodeSettings::Method::Adams ? "adams" : "bdf",
                 rtol, atol);
   std::string s = name;
   if (h0 == 0.0) s += "_h0_estimate";
   if (h0 > 0) {
-    std::snprintf(name, sizeof name, "_h0_%.0e", h0);
+    std::snprintf(name, sizeof name, "_h0_%g", h0);
     s += name;
   }
   if (max_order > 0) s += "_maxord" + std::to_string(max_order);
@@ -149,6 +149,45 @@ Setting parse_setting(const std::string& text) {
   if (f.size() >= 6) st = early_step_growth(st, std::stod(f[5]));
   if (f.size() == 7) st = convergence_coefficient(st, std::stod(f[6]));
   return st;
+}
+
+// A CVODE integrator as a named setting: cvode()'s name, suffixed by the growth limit and the
+// convergence coefficient where they differ from CVODE's defaults (CvodeSettings{}).
+Setting named(const IntegratorConfig& ic) {
+  const CvodeSettings& c = ic.cvode;
+  const CvodeSettings defaults;
+  Setting st = cvode(c.method, c.rtol, c.atol);
+  st.integrator = ic;
+  if (c.initial_step != config_h0(c.rtol)) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, c.initial_step == 0.0 ? "_h0_estimate" : "_h0_%g", c.initial_step);
+    st.name += buf;
+  }
+  if (c.max_order > 0) st.name += "_maxord" + std::to_string(c.max_order);
+  char buf[32];
+  if (c.eta_max_early_step != defaults.eta_max_early_step) {
+    std::snprintf(buf, sizeof buf, "_es%g", c.eta_max_early_step);
+    st.name += buf;
+  }
+  if (c.nonlinear_conv_coef != defaults.nonlinear_conv_coef) {
+    std::snprintf(buf, sizeof buf, "_ncc%g", c.nonlinear_conv_coef);
+    st.name += buf;
+  }
+  if (!c.fixed_length_vector) st.name += "_serial";
+  return st;
+}
+
+// The general default: what a config that says only {"type": "cvode"} gets.
+Setting default_setting() {
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["simulation"]["integrator"] = {{"type", "cvode"}};
+  return named(quadsim::io::parse_config(doc, "<general default>").simulation.integrator);
+}
+
+// The default Monte-Carlo study's integrator (configs/montecarlo_default.json, embedded).
+Setting study_setting() {
+  const Config c = quadsim::io::parse_config(json::parse(quadsim::montecarlo::default_config_text()), "<embedded default>");
+  return named(c.simulation.integrator);
 }
 
 Setting rk4(int substeps) {
@@ -263,10 +302,62 @@ json state_json(const quadsim::io::InitialStateConfig& s) {
           {"tilt_deg", tilt_deg}};
 }
 
+// The reference flight: CVODE Adams at rtol 1e-12 / atol 1e-14 (bench_flight cross-checks it
+// against RK4 with 64 substeps).
+Setting reference_setting() { return cvode(CvodeSettings::Method::Adams, 1e-12, 1e-14, 0.0); }
+
+// Accuracy over many flights: runs 0..n-1 of the random-attitude sampler, each setting's worst
+// position and attitude error against that flight's reference (no timing). One flight's error says
+// little about a default; this is what the defaults are chosen on.
+json bench_accuracy(const Config& base, const quadsim::montecarlo::SamplerParams& sp, std::uint64_t seed, std::size_t n,
+                    const std::vector<Setting>& settings) {
+  struct Acc {
+    double max_pos = 0, sum_pos = 0, max_att = 0, sum_steps = 0;
+    std::size_t over_1e6 = 0, incomplete = 0;
+  };
+  std::vector<Acc> acc(settings.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto x0 = to_initial_state(quadsim::montecarlo::sample_initial_condition(sp, seed, i));
+    TrajectoryLog ref;
+    Simulator(make_model(base, reference_setting().integrator)).fly(x0, &ref);
+    for (std::size_t k = 0; k < settings.size(); ++k) {
+      TrajectoryLog log;
+      const auto r = Simulator(make_model(base, settings[k].integrator)).fly(x0, &log);
+      const Errors e = compare(log, ref);
+      Acc& a = acc[k];
+      a.max_pos = std::max(a.max_pos, e.position_m);
+      a.sum_pos += e.position_m;
+      a.max_att = std::max(a.max_att, e.attitude_rad);
+      a.sum_steps += static_cast<double>(r.integrator.steps);
+      a.over_1e6 += e.position_m > 1e-6;
+      a.incomplete += !e.comparable;
+    }
+  }
+  json rows = json::array();
+  for (std::size_t k = 0; k < settings.size(); ++k) {
+    const Acc& a = acc[k];
+    rows.push_back({{"name", settings[k].name},
+                    {"integrator", describe(settings[k].integrator)},
+                    {"flights", n},
+                    {"max_position_error_m", a.max_pos},
+                    {"mean_max_position_error_m", a.sum_pos / static_cast<double>(n)},
+                    {"max_attitude_error_rad", a.max_att},
+                    {"flights_over_1e-6_m", a.over_1e6},
+                    {"flights_incomplete", a.incomplete},
+                    {"mean_steps_per_flight", a.sum_steps / static_cast<double>(n)}});
+  }
+  return {{"config", base.source},
+          {"flights", n},
+          {"initial_states", "runs 0..n-1 of the random-attitude sampler (uniform SO(3), see flights[1])"},
+          {"sampler_seed", seed},
+          {"reference", describe(reference_setting().integrator)},
+          {"settings", rows}};
+}
+
 json bench_flight(const std::string& name, const Config& base, const quadsim::io::InitialStateConfig& x0,
                   const std::vector<Setting>& settings, const std::vector<Setting>& tuning, int repeats) {
   // Reference: CVODE Adams at rtol 1e-12 / atol 1e-14, cross-checked against RK4 with 64 substeps.
-  const Setting ref_setting = cvode(CvodeSettings::Method::Adams, 1e-12, 1e-14, 0.0);
+  const Setting ref_setting = reference_setting();
   TrajectoryLog ref, ref_rk4;
   double ref_cpu_us = 0;
   {
@@ -421,7 +512,8 @@ int main(int argc, char** argv) {
   int repeats = 7;
   std::size_t mc_flights = 200;
   std::uint64_t seed = 1;
-  std::string filter, sections = "flights,montecarlo,allocations";
+  std::size_t accuracy_flights = 12;
+  std::string filter, sections = "flights,accuracy,montecarlo,allocations";
   std::string config_path = std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json";
   app.add_flag("--quick", quick, "few repeats and a small batch (CI smoke test)");
   app.add_option("--repeats", repeats, "timed flights per setting (median reported)")->check(CLI::PositiveNumber);
@@ -430,7 +522,10 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_path, "flight configuration (its integrator section is overridden)");
   app.add_flag("--trace-alloc", trace_alloc, "print a backtrace of the first allocations inside a flight loop");
   app.add_option("--filter", filter, "only integrator settings whose name contains this text");
-  app.add_option("--sections", sections, "comma-separated subset of flights,montecarlo,allocations");
+  app.add_option("--sections", sections, "comma-separated subset of flights,accuracy,montecarlo,allocations");
+  app.add_option("--accuracy-flights", accuracy_flights,
+                 "random-attitude flights (runs 0..N-1 of --seed) on which the defaults' accuracy is checked")
+      ->check(CLI::PositiveNumber);
   std::vector<std::string> extra;
   app.add_option("--cvode", extra,
                  "extra tuning setting METHOD,RTOL,ATOL[,H0[,VECTOR[,ETA_ES[,NCC]]]] (METHOD adams|bdf, H0 in s or "
@@ -447,28 +542,36 @@ int main(int argc, char** argv) {
     const Config base = quadsim::io::load_config(config_path);
     const double T = 1.0 / base.controller.rate_hz;
     using M = CvodeSettings::Method;
-    std::vector<Setting> settings;
+    // The defaults come from the code (schema defaults, the embedded study), not from this file.
+    const Setting general = default_setting();
+    const Setting study = study_setting();
+    const double gr = general.integrator.cvode.rtol, ga = general.integrator.cvode.atol;
+    std::vector<Setting> settings = {general, study};
+    // The grid: Adams and BDF at rtol 1e-6, 1e-8, 1e-10 (atol rtol/100), RK4 ×1, ×2, ×4.
     for (M m : {M::Adams, M::Bdf})
       for (double rtol : {1e-6, 1e-8, 1e-10}) settings.push_back(cvode(m, rtol, rtol / 100));
     for (int n : {1, 2, 4}) settings.push_back(rk4(n));
 
-    // Tuning candidates around the default (Adams 1e-8/1e-10, h0 by the config rule, fixed-length
-    // vector): nvector_serial instead (same results), CVODE's own h0 estimate at every restart,
-    // other fixed initial steps (CVodeSetInitStep survives CVodeReInit), tolerances and a capped order.
+    // Tuning candidates: the early-step growth limit and the convergence coefficient (the study's
+    // pair) on the grid; the balance of atol against rtol; and around the general default,
+    // nvector_serial instead of the fixed-length ops (same results), CVODE's own h0 estimate at every
+    // restart, other fixed initial steps (CVodeSetInitStep survives CVodeReInit) and a capped order.
     std::vector<Setting> tuning;
     if (!quick) {
       for (double rtol : {1e-6, 1e-8, 1e-10}) tuning.push_back(early_step_growth(cvode(M::Adams, rtol, rtol / 100), 4));
       tuning.push_back(early_step_growth(cvode(M::Bdf, 1e-8, 1e-10), 4));
-      // The default Monte-Carlo study's setting: growth limit 4 and convergence coefficient 0.2.
       for (double rtol : {1e-8, 1e-10})
         tuning.push_back(convergence_coefficient(early_step_growth(cvode(M::Adams, rtol, rtol / 100), 4), 0.2));
-      tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10)));
-      tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, 0.0));
-      tuning.push_back(serial_vector(cvode(M::Adams, 1e-8, 1e-10, 0.0)));
-      for (double h0 : {T / 64, T / 16}) tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, h0));
-      for (double rtol : {1e-7, 5e-9}) tuning.push_back(cvode(M::Adams, rtol, rtol / 100));
-      tuning.push_back(cvode(M::Adams, 1e-8, 1e-9));
-      for (int q : {2, 3, 5}) tuning.push_back(cvode(M::Adams, 1e-8, 1e-10, kConfigH0, q));
+      for (const auto& [r, a] : std::vector<std::pair<double, double>>{{1e-9, 1e-9}, {2e-9, 2e-9}, {3e-9, 3e-9},
+                                                                       {1e-9, 3e-9}, {1e-8, 1e-9}, {1e-7, 1e-9}})
+        tuning.push_back(cvode(M::Adams, r, a));
+      tuning.push_back(convergence_coefficient(early_step_growth(cvode(M::Adams, 2e-9, 2e-9), 4), 0.2));
+      tuning.push_back(serial_vector(cvode(M::Adams, gr, ga)));
+      tuning.push_back(cvode(M::Adams, gr, ga, 0.0));
+      tuning.push_back(serial_vector(cvode(M::Adams, gr, ga, 0.0)));
+      for (double h0 : {1e-5, T / 64, T / 16}) tuning.push_back(cvode(M::Adams, gr, ga, h0));
+      for (int q : {2, 3, 5}) tuning.push_back(cvode(M::Adams, gr, ga, kConfigH0, q));
+      tuning.push_back(early_step_growth(cvode(M::Bdf, gr, ga), 4));
     }
     for (const std::string& e : extra) tuning.push_back(parse_setting(e));
 
@@ -491,6 +594,10 @@ int main(int argc, char** argv) {
                       {"sundials_version", ver},
                       {"sundials_cvode_library", sundials_library()}};
     out["options"] = {{"quick", quick}, {"repeats", repeats}, {"timing", "thread CPU time, median over repeats"}};
+    out["defaults"] = {{"general", general.name},
+                       {"general_integrator", describe(general.integrator)},
+                       {"study", study.name},
+                       {"study_integrator", describe(study.integrator)}};
 
     const auto keep = [&](std::vector<Setting>& v) {
       v.erase(std::remove_if(v.begin(), v.end(), [&](const Setting& x) { return x.name.find(filter) == std::string::npos; }),
@@ -503,7 +610,7 @@ int main(int argc, char** argv) {
     if (want("flights") && !quick) {
       // Warm-up: the first setting measured in a fresh process ran ~30 % slow (clock ramp, page faults,
       // measured); fly the default for about a second of CPU before anything is timed.
-      Simulator warm(make_model(base, cvode(M::Adams, 1e-8, 1e-10).integrator));
+      Simulator warm(make_model(base, general.integrator));
       for (const double c0 = thread_cpu_s(); thread_cpu_s() - c0 < 1.0;) warm.fly(base.initial_state);
     }
     if (want("flights")) {
@@ -511,6 +618,15 @@ int main(int argc, char** argv) {
       flights.push_back(bench_flight("random_attitude", base, x_random, settings, tuning, repeats));
     }
     out["flights"] = flights;
+
+    if (want("accuracy")) {
+      // The defaults against the previous ones (rtol 1e-8, atol rtol/100, with and without the
+      // study's growth limit and convergence coefficient).
+      std::vector<Setting> acc = {general, study, cvode(M::Adams, 1e-8, 1e-10),
+                                  convergence_coefficient(early_step_growth(cvode(M::Adams, 1e-8, 1e-10), 4), 0.2)};
+      keep(acc);
+      out["accuracy"] = bench_accuracy(base, sp, seed, quick ? 1 : accuracy_flights, acc);
+    }
 
     const std::vector<unsigned> threads = {1, 2};
     json mc = json::array();
@@ -522,7 +638,7 @@ int main(int argc, char** argv) {
 
     json allocs = json::array();
     if (want("allocations"))
-      for (const auto& s : {cvode(M::Adams, 1e-8, 1e-10), cvode(M::Bdf, 1e-8, 1e-10), rk4(1)})
+      for (const auto& s : {general, study, cvode(M::Bdf, gr, ga), rk4(1)})
         allocs.push_back(bench_allocations(base, s, x_random, trace_alloc));
     out["allocations"] = {{"malloc_interposed", quadsim::bench::malloc_counted()},
                           {"method", "(allocations of a full flight - those of a 1-sample flight) / sample difference"},

@@ -95,17 +95,42 @@ def alloc_table(run):
     return "\n".join(out)
 
 
-def targets(runs, default="cvode_adams_rtol1e-08_atol1e-10"):
-    out = ["| SUNDIALS | flight | default CPU ms/flight (target ≤ 5) | RK4 ×1 ms | ratio (target ≤ 11) | max pos err [m] (target ≤ 1e-6) |",
-           "|---|---|---|---|---|---|"]
+def defaults(run):
+    """(label, setting name) of the general default and the default study's integrator."""
+    d = run.get("defaults")
+    if not d:  # documents from before the bench named its defaults
+        return [("general default", "cvode_adams_rtol1e-08_atol1e-10")]
+    return [("general default", d["general"]), ("default study", d["study"])]
+
+
+def targets(runs):
+    out = ["| SUNDIALS | default | flight | CPU ms/flight (target ≤ 5) | RK4 ×1 ms | ratio (target ≤ 11) | max pos err [m] (target ≤ 1e-6) |",
+           "|---|---|---|---|---|---|---|"]
     for r in runs:
-        for f in r["flights"]:
-            d = next((s for s in f["settings"] if s["name"] == default), None)
-            k = next((s for s in f["settings"] if s["name"] == "rk4_x1"), None)
-            if not d or not k:
-                continue
-            out.append(f"| {label(r)} | {f['name']} | {ms(d['cpu_us_per_flight'])} | {ms(k['cpu_us_per_flight'])} | "
-                       f"{d['cpu_us_per_flight'] / k['cpu_us_per_flight']:.1f} | {sci(d['max_position_error_m'])} |")
+        for which, default in defaults(r):
+            for f in r["flights"]:
+                d = next((s for s in f["settings"] if s["name"] == default), None)
+                k = next((s for s in f["settings"] if s["name"] == "rk4_x1"), None)
+                if not d or not k:
+                    continue
+                out.append(f"| {label(r)} | {which} `{default}` | {f['name']} | {ms(d['cpu_us_per_flight'])} | "
+                           f"{ms(k['cpu_us_per_flight'])} | {d['cpu_us_per_flight'] / k['cpu_us_per_flight']:.1f} | "
+                           f"{sci(d['max_position_error_m'])} |")
+    return "\n".join(out)
+
+
+def accuracy_table(run):
+    a = run.get("accuracy")
+    if not a:
+        return ""
+    out = [f"{a['flights']} random-attitude flights ({a['initial_states'].split(' (')[0]}, seed {a['sampler_seed']}), "
+           f"each against its own reference (CVODE {a['reference']['method']} rtol {a['reference']['rtol']:g} "
+           f"atol {a['reference']['atol']:g}):", "",
+           "| setting | worst max pos err [m] | mean max pos err [m] | worst max att err [rad] | flights over 1e-6 m | mean steps/flight |",
+           "|---|---|---|---|---|---|"]
+    for s in a["settings"]:
+        out.append(f"| `{s['name']}` | {sci(s['max_position_error_m'])} | {sci(s['mean_max_position_error_m'])} | "
+                   f"{sci(s['max_attitude_error_rad'])} | {s['flights_over_1e-6_m']} | {s['mean_steps_per_flight']:.0f} |")
     return "\n".join(out)
 
 
@@ -148,7 +173,12 @@ def render(runs, command):
             parts.append("\nTuning around the default (h0 = CVodeSetInitStep, kept across CVodeReInit, `_h0_estimate` = CVODE's own "
                          "estimate at every restart; `_serial` = nvector_serial instead of the fixed-length ops; maxord = CVodeSetMaxOrd):\n")
             parts.append(tune)
-    parts.append("\n#### Targets of issue 7 (default = CVODE Adams rtol 1e-8, atol 1e-10, h0 1e-5 s, fixed-length vector)\n")
+    acc = accuracy_table(r0)
+    if acc:
+        parts.append("\n#### Accuracy of the defaults over many flights (no timing)\n")
+        parts.append(acc)
+    parts.append("\n#### Targets of issue 7 (both defaults: the general one, and the default Monte-Carlo study's, "
+                 "which `quadsim montecarlo` and the main job run)\n")
     parts.append(targets(runs))
     parts.append("\n#### Monte-Carlo throughput (run_batch on the embedded default study, one Simulator per worker)\n")
     parts.append(mc_table(runs))

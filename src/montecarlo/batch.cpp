@@ -48,12 +48,12 @@ const std::pair<const char*, double RunRecord::*> kNumericColumns[] = {
 const char* default_config_text() {
   // Keep identical to configs/montecarlo_default.json (a test checks it).
   return R"({
-  "description": "Default Monte-Carlo study of Theorem 2: the paper's simulation vehicle (Table I) and gains (Table IV), velocity mode, hover at the origin, DT shaping on, 10 s flights at 400 Hz on CVODE (Adams; early-step growth limit 4 and convergence coefficient 0.2, see docs/performance.md). Attitudes uniform on SO(3), positions in a 2 m box, velocities in a 1 m/s ball, body rates in a 0.5 rad/s ball.",
+  "description": "Default Monte-Carlo study of Theorem 2: the paper's simulation vehicle (Table I) and gains (Table IV), velocity mode, hover at the origin, DT shaping on, 10 s flights at 400 Hz on CVODE (Adams, rtol 1e-9 and atol 2e-9 as the general default; early-step growth limit 4 and convergence coefficient 0.2, see docs/performance.md). Attitudes uniform on SO(3), positions in a 2 m box, velocities in a 1 m/s ball, body rates in a 0.5 rad/s ball.",
   "vehicle": {"mass": 1.5, "inertia": [0.0181, 0.0181, 0.0362], "gravity": 9.806, "arm_length": 0.225,
               "thrust_coefficient": 1.031e-5, "torque_coefficient": 1.973e-6, "rotor_inertia": 0.0,
               "max_rotor_speed": 1250.0},
   "simulation": {"duration": 10.0, "output_rate_hz": 100,
-                 "integrator": {"type": "cvode", "method": "adams", "rtol": 1e-8, "atol": 1e-10,
+                 "integrator": {"type": "cvode", "method": "adams", "rtol": 1e-9, "atol": 2e-9,
                                 "eta_max_early_step": 4, "nonlinear_conv_coef": 0.2}},
   "controller": {"type": "kang", "rate_hz": 400, "attitude_mode": "transport",
                  "K_v": [2.5, 2.5, 2.5], "K_x": [4, 4, 4], "K_i": [0, 0, 0], "k_q": 1.9684,

@@ -1,6 +1,7 @@
 // Issue 8 (library level): the resolved config round-trips through to_json, every field is compared
 // on the structs (not on to_json's own output), edit_distance, and the exact error path format.
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <variant>
@@ -385,7 +386,7 @@ TEST_CASE("describe stays short for huge and deeply nested values", "[io]") {
   CHECK_NOTHROW(json(ds).dump());  // valid UTF-8
 }
 
-TEST_CASE("CVODE defaults: h0 by the sqrt(rtol) rule, fixed-length vector, convergence coefficient, CVODE's early-step growth", "[io]") {
+TEST_CASE("CVODE defaults: tolerances, h0 by the sqrt(rtol) rule, fixed-length vector, convergence coefficient, CVODE's early-step growth", "[io]") {
   const json st = {{"attitude", {{"quaternion", {1, 0, 0, 0}}}}};
   const io::Config adams = io::parse_config(
       testing::open_loop_json(testing::sim_vehicle_json(), {500, 500, 500, 500}, st, 1.0, {{"type", "cvode"}}));
@@ -396,7 +397,10 @@ TEST_CASE("CVODE defaults: h0 by the sqrt(rtol) rule, fixed-length vector, conve
   CHECK(adams.simulation.integrator.cvode.eta_max_early_step == 10.0);
   CHECK(bdf.simulation.integrator.cvode.eta_max_early_step == 10.0);
   CHECK(bdf.simulation.integrator.cvode.analytic_jacobian);
-  CHECK(adams.simulation.integrator.cvode.initial_step == Approx(1e-5));
+  // Tolerances balanced for an O(1) state (docs/performance.md): rtol 1e-9, atol 2e-9.
+  CHECK(adams.simulation.integrator.cvode.rtol == 1e-9);
+  CHECK(adams.simulation.integrator.cvode.atol == 2e-9);
+  CHECK(adams.simulation.integrator.cvode.initial_step == Approx(1e-5 * std::sqrt(1e-9 / 1e-8)));
   CHECK(bdf.simulation.integrator.cvode.initial_step == Approx(1e-6));
   CHECK(adams.simulation.integrator.cvode.fixed_length_vector);
 }

@@ -38,8 +38,13 @@ struct StepResult {
 struct CvodeSettings {
   enum class Method { Adams, Bdf };
   Method method = Method::Adams;
-  double rtol = 1e-8;
-  double atol = 1e-10;
+  /// Tolerances: w_i = 1/(rtol |y_i| + atol) in CVODE's WRMS norm. The state is O(1) in SI units
+  /// and near hover 12 of its 13 components are ~0, where atol alone sets the tolerance; the usual
+  /// atol = rtol/100 (1e-8/1e-10) made those 100x stricter than the O(1) ones and spent steps on
+  /// them. atol 2e-9 with rtol 1e-9 takes 10–13 % fewer steps and is more accurate over the trajectory (worst
+  /// position error 7.7e-7 m vs 1.1e-6 m over 14 bench flights; docs/performance.md).
+  double rtol = 1e-9;
+  double atol = 2e-9;
   long max_steps_per_period = 5000;  ///< CVodeSetMaxNumSteps: a period needing more is a failure
   /// CVodeSetInitStep [s] (0: CVODE's own estimate at every restart). The config's default is
   /// 1e-5 s·sqrt(rtol/1e-8): CVODE restarts at order 1, whose local error grows as h², and at
