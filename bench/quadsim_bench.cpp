@@ -621,9 +621,16 @@ int main(int argc, char** argv) {
 
     if (want("accuracy")) {
       // The defaults against the previous ones (rtol 1e-8, atol rtol/100, with and without the
-      // study's growth limit and convergence coefficient).
-      std::vector<Setting> acc = {general, study, cvode(M::Adams, 1e-8, 1e-10),
-                                  convergence_coefficient(early_step_growth(cvode(M::Adams, 1e-8, 1e-10), 4), 0.2)};
+      // study's growth limit and convergence coefficient) and against looser balanced pairs.
+      const auto study_like = [](Setting st) { return convergence_coefficient(early_step_growth(std::move(st), 4), 0.2); };
+      std::vector<Setting> acc = {general,
+                                  study,
+                                  cvode(M::Adams, 1e-8, 1e-10),
+                                  study_like(cvode(M::Adams, 1e-8, 1e-10)),
+                                  cvode(M::Adams, 2e-9, 2e-9),
+                                  study_like(cvode(M::Adams, 2e-9, 2e-9)),
+                                  cvode(M::Adams, 3e-9, 3e-9),
+                                  study_like(cvode(M::Adams, 3e-9, 3e-9))};
       keep(acc);
       out["accuracy"] = bench_accuracy(base, sp, seed, quick ? 1 : accuracy_flights, acc);
     }

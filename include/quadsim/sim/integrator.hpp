@@ -41,15 +41,16 @@ struct CvodeSettings {
   /// Tolerances: w_i = 1/(rtol |y_i| + atol) in CVODE's WRMS norm. The state is O(1) in SI units
   /// and near hover 12 of its 13 components are ~0, where atol alone sets the tolerance; the usual
   /// atol = rtol/100 (1e-8/1e-10) made those 100x stricter than the O(1) ones and spent steps on
-  /// them. atol 2e-9 with rtol 1e-9 takes 10–13 % fewer steps and is more accurate over the trajectory (worst
-  /// position error 7.7e-7 m vs 1.1e-6 m over 14 bench flights; docs/performance.md).
+  /// them. atol 2e-9 with rtol 1e-9 takes 10–15 % fewer steps and is more accurate over the
+  /// trajectory (worst position error over 12 random-attitude flights 8.7e-7 m, against 1.2e-6 m for
+  /// 1e-8/1e-10: quadsim_bench's accuracy section, docs/performance.md).
   double rtol = 1e-9;
   double atol = 2e-9;
   long max_steps_per_period = 5000;  ///< CVodeSetMaxNumSteps: a period needing more is a failure
   /// CVodeSetInitStep [s] (0: CVODE's own estimate at every restart). The config's default is
-  /// 1e-5 s·sqrt(rtol/1e-8): CVODE restarts at order 1, whose local error grows as h², and at
-  /// rtol 1e-8 the 1e-5 s step skips the estimate (20% fewer RHS calls) and is 2–3× more accurate
-  /// than the estimate (docs/performance.md).
+  /// 1e-5 s·sqrt(rtol/1e-8) (3.2e-6 s at the default rtol): CVODE restarts at order 1, whose local
+  /// error grows as h²; the fixed step skips the estimate (22 % fewer RHS calls at the default
+  /// tolerances) and is 3× more accurate than it (docs/performance.md).
   double initial_step = 0.0;
   int max_order = 0;                 ///< CVodeSetMaxOrd (0: method default, 12 Adams / 5 BDF)
   /// CVodeSetNonlinConvCoef: the corrector iteration stops when its estimated error is below this
