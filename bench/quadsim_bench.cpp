@@ -151,29 +151,18 @@ Setting parse_setting(const std::string& text) {
   return st;
 }
 
-// A CVODE integrator as a named setting: cvode()'s name, suffixed by the growth limit and the
-// convergence coefficient where they differ from CVODE's defaults (CvodeSettings{}).
+// A resolved CVODE integrator as a named setting, named like the settings above: the suffixes of
+// cvode() and of the helpers for whatever differs from the config rule and CVODE's defaults.
 Setting named(const IntegratorConfig& ic) {
   const CvodeSettings& c = ic.cvode;
   const CvodeSettings defaults;
-  Setting st = cvode(c.method, c.rtol, c.atol);
-  st.integrator = ic;
-  if (c.initial_step != config_h0(c.rtol)) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, c.initial_step == 0.0 ? "_h0_estimate" : "_h0_%g", c.initial_step);
-    st.name += buf;
-  }
-  if (c.max_order > 0) st.name += "_maxord" + std::to_string(c.max_order);
-  char buf[32];
-  if (c.eta_max_early_step != defaults.eta_max_early_step) {
-    std::snprintf(buf, sizeof buf, "_es%g", c.eta_max_early_step);
-    st.name += buf;
-  }
-  if (c.nonlinear_conv_coef != defaults.nonlinear_conv_coef) {
-    std::snprintf(buf, sizeof buf, "_ncc%g", c.nonlinear_conv_coef);
-    st.name += buf;
-  }
-  if (!c.fixed_length_vector) st.name += "_serial";
+  Setting st = cvode(c.method, c.rtol, c.atol, c.initial_step == config_h0(c.rtol) ? kConfigH0 : c.initial_step,
+                     c.max_order);
+  if (c.eta_max_early_step != defaults.eta_max_early_step) st = early_step_growth(std::move(st), c.eta_max_early_step);
+  if (c.nonlinear_conv_coef != defaults.nonlinear_conv_coef)
+    st = convergence_coefficient(std::move(st), c.nonlinear_conv_coef);
+  if (!c.fixed_length_vector) st = serial_vector(std::move(st));
+  st.integrator = ic;  // every other key as the config resolved it
   return st;
 }
 
