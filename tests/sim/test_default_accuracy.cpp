@@ -6,6 +6,7 @@
 // 1.23e-6 m off and this test fails (docs/performance.md, item 9).
 #include <catch2/catch.hpp>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -50,11 +51,11 @@ MaxError max_error(const sim::TrajectoryLog& a, const sim::TrajectoryLog& ref) {
     const auto& x = a.rows()[k];
     const auto& y = ref.rows()[k];
     e.position_m = std::max(e.position_m, std::hypot(x[1] - y[1], x[2] - y[2], x[3] - y[3]));
-    // Rotation angle between the attitudes, the same for q and −q: 2 acos|⟨q, q_ref⟩|, in the
-    // atan2 form that stays accurate for small angles.
-    const double dot = x[7] * y[7] + x[8] * y[8] + x[9] * y[9] + x[10] * y[10];
-    const double cross2 = std::max(0.0, 1.0 - dot * dot);
-    e.attitude_rad = std::max(e.attitude_rad, 2.0 * std::atan2(std::sqrt(cross2), std::abs(dot)));
+    // Rotation angle of q_ref* ⊗ q, the same for q and −q. From the product's vector part (not
+    // from 1 − ⟨q, q_ref⟩², which cancels to ~1e-8 rad resolution at small angles).
+    const Eigen::Quaterniond qa(x[7], x[8], x[9], x[10]), qr(y[7], y[8], y[9], y[10]);  // (w, x, y, z)
+    const Eigen::Quaterniond d = qr.conjugate() * qa;
+    e.attitude_rad = std::max(e.attitude_rad, 2.0 * std::atan2(d.vec().norm(), std::abs(d.w())));
   }
   return e;
 }
