@@ -394,7 +394,8 @@ json bench_flight(const std::string& name, const Config& base, const quadsim::io
 std::pair<Config, quadsim::montecarlo::MonteCarloConfig> default_study(const json& integrator) {
   json doc = json::parse(quadsim::montecarlo::default_config_text());
   if (!integrator.is_null()) doc["simulation"]["integrator"] = integrator;
-  return {quadsim::io::parse_config(doc, "<embedded default>"), quadsim::montecarlo::parse_montecarlo(doc)};
+  quadsim::io::Config config = quadsim::io::parse_config(doc, "<embedded default>");
+  return {config, quadsim::montecarlo::parse_montecarlo(doc, config.simulation.divergence)};
 }
 
 // Throughput of run_batch (the code path of `quadsim montecarlo`, without writing the report) on the

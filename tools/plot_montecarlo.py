@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Render a quadsim Monte-Carlo report (schema "quadsim.montecarlo/1") as a PNG.
+"""Render a quadsim Monte-Carlo report (schema "quadsim.montecarlo/2") as a PNG.
 
 Top row: histograms of the per-run minimum ||u_d|| [m/s^2], minimum q~0 [-] and fitted Lyapunov decay rate [1/s]
 (null values skipped; runs inside / outside Theorem 2's assumptions stacked; the thresholds of
@@ -25,7 +25,7 @@ import _plotlib as pl  # noqa: E402
 from _plotlib import plt  # noqa: E402
 
 PROG = "plot_montecarlo.py"
-SCHEMA = "quadsim.montecarlo/1"
+SCHEMA = "quadsim.montecarlo/2"
 SMALL = 8
 
 NUMERIC_COLUMNS = ("tilt0_deg", "body_rate0", "speed0", "min_ud_norm", "min_qtilde0", "decay_rate")

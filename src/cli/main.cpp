@@ -48,10 +48,12 @@ int cmd_run(const std::string& config_path, const std::string& out_dir, const st
   if (!replay.empty()) {
     // Replays run `index` of a Monte-Carlo report alone: its resolved config and its sampled start.
     const nlohmann::json rep = read_json_file(replay);
-    if (rep.value("schema", "") != "quadsim.montecarlo/1")
-      throw io::ConfigError("", replay + ": not a quadsim.montecarlo/1 report");
+    const std::string schema = rep.value("schema", "");
+    if (schema != "quadsim.montecarlo/2" && schema != "quadsim.montecarlo/1")  // /1: only its config is read
+      throw io::ConfigError("", replay + ": not a quadsim.montecarlo/2 report");
     config = io::parse_config(rep.at("config"), replay);
-    const montecarlo::MonteCarloConfig mc = montecarlo::parse_montecarlo(rep.at("config"));
+    const montecarlo::MonteCarloConfig mc =
+        montecarlo::parse_montecarlo(rep.at("config"), io::parse_config(rep.at("config"), replay).simulation.divergence);
     if (index < 0 || static_cast<std::uint64_t>(index) >= mc.n)
       throw io::ConfigError("--index", "must be in [0, " + std::to_string(mc.n) + ") (got " + std::to_string(index) + ")");
     config.initial_state = montecarlo::initial_state_of(mc, static_cast<std::uint64_t>(index));
@@ -122,7 +124,7 @@ int cmd_montecarlo(const McArgs& a) {
   montecarlo::MonteCarloConfig mc;
   try {
     config = io::parse_config(doc, source);
-    mc = montecarlo::parse_montecarlo(doc);
+    mc = montecarlo::parse_montecarlo(doc, config.simulation.divergence);
   } catch (const io::ConfigError& e) {
     throw e.with_source(source);
   }
@@ -168,13 +170,23 @@ int cmd_montecarlo(const McArgs& a) {
   io::write_json_atomic(a.output, rep);
   if (!a.quiet) {
     const auto& v = rep["verdict"];
+    const std::string status = v["status"].get<std::string>();
+    std::string detail;
+    if (status == "fails")
+      detail = std::to_string(v["runs_inside_with_a_failed_claim"].get<std::size_t>()) + " inside with a failed claim";
+    else if (status == "inconclusive")
+      detail = rep["inside_assumptions"]["count"].get<std::size_t>() == 0 ? "no run inside the assumptions"
+                                                                           : "not judged inside: " + v["inconclusive_claims"].dump();
+    else
+      detail = "no failed claim inside";
+    const std::size_t numerical = v["numerical_failures"].get<std::size_t>();
+    if (numerical) detail += "; " + std::to_string(numerical) + " solver failure(s), not judged";
     std::fprintf(stderr, "%s: %zu/%llu runs%s in %.1f s (%.0f flights/s on %u threads); inside Theorem 2's assumptions: %zu; "
-                 "Theorem 2 holds for all of them: %s (%lld inside with a failed claim)\n",
+                 "Theorem 2 holds for all of them: %s (%s)\n",
                  a.output.c_str(), finished, static_cast<unsigned long long>(rep["shard"]["end"].get<std::uint64_t>() - rep["shard"]["begin"].get<std::uint64_t>()),
                  b.complete ? "" : " (INTERRUPTED: report marked complete=false)", b.wall_s,
                  timing["flights_per_s"].get<double>(), b.threads, rep["inside_assumptions"]["count"].get<std::size_t>(),
-                 v["theorem2_holds_inside_assumptions"].get<bool>() ? "yes" : "NO",
-                 static_cast<long long>(v["runs_inside_with_a_failed_claim"].get<std::size_t>()));
+                 status == "holds" ? "yes" : status == "fails" ? "NO" : "INCONCLUSIVE", detail.c_str());
   }
   return b.complete ? 0 : 130;
 }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 #include <type_traits>
 #include <variant>
 
@@ -17,19 +18,14 @@ using nlohmann::json;
 
 namespace {
 
-std::string fmt(double x) {
-  std::ostringstream o;
-  o.precision(10);
-  o << x;
-  return o.str();
-}
+std::string fmt(double x) { return format_number(x); }
 
 model::VehicleParams parse_vehicle(const JsonObject& o) {
   model::VehicleParams v;
   o.accept("description");
   v.mass = o.positive("mass");
   v.inertia = o.positive_vec3("inertia");
-  v.gravity = o.positive("gravity", 9.806);
+  v.gravity = o.positive("gravity", model::kStandardGravity);
   v.arm_length = o.positive("arm_length");
   v.thrust_coefficient = o.positive("thrust_coefficient");
   v.torque_coefficient = o.positive("torque_coefficient");
@@ -288,6 +284,15 @@ verify::ChecksConfig parse_checks(const JsonObject& o) {
   c.min_ud_norm = o.nonnegative("min_ud_norm", c.min_ud_norm);
   c.min_qtilde0 = o.number("min_qtilde0", c.min_qtilde0);
   if (!(c.min_qtilde0 >= 0 && c.min_qtilde0 <= 1)) o.fail("min_qtilde0", "must be in [0, 1] (got " + fmt(c.min_qtilde0) + ")");
+  if (o.has("omega_bound_min_ud_norm")) c.omega_bound_min_ud_norm = o.nonnegative("omega_bound_min_ud_norm", 0.0);
+  else o.accept("omega_bound_min_ud_norm");
+  if (o.has("omega_bound_min_qtilde0")) {
+    c.omega_bound_min_qtilde0 = o.number("omega_bound_min_qtilde0", 0.0);
+    if (!(c.omega_bound_min_qtilde0 >= 0 && c.omega_bound_min_qtilde0 <= 1))
+      o.fail("omega_bound_min_qtilde0", "must be in [0, 1] (got " + fmt(c.omega_bound_min_qtilde0) + ")");
+  } else {
+    o.accept("omega_bound_min_qtilde0");
+  }
   c.min_decay_rate = o.number("min_decay_rate", c.min_decay_rate);
   c.min_fit_r_squared = o.number("min_fit_r_squared", c.min_fit_r_squared);
   if (!(c.min_fit_r_squared >= 0 && c.min_fit_r_squared <= 1))
@@ -343,6 +348,17 @@ Config parse_config(const json& document, const std::string& source) {
   if (!near_integer(n, 1e-9) || n < 1)
     throw ConfigError("simulation.duration", "must be a whole number of controller periods 1/" +
                                                  fmt(c.controller.rate_hz) + " s (got " + fmt(c.simulation.duration) + " s)");
+  // A start outside the divergence limits would end at t = 0 with nothing flown or judged.
+  const InitialStateConfig& s0 = c.initial_state;
+  const DivergenceLimits& lim = c.simulation.divergence;
+  const std::tuple<const char*, double, const char*, double> starts[] = {
+      {"initial_state.position", s0.position_W.norm(), "max_position", lim.max_position},
+      {"initial_state.velocity", s0.velocity_W.norm(), "max_velocity", lim.max_velocity},
+      {"initial_state.body_rate", s0.body_rate_B.norm(), "max_body_rate", lim.max_body_rate}};
+  for (const auto& [path, norm, limit, value] : starts)
+    if (norm > value)
+      throw ConfigError(path, "norm " + fmt(norm) + " is outside simulation.divergence." + limit + " = " + fmt(value) +
+                                  ": the flight would end diverged at t = 0");
   root.finish();
   return c;
 }
@@ -488,6 +504,9 @@ json to_json(const Config& c) {
                  {"converged_attitude_deg", ck.converged_attitude_deg},
                  {"converged_body_rate", ck.converged_body_rate}};
   if (ck.lyapunov_Q.size() > 0) j["checks"]["lyapunov_Q"] = q;
+  // Recorded only when set, so configs that do not use them resolve (and hash) as before.
+  if (!std::isnan(ck.omega_bound_min_ud_norm)) j["checks"]["omega_bound_min_ud_norm"] = ck.omega_bound_min_ud_norm;
+  if (!std::isnan(ck.omega_bound_min_qtilde0)) j["checks"]["omega_bound_min_qtilde0"] = ck.omega_bound_min_qtilde0;
   return j;
 }
 

@@ -69,13 +69,15 @@ std::string type_name(const json& v) {
   if (v.is_array()) return "an array";
   return "an object";
 }
-std::string fmt(double x) {
+std::string fmt(double x) { return format_number(x); }
+}  // namespace
+
+std::string format_number(double x) {
   std::ostringstream o;
   o.precision(10);
   o << x;
   return o.str();
 }
-}  // namespace
 
 JsonObject::JsonObject(const json& value, std::string path) : value_(&value), path_(std::move(path)) {
   if (!value.is_object())

@@ -22,7 +22,19 @@ using nlohmann::json;
 
 namespace {
 double get_num(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
-constexpr int kClaims = 5;
+constexpr int kClaims = verify::kClaimCount;
+using verify::Outcome;
+using verify::Tristate;
+
+json outcome_json(Outcome o) { return o == Outcome::NotJudged ? json(nullptr) : json(o == Outcome::Holds); }
+Outcome outcome_from(const json& v) {
+  if (v.is_boolean()) return v.get<bool>() ? Outcome::Holds : Outcome::Fails;
+  return Outcome::NotJudged;
+}
+const char* assumptions_name(Tristate t) { return t == Tristate::True ? "inside" : t == Tristate::False ? "outside" : "unknown"; }
+Tristate assumptions_from(const std::string& s) {
+  return s == "inside" ? Tristate::True : s == "outside" ? Tristate::False : Tristate::Unknown;
+}
 
 // The numeric columns of the per-run table: written by build_report and read back by merge, from this
 // one list so the two cannot drift apart.
@@ -42,7 +54,9 @@ const std::pair<const char*, double RunRecord::*> kNumericColumns[] = {
     {"body_rate_error", &RunRecord::body_rate_error},
     {"omega_tilde0", &RunRecord::omega_tilde0},
     {"omega_tilde0_bound", &RunRecord::omega_tilde0_bound},
-    {"t_end", &RunRecord::t_end}};
+    {"t_end", &RunRecord::t_end},
+    {"converged_ratio", &RunRecord::converged_ratio},
+    {"decay_rate_uncertainty", &RunRecord::decay_rate_uncertainty}};
 }  // namespace
 
 const char* default_config_text() {
@@ -68,7 +82,7 @@ const char* default_config_text() {
 )";
 }
 
-MonteCarloConfig parse_montecarlo(const json& document) {
+MonteCarloConfig parse_montecarlo(const json& document, const io::DivergenceLimits& limits) {
   MonteCarloConfig mc;
   if (!document.is_object() || !document.contains("montecarlo")) return mc;
   const io::JsonObject o(document["montecarlo"], "montecarlo");
@@ -80,7 +94,10 @@ MonteCarloConfig parse_montecarlo(const json& document) {
     mc.sampler.attitude = d == "uniform"        ? AttitudeDistribution::UniformSO3
                           : d == "tilt_limited" ? AttitudeDistribution::TiltLimited
                                                 : AttitudeDistribution::Fixed;
-    mc.sampler.max_tilt_deg = a->number("max_tilt_deg", 180.0);
+    if (d == "tilt_limited")
+      mc.sampler.max_tilt_deg = a->number("max_tilt_deg", 180.0);
+    else if (a->has("max_tilt_deg"))
+      a->fail("max_tilt_deg", "applies only to \"distribution\": \"tilt_limited\" (got \"" + d + "\")");
     if (d == "fixed") {
       const Eigen::VectorXd q = a->vector("quaternion", 4);
       if (!(q.norm() > 1e-9)) a->fail("quaternion", "must be a unit quaternion [w,x,y,z] (got a zero quaternion)");
@@ -97,6 +114,19 @@ MonteCarloConfig parse_montecarlo(const json& document) {
   mc.sampler.body_rate_radius = o.nonnegative("body_rate_radius", mc.sampler.body_rate_radius);
   o.finish();
   if (auto err = validate(mc.sampler)) throw io::ConfigError("montecarlo", *err);
+  // Every sampled start must be inside simulation.divergence: a run that starts diverged says nothing.
+  const SamplerParams& sp = mc.sampler;
+  const double far_corner = sp.position_min.cwiseAbs().cwiseMax(sp.position_max.cwiseAbs()).norm();
+  auto outside = [](const std::string& what, double v, const char* limit, double lim) {
+    return what + " = " + io::format_number(v) + " reaches outside simulation.divergence." + limit + " = " +
+           io::format_number(lim);
+  };
+  if (far_corner > limits.max_position)
+    throw io::ConfigError("montecarlo.position_max", outside("the box's farthest corner |x|", far_corner, "max_position", limits.max_position));
+  if (sp.velocity_radius > limits.max_velocity)
+    throw io::ConfigError("montecarlo.velocity_radius", outside("velocity_radius", sp.velocity_radius, "max_velocity", limits.max_velocity));
+  if (sp.body_rate_radius > limits.max_body_rate)
+    throw io::ConfigError("montecarlo.body_rate_radius", outside("body_rate_radius", sp.body_rate_radius, "max_body_rate", limits.max_body_rate));
   return mc;
 }
 
@@ -105,7 +135,8 @@ json to_json(const MonteCarloConfig& mc) {
   const char* d = s.attitude == AttitudeDistribution::UniformSO3    ? "uniform"
                   : s.attitude == AttitudeDistribution::TiltLimited ? "tilt_limited"
                                                                     : "fixed";
-  json att = {{"distribution", d}, {"max_tilt_deg", s.max_tilt_deg}};
+  json att = {{"distribution", d}};
+  if (s.attitude == AttitudeDistribution::TiltLimited) att["max_tilt_deg"] = s.max_tilt_deg;
   if (s.attitude == AttitudeDistribution::Fixed)
     att["quaternion"] = {s.fixed_attitude.w(), s.fixed_attitude.x(), s.fixed_attitude.y(), s.fixed_attitude.z()};
   return {{"n", mc.n},
@@ -119,9 +150,21 @@ json to_json(const MonteCarloConfig& mc) {
 }
 
 bool RunRecord::all_claims() const {
-  for (bool c : claim)
-    if (!c) return false;
+  for (Outcome c : claim)
+    if (c != Outcome::Holds) return false;
   return true;
+}
+
+bool RunRecord::theorem2_claims() const {
+  for (int c = 0; c < kClaims; ++c)
+    if (verify::kTheorem2Claim[c] && claim[c] != Outcome::Holds) return false;
+  return true;
+}
+
+bool RunRecord::theorem2_fails() const {
+  for (int c = 0; c < kClaims; ++c)
+    if (verify::kTheorem2Claim[c] && claim[c] == Outcome::Fails) return true;
+  return false;
 }
 
 io::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index) {
@@ -155,8 +198,15 @@ RunRecord fly_run(sim::Simulator& simulator, const MonteCarloConfig& mc, std::ui
     r.body_rate_error = fe.body_rate_error;
     if (f.monitor) {
       const verify::MonitorResult& m = *f.monitor;
-      for (int c = 0; c < kClaims; ++c) r.claim[c] = verify::verdict(m, c).holds;
-      r.inside = m.assumptions_hold;
+      for (int c = 0; c < kClaims; ++c) {
+        r.claim[c] = m.claims[c].outcome;
+        if (!m.claims[c].judged())
+          r.not_judged += (r.not_judged.empty() ? "" : "; ") + std::string(verify::kClaimNames[c]) + ": " + m.claims[c].reason;
+      }
+      r.assumptions = m.assumptions;
+      r.converged_quantity = m.converged_quantity;
+      r.converged_ratio = m.converged_ratio;
+      r.decay_rate_uncertainty = m.fit_uncertainty;
       r.min_ud_norm = m.min_ud_norm;
       r.min_qtilde0 = m.min_qtilde0;
       r.decay_rate = m.fit.valid ? m.fit.rate : std::nan("");
@@ -266,7 +316,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
   for (const auto& r : records)
     if (r.done) done.push_back(&r);
   json rep;
-  rep["schema"] = "quadsim.montecarlo/1";
+  rep["schema"] = "quadsim.montecarlo/2";
   rep["complete"] = complete;
   rep["n"] = mc.n;
   rep["seed"] = mc.seed;
@@ -279,41 +329,76 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
   rep["config"] = resolved;
   if (model.monitor_setup()) rep["certificate"] = verify::to_json(model.monitor_setup()->certificate);
 
-  std::size_t inside = 0, inside_all_hold = 0, ok = 0;
+  std::size_t inside = 0, outside = 0, unknown = 0, ok = 0, inside_failed = 0, outside_failed = 0;
   std::map<std::string, std::size_t> status_counts;
   for (const RunRecord* r : done) {
-    inside += r->inside;
-    inside_all_hold += r->inside && r->theorem2_claims();
+    inside += r->inside();
+    outside += r->assumptions == Tristate::False;
+    unknown += r->assumptions == Tristate::Unknown;
+    inside_failed += r->inside() && r->theorem2_fails();
+    outside_failed += !r->inside() && r->theorem2_fails();
     ok += r->status == "ok";
     status_counts[r->status]++;
   }
+  auto fraction = [](std::size_t k, std::size_t n) { return n ? json(double(k) / double(n)) : json(nullptr); };
+  // Per claim: holds / fails / not judged, over all runs and inside the assumptions. Fractions are
+  // of the judged runs; a claim with nothing judged inside is "inconclusive", never "holds".
   json claims;
+  bool any_fails = false, all_hold = true;
+  json inconclusive = json::array();
   for (int c = 0; c < kClaims; ++c) {
-    std::size_t all = 0, ins = 0;
+    std::size_t h = 0, f = 0, hi = 0, fi = 0;
     for (const RunRecord* r : done) {
-      all += r->claim[c];
-      ins += r->inside && r->claim[c];
+      h += r->claim[c] == Outcome::Holds;
+      f += r->claim[c] == Outcome::Fails;
+      hi += r->inside() && r->claim[c] == Outcome::Holds;
+      fi += r->inside() && r->claim[c] == Outcome::Fails;
     }
-    claims[verify::kClaimNames[c]] = {
-        {"holds_all", all},
-        {"total", done.size()},
-        {"fraction_all", done.empty() ? json(nullptr) : json(double(all) / done.size())},
-        {"holds_inside", ins},
-        {"inside", inside},
-        {"fraction_inside", inside ? json(double(ins) / inside) : json(nullptr)},
-        {"part_of_theorem2", c != 3}};
+    const char* status = fi > 0 ? "fails" : hi > 0 ? "holds" : "inconclusive";
+    if (verify::kTheorem2Claim[c]) {
+      any_fails = any_fails || fi > 0;
+      all_hold = all_hold && fi == 0 && hi > 0;
+      if (fi == 0 && hi == 0) inconclusive.push_back(verify::kClaimNames[c]);
+    }
+    claims[verify::kClaimNames[c]] = {{"holds_all", h},
+                                      {"fails_all", f},
+                                      {"not_judged_all", done.size() - h - f},
+                                      {"judged_all", h + f},
+                                      {"total", done.size()},
+                                      {"fraction_all", fraction(h, h + f)},
+                                      {"holds_inside", hi},
+                                      {"fails_inside", fi},
+                                      {"not_judged_inside", inside - hi - fi},
+                                      {"judged_inside", hi + fi},
+                                      {"inside", inside},
+                                      {"fraction_inside", fraction(hi, hi + fi)},
+                                      {"status_inside", status},
+                                      {"part_of_theorem2", verify::kTheorem2Claim[c]}};
   }
   rep["claims"] = claims;
   rep["inside_assumptions"] = {{"count", inside},
-                               {"fraction", done.empty() ? json(nullptr) : json(double(inside) / done.size())}};
+                               {"fraction", fraction(inside, done.size())},
+                               {"outside", outside},
+                               {"unknown", unknown}};
+  json names = json::array();
+  for (int c = 0; c < kClaims; ++c)
+    if (verify::kTheorem2Claim[c]) names.push_back(verify::kClaimNames[c]);
+  const char* status = any_fails ? "fails" : (all_hold && inside > 0) ? "holds" : "inconclusive";
   rep["verdict"] = {
-      {"theorem2_holds_inside_assumptions", inside > 0 && inside_all_hold == inside},
-      {"runs_inside_with_a_failed_claim", inside - inside_all_hold},
-      {"runs_outside_with_a_failed_claim",
-       std::count_if(done.begin(), done.end(), [](const RunRecord* r) { return !r->inside && !r->theorem2_claims(); })},
-      {"theorem2_claims", {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero", "exponential_decay", "converged"}},
-      {"note", "lyapunov_nonincreasing is reported but not part of the verdict: V's monotonicity belongs to the "
-               "continuous-time proof, and the 400 Hz zero-order hold lifts V by O(T^2) near-inverted DT starts"}};
+      {"status", status},
+      {"theorem2_holds_inside_assumptions", std::string(status) == "holds"},
+      {"runs_inside_with_a_failed_claim", inside_failed},
+      {"runs_outside_with_a_failed_claim", outside_failed},
+      {"numerical_failures", status_counts["solver_failure"]},
+      {"inconclusive_claims", inconclusive},
+      {"theorem2_claims", names},
+      {"note", "Each claim of each run holds, fails or is not judged (solver failure, nothing to decay, a fit "
+               "window too short to decide; see runs.not_judged). The verdict uses judged claims of the runs inside "
+               "the assumptions: fails if one fails, holds if every Theorem 2 claim holds somewhere inside and "
+               "fails nowhere, inconclusive otherwise. Solver failures are counted apart (numerical_failures), never "
+               "as failed claims. lyapunov_nonincreasing is reported but not part of the verdict: V's monotonicity "
+               "belongs to the continuous-time proof, and the 400 Hz zero-order hold lifts V by O(T^2) near-inverted "
+               "DT starts"}};
 
   auto collect = [&](double RunRecord::*f) {
     std::vector<double> v;
@@ -339,7 +424,7 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
                              {&RunRecord::min_qtilde0, false},
                              {&RunRecord::decay_rate, false},
                              {&RunRecord::max_relative_increase, true},
-                             {&RunRecord::position_error, true}};
+                             {&RunRecord::converged_ratio, true}};
   json worst;
   for (int c = 0; c < kClaims; ++c) {
     std::vector<const RunRecord*> v = done;
@@ -350,7 +435,11 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
       return k.larger_is_worse ? x : -x;
     };
     std::stable_sort(v.begin(), v.end(), [&](const RunRecord* a, const RunRecord* b) {
-      const int ra = a->claim[c] ? 2 : (a->inside ? 0 : 1), rb = b->claim[c] ? 2 : (b->inside ? 0 : 1);
+      // fails inside, fails outside, not judged, holds
+      auto rank = [&](const RunRecord* r) {
+        return r->claim[c] == Outcome::Fails ? (r->inside() ? 0 : 1) : r->claim[c] == Outcome::NotJudged ? 2 : 3;
+      };
+      const int ra = rank(a), rb = rank(b);
       if (ra != rb) return ra < rb;
       const double ba = badness(a), bb = badness(b);
       if (ba != bb) return ba > bb;
@@ -359,13 +448,17 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
     json list = json::array();
     for (int i = 0; i < mc.worst_runs && i < static_cast<int>(v.size()); ++i) {
       const RunRecord* r = v[i];
-      list.push_back({{"index", r->index},
-                      {"holds", r->claim[c]},
-                      {"inside_assumptions", r->inside},
+      json item = {{"index", r->index},
+                      {"holds", outcome_json(r->claim[c])},
+                      {"verdict", verify::to_string(r->claim[c])},
+                      {"inside_assumptions", r->inside()},
+                      {"assumptions", assumptions_name(r->assumptions)},
                       {"status", r->status},
                       {"value", io::finite_or_null(r->*k.field)},
                       {"initial_state", initial_state_json(mc, r->index)},
-                      {"replay", "quadsim run --replay REPORT --index " + std::to_string(r->index) + " --output DIR"}});
+                      {"replay", "quadsim run --replay REPORT --index " + std::to_string(r->index) + " --output DIR"}};
+      if (c == verify::kConverged) item["quantity"] = r->converged_quantity;
+      list.push_back(item);
     }
     worst[verify::kClaimNames[c]] = list;
   }
@@ -382,8 +475,8 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
 
   // Compact per-run table (one array per column): enough to rebuild every aggregate (merge) and to plot.
   json t;
-  std::vector<std::string> cols = {"index", "status", "message", "inside_assumptions", "all_claims_hold",
-                                   "theorem2_claims_hold", "failed_claims"};
+  std::vector<std::string> cols = {"index", "status", "message", "inside_assumptions", "assumptions", "all_claims_hold",
+                                   "theorem2_claims_hold", "failed_claims", "not_judged", "converged_quantity"};
   for (const auto& c : cols) t[c] = json::array();
   for (int c = 0; c < kClaims; ++c) t[std::string("claim_") + verify::kClaimNames[c]] = json::array();
   for (const auto& [name, f] : kNumericColumns) t[name] = json::array();
@@ -393,13 +486,16 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
     t["index"].push_back(r->index);
     t["status"].push_back(r->status);
     t["message"].push_back(r->message);
-    t["inside_assumptions"].push_back(r->inside);
+    t["inside_assumptions"].push_back(r->inside());
+    t["assumptions"].push_back(assumptions_name(r->assumptions));
+    t["not_judged"].push_back(r->not_judged);
+    t["converged_quantity"].push_back(r->converged_quantity);
     t["all_claims_hold"].push_back(r->all_claims());
     t["theorem2_claims_hold"].push_back(r->theorem2_claims());
     std::string failed;
     for (int c = 0; c < kClaims; ++c) {
-      t[std::string("claim_") + verify::kClaimNames[c]].push_back(r->claim[c]);
-      if (!r->claim[c]) failed += (failed.empty() ? "" : ",") + std::string(verify::kClaimNames[c]);
+      t[std::string("claim_") + verify::kClaimNames[c]].push_back(outcome_json(r->claim[c]));
+      if (r->claim[c] == Outcome::Fails) failed += (failed.empty() ? "" : ",") + std::string(verify::kClaimNames[c]);
     }
     t["failed_claims"].push_back(failed);
     for (const auto& [name, f] : kNumericColumns) t[name].push_back(io::finite_or_null(r->*f));
@@ -421,8 +517,10 @@ std::vector<RunRecord> records_from_report(const json& rep) {
     r.index = t["index"][i].get<std::uint64_t>();
     r.status = t["status"][i].get<std::string>();
     r.message = t["message"][i].get<std::string>();
-    r.inside = t["inside_assumptions"][i].get<bool>();
-    for (int c = 0; c < kClaims; ++c) r.claim[c] = t[std::string("claim_") + verify::kClaimNames[c]][i].get<bool>();
+    r.assumptions = assumptions_from(t.at("assumptions")[i].get<std::string>());
+    r.not_judged = t.at("not_judged")[i].get<std::string>();
+    r.converged_quantity = t.at("converged_quantity")[i].get<std::string>();
+    for (int c = 0; c < kClaims; ++c) r.claim[c] = outcome_from(t[std::string("claim_") + verify::kClaimNames[c]][i]);
     for (const auto& [name, f] : kNumericColumns) r.*f = get_num(t[name][i]);
     r.steps = t["steps"][i].get<long>();
     r.rhs_evals = t["rhs_evals"][i].get<long>();
@@ -434,7 +532,7 @@ json merge_reports(const std::vector<json>& shards) {
   if (shards.empty()) throw std::runtime_error("merge: no reports given");
   const json& first = shards.front();
   for (const json& s : shards) {
-    if (s.value("schema", "") != "quadsim.montecarlo/1") throw std::runtime_error("merge: not a quadsim.montecarlo/1 report");
+    if (s.value("schema", "") != "quadsim.montecarlo/2") throw std::runtime_error("merge: not a quadsim.montecarlo/2 report");
     if (s.at("config_hash") != first.at("config_hash"))
       throw std::runtime_error("merge: reports come from different configurations (config_hash " +
                                s.at("config_hash").get<std::string>() + " vs " + first.at("config_hash").get<std::string>() + ")");
@@ -445,7 +543,7 @@ json merge_reports(const std::vector<json>& shards) {
   }
   const json& resolved = first.at("config");
   const io::Config cfg = io::parse_config(resolved, "merged report");
-  const MonteCarloConfig mc = parse_montecarlo(resolved);
+  const MonteCarloConfig mc = parse_montecarlo(resolved, cfg.simulation.divergence);
   const std::uint64_t m = first["shard"]["count"].get<std::uint64_t>();
   std::set<std::uint64_t> seen;
   std::vector<RunRecord> all(mc.n);

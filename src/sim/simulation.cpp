@@ -3,6 +3,7 @@
 
 #include "quadsim/sim/summary.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -37,6 +38,16 @@ const char* divergence_reason(const model::StateVector& x, const io::DivergenceL
 }
 
 namespace {
+
+verify::FlightEnd to_flight_end(FlightStatus s) {
+  switch (s) {
+    case FlightStatus::Ok: return verify::FlightEnd::Ok;
+    case FlightStatus::Diverged: return verify::FlightEnd::Diverged;
+    case FlightStatus::SolverFailure: return verify::FlightEnd::SolverFailure;
+    case FlightStatus::ControllerFailure: return verify::FlightEnd::ControllerFailure;
+  }
+  return verify::FlightEnd::SolverFailure;
+}
 
 ControllerVariant make_controller(const io::Config& c, const model::QuadrotorPlant& plant) {
   switch (c.controller.type) {
@@ -78,7 +89,6 @@ std::optional<verify::MonitorSetup> make_monitor(const io::Config& c) {
   m.checks = c.checks;
   m.inertia = c.vehicle.inertia;
   m.k_q = k.k_q;
-  m.gravity = c.vehicle.gravity;
   m.dt_shaping = c.dt_shaping.enabled;
   m.theory_law = k.attitude_mode != control::AttitudeMode::Paper;
   m.ideal_actuator = k.actuator == control::Actuator::Ideal;
@@ -96,6 +106,27 @@ std::variant<CvodeIntegrator, Rk4Integrator> make_integrator(const FlightModel& 
 }
 
 
+/// Substeps for the fixed-step RK4 continuation of a period that CVODE could not integrate: the
+/// rotation per substep ρh ≤ 0.05 rad with ρ = |ω| + T|ω̇| (the rate the period can reach under the
+/// held torque), so RK4's local error (ρh)⁵/120 ≈ 3e-9 per substep and far inside its stability
+/// limit ρh < 2.8. Capped at 10⁶ substeps per period.
+int fallback_substeps(const model::QuadrotorPlant& plant, const model::StateVector& x, const model::PlantInput& u,
+                      double T) {
+  model::StateVector xdot;
+  plant.derivatives(x.data(), u, xdot.data());
+  const double rho = model::body_rate_B(x).norm() + T * model::body_rate_B(xdot).norm();
+  const double n = std::ceil(T * rho / 0.05);
+  return static_cast<int>(std::clamp(std::isfinite(n) ? n : 1e6, 1.0, 1e6));
+}
+
+/// State of the RK4 continuation after an integrator failure (see run_loop).
+struct Fallback {
+  bool active = false;
+  double t_start = 0.0;
+  long periods = 0, steps = 0;
+  std::string failure;  ///< the integrator's failure message
+};
+
 template <class Controller, class Integrator>
 FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& integ,
                       const io::InitialStateConfig& x0, TrajectoryLog* log) {
@@ -107,6 +138,7 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
   const long every = c.output_every();
 
   FlightResult res;
+  Fallback fallback;
   integ.reset_stats();
   model::StateVector x = model::make_state(x0.position_W, x0.velocity_W, x0.attitude_WB, x0.body_rate_B);
   model::normalize_attitude(x);
@@ -139,6 +171,7 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
       break;
     }
     if (!ctrl.update(t, x, cs, out, diag)) {
+      if (monitor) monitor->observe_controller_failure(t, diag.ud_norm);
       res.status = FlightStatus::ControllerFailure;
       std::ostringstream msg;
       msg << "controller failed at t = " << t << " s: desired thrust |u_d| = " << diag.ud_norm
@@ -149,17 +182,38 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     res.samples = k + 1;
     const double V = monitor ? monitor->observe(t, diag) : std::nan("");
     if (log && k % every == 0) log->append(t, x, out, diag, V);
-    const StepResult step = integ.advance(x, out.plant, t, t + T);
+    const model::StateVector x_start = x;
+    const StepResult step = fallback.active ? StepResult{} : integ.advance(x, out.plant, t, t + T);
     if (!step.ok) {
-      res.status = FlightStatus::SolverFailure;
+      // The integrator stopped inside the period. If the state it reached is already outside the
+      // divergence limits, the flight diverged faster than the step budget could follow: that is the
+      // closed loop's doing, not a numerical failure.
+      if (const char* why = divergence_reason(x, c.simulation.divergence)) {
+        res.status = FlightStatus::Diverged;
+        std::ostringstream msg;
+        msg << why << " during [" << t << ", " << t + T << "] s (the integrator stopped there: "
+            << cvode_flag_message(step.flag) << ")";
+        res.message = msg.str();
+        break;
+      }
+      // Otherwise the flight continues on the fixed-step fallback below, only to tell a diverging loop
+      // from a numerical failure: a flight that needed it never ends "ok".
       std::ostringstream msg;
       msg << "integrator failed on [" << t << ", " << t + T << "] s: " << cvode_flag_message(step.flag);
       const std::string detail = integ.last_error();
       if (!detail.empty()) msg << " — " << detail;
-      res.message = msg.str();
-      break;
+      fallback.active = true;
+      fallback.t_start = t;
+      fallback.failure = msg.str();
     }
-    if (integ.stats().steps > c.simulation.max_total_steps) {
+    if (fallback.active) {
+      x = x_start;
+      Rk4Integrator rk4(m.plant(), fallback_substeps(m.plant(), x, out.plant, T));
+      rk4.advance(x, out.plant, t, t + T);
+      ++fallback.periods;
+      fallback.steps += rk4.stats().steps;
+    }
+    if (integ.stats().steps + fallback.steps > c.simulation.max_total_steps) {
       res.status = FlightStatus::SolverFailure;
       std::ostringstream msg;
       msg << "step budget simulation.max_total_steps = " << c.simulation.max_total_steps << " exceeded at t = "
@@ -169,12 +223,28 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
       break;
     }
   }
+  if (fallback.active) {
+    res.t_integrator_failure = fallback.t_start;
+    res.fallback_periods = fallback.periods;
+    std::ostringstream msg;
+    if (res.status == FlightStatus::SolverFailure) {
+      msg << fallback.failure << "; the fixed-step RK4 continuation then exhausted the step budget: "
+          << res.message;
+    } else if (res.status == FlightStatus::Ok) {
+      res.status = FlightStatus::SolverFailure;
+      msg << fallback.failure << "; a fixed-step RK4 continuation (" << fallback.periods
+          << " periods) reached t = " << res.t_end << " s without diverging";
+    } else {
+      msg << res.message << " (integrated by the fixed-step RK4 continuation since " << fallback.failure << ")";
+    }
+    res.message = msg.str();
+  }
   res.final_state = x;
   res.final_diagnostics = diag;
   res.integrator = integ.stats();
   if (monitor) {
     const FinalErrors fe = final_errors(res);
-    res.monitor = monitor->finish(res.status == FlightStatus::Ok, fe.position_error, fe.velocity_error,
+    res.monitor = monitor->finish(to_flight_end(res.status), fe.position_error, fe.velocity_error,
                                   fe.attitude_error_deg, fe.body_rate_error);
   }
   return res;

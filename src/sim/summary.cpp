@@ -24,7 +24,7 @@ FinalErrors final_errors(const FlightResult& r) {
 json flight_summary(const FlightResult& r, const FlightModel& model) {
   const io::Config& config = model.config();
   json j;
-  j["schema"] = "quadsim.run/1";
+  j["schema"] = "quadsim.run/2";
   j["status"] = to_string(r.status);
   j["message"] = r.message;
   j["t_end"] = r.t_end;
@@ -47,7 +47,9 @@ json flight_summary(const FlightResult& r, const FlightModel& model) {
                      {"rhs_evals", r.integrator.rhs_evals},
                      {"error_test_fails", r.integrator.error_test_fails},
                      {"nonlinear_conv_fails", r.integrator.nonlinear_conv_fails},
-                     {"periods", r.integrator.periods}};
+                     {"periods", r.integrator.periods},
+                     {"failed_at", io::finite_or_null(r.t_integrator_failure)},
+                     {"fallback_periods", r.fallback_periods}};
   if (r.monitor && model.monitor_setup()) {
     verify::add_to_summary(*model.monitor_setup(), *r.monitor, j);
     j["certificate"] = verify::to_json(model.monitor_setup()->certificate);

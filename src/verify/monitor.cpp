@@ -11,23 +11,50 @@ namespace quadsim::verify {
 
 using nlohmann::json;
 
-namespace {
-json verdict_json(const Verdict& v) { return {{"holds", v.holds}, {"value", io::finite_or_null(v.value)}, {"threshold", io::finite_or_null(v.threshold)}}; }
-}  // namespace
-
-bool MonitorResult::all_claims_hold() const {
-  return ud_bounded_away_from_zero.holds && qtilde0_bounded_away_from_zero.holds && exponential_decay.holds &&
-         lyapunov_nonincreasing.holds && converged.holds;
+const char* to_string(Outcome o) {
+  switch (o) {
+    case Outcome::Holds: return "holds";
+    case Outcome::Fails: return "fails";
+    case Outcome::NotJudged: return "not_judged";
+  }
+  return "not_judged";
 }
 
-const Verdict& verdict(const MonitorResult& r, int i) {
-  switch (i) {
-    case 0: return r.ud_bounded_away_from_zero;
-    case 1: return r.qtilde0_bounded_away_from_zero;
-    case 2: return r.exponential_decay;
-    case 3: return r.lyapunov_nonincreasing;
-    default: return r.converged;
-  }
+json to_json(const Verdict& v) {
+  json j = {{"holds", v.judged() ? json(v.holds()) : json(nullptr)},
+            {"verdict", to_string(v.outcome)},
+            {"value", io::finite_or_null(v.value)},
+            {"threshold", io::finite_or_null(v.threshold)}};
+  if (*v.reason) j["reason"] = v.reason;
+  return j;
+}
+
+double decay_rate_uncertainty(std::size_t n, double W, double ripple) {
+  if (n < 3 || !(W > 0.0)) return std::numeric_limits<double>::infinity();
+  // max over |δ_i| ≤ ε of the OLS slope change = ε Σ|t_i − t̄| / Σ(t_i − t̄)², equal spacing h = W/(n−1):
+  // Σ(t_i − t̄)² = h² n(n² − 1)/12; Σ|t_i − t̄| = h n²/4 (n even) or h (n² − 1)/4 (n odd).
+  const double N = static_cast<double>(n), h = W / (N - 1.0);
+  const double abs_sum = (n % 2 == 0) ? h * N * N / 4.0 : h * (N * N - 1.0) / 4.0;
+  const double sq_sum = h * h * N * (N * N - 1.0) / 12.0;
+  return ripple * abs_sum / sq_sum;
+}
+
+bool MonitorResult::all_claims_hold() const {
+  for (const Verdict& v : claims)
+    if (!v.holds()) return false;
+  return true;
+}
+
+bool MonitorResult::theorem2_claims_hold() const {
+  for (int i = 0; i < kClaimCount; ++i)
+    if (kTheorem2Claim[i] && !claims[i].holds()) return false;
+  return true;
+}
+
+bool MonitorResult::any_theorem2_claim_fails() const {
+  for (int i = 0; i < kClaimCount; ++i)
+    if (kTheorem2Claim[i] && claims[i].fails()) return true;
+  return false;
 }
 
 double lyapunov_value(const MonitorSetup& s, const control::Diagnostics& d) {
@@ -67,7 +94,7 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
     r_.t_min_qtilde0 = t;
   }
   // min ‖ẍ_d + g e_z‖ tracked squared (the root is taken in finish()).
-  ud_min_dt_path_sq_ = std::min(ud_min_dt_path_sq_, Eigen::Vector3d(a_d.x(), a_d.y(), a_d.z() + setup_->gravity).squaredNorm());
+  ud_min_dt_path_sq_ = std::min(ud_min_dt_path_sq_, Eigen::Vector3d(a_d.x(), a_d.y(), a_d.z() + setup_->certificate.gravity).squaredNorm());
   if (d.sign_flipped) ++r_.flips;
   // A flip changes q̃ → −q̃ and so ω̃_r: V jumps there (D7); judge monotonicity between flips only.
   if (have_prev_ && !d.sign_flipped && V_prev_ > c.lyapunov_floor && V > V_prev_) {
@@ -93,7 +120,9 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   fit_.add(t, V, log_V);
   if (!fit_.closed() && V > c.lyapunov_floor && V_peak_ > 0)
     r_.envelope_log_excess = std::max(r_.envelope_log_excess, log_V - log_V_peak_ + c.min_decay_rate * (t - t_peak_));
-  if (setup_->certificate.gamma > 0 && r_.V0 > 0) {
+  // K from V(0) is defined only when V(0) is above the floor: a DT start from rest has V(0) ≈ 1e-32
+  // and any K would be a ratio of round-off.
+  if (setup_->certificate.gamma > 0 && r_.V0 > c.lyapunov_floor) {
     // max_t V(t) / (V0 e^{−γ t}) = exp(max_t [ln V(t) + γ t] − ln V0)
     if (!r_.envelope_checked) log_V0_ = std::log(r_.V0);
     r_.envelope_checked = true;
@@ -116,87 +145,222 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   return V;
 }
 
-MonitorResult FlightMonitor::finish(bool ok, double pos_err, double vel_err, double att_err, double rate_err) {
+void FlightMonitor::observe_controller_failure(double t, double ud_norm) {
+  controller_failed_ = true;
+  if (!(ud_norm >= r_.min_ud_norm)) {  // also takes a NaN ‖u_d‖
+    r_.min_ud_norm = ud_norm;
+    r_.t_min_ud_norm = t;
+  }
+}
+
+namespace {
+Outcome holds_if(bool ok) { return ok ? Outcome::Holds : Outcome::Fails; }
+Verdict not_judged(double value, double threshold, const char* why) { return {Outcome::NotJudged, value, threshold, why}; }
+}  // namespace
+
+MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_err, double att_err, double rate_err) {
   const ChecksConfig& c = setup_->checks;
   const Certificate& cert = setup_->certificate;
   MonitorResult& r = r_;
+  r.end = end;
   r.fit = fit_.result();
+  r.fit_uncertainty = decay_rate_uncertainty(r.fit.points, r.fit.t_end - r.fit.t_start, c.lyapunov_rise_tolerance);
+  r.V_peak = std::max(V_peak_, 0.0);
+  r.t_peak = t_peak_;
   r.ud_min_dt_path = std::sqrt(ud_min_dt_path_sq_);
+  if (!r.envelope_checked) r.envelope_worst_ratio = std::nan("");
 
-  r.ud_bounded_away_from_zero = {ok && r.min_ud_norm >= c.min_ud_norm, r.min_ud_norm, c.min_ud_norm};
-  r.qtilde0_bounded_away_from_zero = {ok && r.min_qtilde0 >= c.min_qtilde0, r.min_qtilde0, c.min_qtilde0};
-  // V at or below the floor from the first sample (rate-matched DT: V(0) = 0) leaves nothing to decay.
-  const bool trivially_small = V_peak_ <= c.lyapunov_floor;
-  // Exponential decay: from its peak V stays under C e^{−γ_min t} (the theorem's form, C for the
-  // rounded top and the several modes of V) and the least-squares rate is at least γ_min. r² is reported:
-  // V mixes a fast attitude and a slow translation mode, so ln V is not one straight line (r² ≈ 0.8).
-  const bool envelope = r.envelope_log_excess <= std::log(c.decay_envelope_factor);
-  const bool fit_good = r.fit.valid && r.fit.r_squared >= c.min_fit_r_squared && envelope;
-  r.exponential_decay = {ok && (trivially_small || (fit_good && r.fit.rate >= c.min_decay_rate)),
-                         r.fit.valid ? r.fit.rate : std::nan(""), c.min_decay_rate};
-  r.lyapunov_nonincreasing = {ok && r.max_relative_increase <= c.lyapunov_rise_tolerance, r.max_relative_increase,
-                              c.lyapunov_rise_tolerance};
-  const bool conv = ok && pos_err <= c.converged_position && vel_err <= c.converged_velocity &&
-                    att_err <= c.converged_attitude_deg && rate_err <= c.converged_body_rate;
-  r.converged = {conv, pos_err, c.converged_position};
-  if (!conv) r.convergence_time = std::nan("");
+  const bool sampled = r.samples > 0;
+  const bool stopped = end == FlightEnd::Diverged || end == FlightEnd::ControllerFailure;
+  const char* stop_reason = end == FlightEnd::Diverged ? "flight diverged" : "controller failed (|u_d| below 1e-9)";
+  const bool above_floor = V_peak_ > c.lyapunov_floor;
 
+  // Final errors against their thresholds; `converged` reports the one nearest to failing (the
+  // largest ratio), so its value and the worst-run ranking name the error that actually failed.
+  const struct { const char* name; double err, thr; } errs[4] = {{"position_error", pos_err, c.converged_position},
+                                                                  {"velocity_error", vel_err, c.converged_velocity},
+                                                                  {"attitude_error_deg", att_err, c.converged_attitude_deg},
+                                                                  {"body_rate_error", rate_err, c.converged_body_rate}};
+  int worst = 0;
+  double worst_ratio = -1.0;
+  bool conv = true;
+  for (int i = 0; i < 4; ++i) {
+    const double ratio = std::isnan(errs[i].err) ? std::numeric_limits<double>::infinity() : errs[i].err / errs[i].thr;
+    conv = conv && errs[i].err <= errs[i].thr;
+    if (ratio > worst_ratio) {
+      worst_ratio = ratio;
+      worst = i;
+    }
+  }
+  r.converged_quantity = errs[worst].name;
+  r.converged_ratio = worst_ratio;
+
+  Verdict* v = r.claims;
+  const double mr = r.max_relative_increase;
+  if (end == FlightEnd::SolverFailure) {
+    // A numerical failure is no evidence about the controller: nothing is judged (counted apart).
+    const char* why = "solver_failure: the integrator failed, the flight says nothing about the claim";
+    v[kUdBounded] = not_judged(r.min_ud_norm, c.min_ud_norm, why);
+    v[kQtilde0Bounded] = not_judged(r.min_qtilde0, c.min_qtilde0, why);
+    v[kExponentialDecay] = not_judged(r.fit.valid ? r.fit.rate : std::nan(""), c.min_decay_rate, why);
+    v[kLyapunovNonincreasing] = not_judged(mr, c.lyapunov_rise_tolerance, why);
+    v[kConverged] = not_judged(errs[worst].err, errs[worst].thr, why);
+  } else {
+    // ‖u_d‖ and q̃0 on the samples flown (a controller failure is itself a ‖u_d‖ sample below 1e-9).
+    if (sampled || controller_failed_) {
+      v[kUdBounded] = {holds_if(r.min_ud_norm >= c.min_ud_norm), r.min_ud_norm, c.min_ud_norm, ""};
+      if (controller_failed_) v[kUdBounded].reason = stop_reason;
+    } else {
+      v[kUdBounded] = not_judged(r.min_ud_norm, c.min_ud_norm, "no controller sample");
+    }
+    v[kQtilde0Bounded] = sampled ? Verdict{holds_if(r.min_qtilde0 >= c.min_qtilde0), r.min_qtilde0, c.min_qtilde0, ""}
+                                 : not_judged(r.min_qtilde0, c.min_qtilde0, "no controller sample");
+    if (!sampled)
+      v[kLyapunovNonincreasing] = not_judged(mr, c.lyapunov_rise_tolerance, "no controller sample");
+    else if (!above_floor)
+      v[kLyapunovNonincreasing] = not_judged(mr, c.lyapunov_rise_tolerance, "V never exceeds checks.lyapunov_floor");
+    else
+      v[kLyapunovNonincreasing] = {holds_if(mr <= c.lyapunov_rise_tolerance), mr, c.lyapunov_rise_tolerance, ""};
+
+    // Exponential decay, judged from V's peak (README "Exponential decay": V(0) ≈ 0 for a DT start).
+    const double rate = r.fit.valid ? r.fit.rate : std::nan("");
+    const double u = r.fit_uncertainty;
+    Verdict& d = v[kExponentialDecay];
+    d = {Outcome::NotJudged, rate, c.min_decay_rate, ""};
+    if (stopped) {
+      d.outcome = Outcome::Fails;
+      d.reason = stop_reason;
+    } else if (!above_floor) {
+      d.reason = "V never exceeds checks.lyapunov_floor: nothing to decay";
+    } else if (r.envelope_log_excess > std::log(c.decay_envelope_factor)) {
+      d.outcome = Outcome::Fails;
+      d.reason = "V leaves decay_envelope_factor V_peak exp(-min_decay_rate (t - t_peak))";
+    } else if (!r.fit.valid) {
+      d.reason = "fit window too short: fewer than 3 samples above checks.lyapunov_floor after V's peak";
+    } else if (r.fit.r_squared < c.min_fit_r_squared) {
+      d.outcome = Outcome::Fails;
+      d.reason = "fit r^2 below checks.min_fit_r_squared";
+    } else if (rate - u >= c.min_decay_rate) {
+      d.outcome = Outcome::Holds;
+    } else if (rate + u < c.min_decay_rate) {
+      d.outcome = Outcome::Fails;
+    } else {
+      d.reason = "fit inconclusive: the ZOH ripple bound (decay_rate_uncertainty) straddles min_decay_rate";
+    }
+
+    v[kConverged] = {holds_if(conv && !stopped), errs[worst].err, errs[worst].thr, stopped ? stop_reason : ""};
+  }
+  if (!v[kConverged].holds()) r.convergence_time = std::nan("");
+
+  // Theorem 2's assumptions.
   r.assume_dt = setup_->dt_shaping;
   r.assume_gain = cert.gain_condition;
   r.assume_law = setup_->theory_law;
   r.assume_actuator = setup_->ideal_actuator;
-  r.omega_tilde0_bound = 0.0;
-  if (cert.gain_condition && std::isfinite(r.ud_min_dt_path) && r.ud_min_dt_path > c.min_ud_norm)
-    r.omega_tilde0_bound = omega_tilde_bound(cert, r.ud_min_dt_path, c.min_ud_norm, std::clamp(c.min_qtilde0, 0.0, 1.0));
-  r.assume_omega = r.omega_tilde0 <= r.omega_tilde0_bound;
   r.assume_smooth = setup_->smooth_reference;
-  r.assumptions_hold =
-      r.assume_dt && r.assume_gain && r.assume_omega && r.assume_law && r.assume_actuator && r.assume_smooth;
+  r.omega_tilde0_bound = std::nan("");
+  const double delta = c.bound_ud_norm(), q_min = std::clamp(c.bound_qtilde0(), 0.0, 1.0);
+  if (!sampled) {
+    r.assume_omega = Tristate::Unknown;
+    r.omega_unknown_reason = "no controller sample: omega_tilde(0) not measured";
+  } else if (!std::isfinite(r.omega_tilde0)) {
+    r.assume_omega = Tristate::Unknown;
+    r.omega_unknown_reason = "omega_tilde(0) is not finite";
+  } else if (!cert.gain_condition) {
+    r.assume_omega = Tristate::Unknown;
+    r.omega_unknown_reason = "no bound: the gain condition fails, nothing is certified";
+  } else if (!(r.ud_min_dt_path > delta)) {
+    // (u_min − δ) ≤ 0: the desired path itself comes within δ of ‖u_d‖ = 0, no ω̃(0) is certified.
+    r.omega_tilde0_bound = 0.0;
+    r.assume_omega = Tristate::False;
+  } else {
+    r.omega_tilde0_bound = omega_tilde_bound(cert, r.ud_min_dt_path, delta, q_min);
+    r.assume_omega = r.omega_tilde0 <= r.omega_tilde0_bound ? Tristate::True : Tristate::False;
+  }
+  const bool config_ok = r.assume_dt && r.assume_gain && r.assume_law && r.assume_actuator && r.assume_smooth;
+  r.assumptions = !config_ok || r.assume_omega == Tristate::False ? Tristate::False
+                  : r.assume_omega == Tristate::Unknown           ? Tristate::Unknown
+                                                                  : Tristate::True;
   return r;
 }
 
+namespace {
+json tristate_json(Tristate t) { return t == Tristate::Unknown ? json(nullptr) : json(t == Tristate::True); }
+const char* assumptions_status(Tristate t) {
+  return t == Tristate::True ? "inside" : t == Tristate::False ? "outside" : "unknown";
+}
+}  // namespace
+
 void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) {
+  const ChecksConfig& c = setup.checks;
   j["min_ud_norm"] = io::finite_or_null(r.min_ud_norm);
   j["min_qtilde0"] = io::finite_or_null(r.min_qtilde0);
+  const bool k_ok = r.envelope_checked && std::isfinite(r.envelope_worst_ratio);
   j["lyapunov"] = {{"V0", r.V0},
                    {"V_final", r.V_final},
+                   {"V_peak", r.V_peak},
+                   {"t_peak", r.t_peak},
                    {"decay_rate", r.fit.valid ? json(r.fit.rate) : json(nullptr)},
+                   {"decay_rate_uncertainty", io::finite_or_null(r.fit_uncertainty)},
                    {"intercept", r.fit.valid ? json(r.fit.intercept) : json(nullptr)},
                    {"r_squared", r.fit.valid ? json(r.fit.r_squared) : json(nullptr)},
                    {"fit_points", r.fit.points},
                    {"decay_envelope_log_excess", r.envelope_log_excess},
                    {"fit_t_start", r.fit.t_start},
                    {"fit_t_end", r.fit.t_end},
-                   {"floor", setup.checks.lyapunov_floor},
+                   {"floor", c.lyapunov_floor},
                    {"increases", r.increases},
                    {"max_relative_increase", r.max_relative_increase},
                    {"t_max_relative_increase", r.t_max_relative_increase},
                    {"sign_flips", r.flips},
                    {"guaranteed_rate", setup.certificate.gamma},
-                   {"envelope_checked", r.envelope_checked},
-                   {"envelope_worst_ratio", r.envelope_checked ? json(r.envelope_worst_ratio) : json(nullptr)},
-                   {"envelope_holds", r.envelope_checked
-                                          ? json(r.envelope_worst_ratio <= 1.0 + setup.checks.envelope_tolerance)
-                                          : json(nullptr)}};
+                   {"K_from_V0", k_ok ? json(r.envelope_worst_ratio) : json(nullptr)},
+                   {"envelope_checked", k_ok},
+                   {"envelope_worst_ratio", k_ok ? json(r.envelope_worst_ratio) : json(nullptr)},
+                   {"envelope_holds", k_ok ? json(r.envelope_worst_ratio <= 1.0 + c.envelope_tolerance) : json(nullptr)},
+                   {"verdict_form", "from_peak"},
+                   {"note", "exponential_decay is judged from V's peak (fitted rate >= min_decay_rate beyond the ZOH "
+                            "ripple bound decay_rate_uncertainty). K_from_V0 = max V(t) e^(gamma t)/V(0) with the "
+                            "certified gamma is the form from V(0); envelope_holds (K <= 1) is the continuous-time "
+                            "proof's envelope, informative only: the 400 Hz hold and DT shaping lift V above it, and "
+                            "for V(0) below the floor (DT start from rest) K is undefined (null)."}};
   j["t_min_ud_norm"] = r.t_min_ud_norm;
   j["t_min_qtilde0"] = r.t_min_qtilde0;
   j["convergence_time"] = io::finite_or_null(r.convergence_time);
   json claims;
-  for (int i = 0; i < 5; ++i) claims[kClaimNames[i]] = verdict_json(verdict(r, i));
-  claims["theorem2_assumptions"] = {{"holds", r.assumptions_hold},
-                                    {"dt_shaping", r.assume_dt},
-                                    {"gain_condition", r.assume_gain},
-                                    {"theory_attitude_mode", r.assume_law},
-                                    {"ideal_actuator", r.assume_actuator},
-                                    {"smooth_reference", r.assume_smooth},
-                                    {"omega_tilde0_within_bound", r.assume_omega},
-                                    {"value", r.omega_tilde0},
-                                    {"threshold", r.omega_tilde0_bound},
-                                    {"ud_min_desired_path", io::finite_or_null(r.ud_min_dt_path)}};
+  for (int i = 0; i < kClaimCount; ++i) claims[kClaimNames[i]] = to_json(r.claims[i]);
+  claims["exponential_decay"]["uncertainty"] = io::finite_or_null(r.fit_uncertainty);
+  claims["converged"]["quantity"] = r.converged_quantity;
+  json failed = json::array(), unknown = json::array();
+  const std::pair<const char*, bool> config_flags[] = {{"dt_shaping", r.assume_dt},
+                                                       {"gain_condition", r.assume_gain},
+                                                       {"theory_attitude_mode", r.assume_law},
+                                                       {"ideal_actuator", r.assume_actuator},
+                                                       {"smooth_reference", r.assume_smooth}};
+  for (const auto& [name, ok] : config_flags)
+    if (!ok) failed.push_back(name);
+  if (r.assume_omega == Tristate::False) failed.push_back("omega_tilde0_within_bound");
+  if (r.assume_omega == Tristate::Unknown) unknown.push_back("omega_tilde0_within_bound");
+  json a = {{"holds", r.assumptions_hold()},
+            {"status", assumptions_status(r.assumptions)},
+            {"failed", failed},
+            {"unknown", unknown},
+            {"omega_tilde0_within_bound", tristate_json(r.assume_omega)},
+            {"value", io::finite_or_null(r.omega_tilde0)},
+            {"threshold", io::finite_or_null(r.omega_tilde0_bound)},
+            {"bound_min_ud_norm", c.bound_ud_norm()},
+            {"bound_min_qtilde0", c.bound_qtilde0()},
+            {"ud_min_desired_path", io::finite_or_null(r.ud_min_dt_path)}};
+  for (const auto& [name, ok] : config_flags) a[name] = ok;
+  if (*r.omega_unknown_reason) a["reason"] = r.omega_unknown_reason;
+  claims["theorem2_assumptions"] = a;
   claims["all_hold"] = r.all_claims_hold();
-  // The claims of Theorem 2's statement; V's monotonicity belongs to the continuous-time proof.
-  claims["theorem2_claims_hold"] = r.ud_bounded_away_from_zero.holds && r.qtilde0_bounded_away_from_zero.holds &&
-                                   r.exponential_decay.holds && r.converged.holds;
+  claims["theorem2_claims_hold"] = r.theorem2_claims_hold();
+  claims["theorem2_verdict"] = r.any_theorem2_claim_fails() ? "fails" : r.theorem2_claims_hold() ? "holds" : "not_judged";
+  json names = json::array();
+  for (int i = 0; i < kClaimCount; ++i)
+    if (kTheorem2Claim[i]) names.push_back(kClaimNames[i]);
+  claims["theorem2_claims"] = names;
   j["claims"] = claims;
 }
 

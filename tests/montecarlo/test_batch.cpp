@@ -104,9 +104,10 @@ SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[
   const std::string d = tmpdir();
   json doc = json::parse(quadsim::montecarlo::default_config_text());
   doc["simulation"]["duration"] = 1.0;
-  doc["simulation"]["divergence"] = {{"max_body_rate", 3.0}};  // some sampled flights exceed it
+  // Every sampled start is inside the limit (a range reaching outside it is refused), but some
+  // flights speed up past it while they recover from a steep tilt.
+  doc["simulation"]["divergence"] = {{"max_velocity", 1.5}};
   doc["montecarlo"]["n"] = 20;
-  doc["montecarlo"]["body_rate_radius"] = 4.0;
   std::ofstream(d + "/f.json") << doc.dump();
   REQUIRE(sh(bin + " montecarlo -q --config " + d + "/f.json -o " + d + "/f_rep.json") == 0);
   const json rep = load(d + "/f_rep.json");
@@ -114,7 +115,7 @@ SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[
   CHECK(rep["finished"] == 20);
   CHECK(rep["failures"]["diverged"].get<int>() > 0);
   CHECK(rep["failures"]["ok"].get<int>() > 0);
-  CHECK(rep["failures"]["list"][0]["message"].get<std::string>().find("max_body_rate") != std::string::npos);
+  CHECK(rep["failures"]["list"][0]["message"].get<std::string>().find("max_velocity") != std::string::npos);
 }
 
 SCENARIO("The RK4 fast path agrees with CVODE on every claim verdict of the default study", "[montecarlo][rk4]") {

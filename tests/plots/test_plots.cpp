@@ -79,7 +79,7 @@ struct TempDir {
 
 std::string script(const std::string& name) { return quote(kPython) + " " + quote(kSource + "/tools/" + name); }
 
-/// A small report in the "quadsim.montecarlo/1" schema covering every outcome class, inside and outside the
+/// A small report in the "quadsim.montecarlo/2" schema covering every outcome class, inside and outside the
 /// assumptions, and null decay rates / convergence times.
 json synthetic_report() {
   json runs = {{"index", json::array()},           {"tilt0_deg", json::array()},   {"body_rate0", json::array()},
@@ -106,7 +106,7 @@ json synthetic_report() {
     runs["decay_rate"].push_back(ok ? json(1.5 - 0.004 * tilt) : json(nullptr));
     runs["convergence_time"].push_back(ok ? json(2.0 + 0.01 * tilt) : json(nullptr));
   }
-  return {{"schema", "quadsim.montecarlo/1"},
+  return {{"schema", "quadsim.montecarlo/2"},
           {"n", n},
           {"seed", 1},
           {"complete", true},
@@ -180,7 +180,7 @@ TEST_CASE("plot tools reject missing or invalid input with exit code 2 and write
             log) == 2);
 
   json wrong = synthetic_report();
-  wrong["schema"] = "quadsim.run/1";
+  wrong["schema"] = "quadsim.run/2";
   const fs::path wrong_path = tmp.path / "wrong.json";
   std::ofstream(wrong_path) << wrong.dump();
   CHECK(run(script("plot_montecarlo.py") + " " + quote(wrong_path.string()) + " --output " + quote(out.string()), log) ==

@@ -199,7 +199,11 @@ SCENARIO("A flight that exhausts a step budget ends with solver_failure and a me
     const sim::FlightResult r = fly(testing::open_loop_json(testing::impl_vehicle_json(), {0, 0, 0, 0}, st, 1.0, integ));
     CHECK(r.status == sim::FlightStatus::SolverFailure);
     CHECK(r.message.find("CV_TOO_MUCH_WORK") != std::string::npos);
-    CHECK(r.t_end < 0.01);
+    CHECK(r.t_integrator_failure < 0.01);
+    // The RK4 continuation that tells divergence from a numerical failure flew on and did not diverge
+    // (the open-loop flight tumbles at 6 rad/s, far inside the limits).
+    CHECK(r.message.find("without diverging") != std::string::npos);
+    CHECK(r.fallback_periods > 0);
   }
   GIVEN("a flight-wide step budget") {
     json doc = testing::open_loop_json(testing::impl_vehicle_json(), {0, 0, 0, 0}, st, 1.0, testing::cvode_json(1e-8, 1e-10));

@@ -19,12 +19,22 @@ sim::FlightResult fly(const io::Config& c) {
 }
 }  // namespace
 
-SCENARIO("A 30 degree recovery holds every claim inside the assumptions", "[verify][claims]") {
+SCENARIO("A 30 degree recovery holds every judged claim inside the assumptions", "[verify][claims]") {
   const sim::FlightResult r = fly(shipped("tilt30_recovery.json"));
   REQUIRE(r.monitor);
   const auto& m = *r.monitor;
-  CHECK(m.assumptions_hold);
-  CHECK(m.all_claims_hold());
+  CHECK(m.assumptions_hold());
+  CHECK(m.ud_bounded_away_from_zero().holds());
+  CHECK(m.qtilde0_bounded_away_from_zero().holds());
+  CHECK(m.converged().holds());
+  // A DT start from rest keeps V at round-off (V(0) ~ 1e-32, never above the floor): there is nothing to
+  // decay, so the decay claim (and V's monotonicity) are not judged rather than vacuously holding.
+  CHECK(m.V_peak <= 1e-6);  // checks.lyapunov_floor (default)
+  CHECK(m.exponential_decay().outcome == verify::Outcome::NotJudged);
+  CHECK(std::string(m.exponential_decay().reason).find("lyapunov_floor") != std::string::npos);
+  CHECK(m.lyapunov_nonincreasing().outcome == verify::Outcome::NotJudged);
+  CHECK_FALSE(m.all_claims_hold());
+  CHECK_FALSE(m.any_theorem2_claim_fails());
   CHECK(m.min_ud_norm > 9.0);  // a 30 degree DT blend keeps u_d near g
   CHECK(m.min_qtilde0 > 0.99);
 }
@@ -34,9 +44,9 @@ SCENARIO("An exactly inverted start without DT shaping fails qtilde0_bounded_awa
   c.initial_state.attitude_WB = math::q_axis(Eigen::Vector3d::UnitX(), math::kPi);  // exactly inverted
   const sim::FlightResult r = fly(c);
   REQUIRE(r.monitor);
-  CHECK_FALSE(r.monitor->qtilde0_bounded_away_from_zero.holds);
+  CHECK(r.monitor->qtilde0_bounded_away_from_zero().fails());
   CHECK(r.monitor->min_qtilde0 < 0.05);
-  CHECK_FALSE(r.monitor->assumptions_hold);  // DT off: outside the theorem, reported as such
+  CHECK_FALSE(r.monitor->assumptions_hold());  // DT off: outside the theorem, reported as such
   CHECK_FALSE(r.monitor->assume_dt);
 }
 
@@ -68,7 +78,7 @@ SCENARIO("attitude_mode paper from a random attitude fails (SPEC 5)", "[verify][
   // Its q̃ has no yaw, so τ_z latches and the yaw rate ramps (SPEC §5): judged against the full
   // desired attitude, the flight does not converge.
   CHECK(r.status == sim::FlightStatus::Ok);
-  CHECK_FALSE(r.monitor->converged.holds);
+  CHECK(r.monitor->converged().fails());
   CHECK(std::abs(model::body_rate_B(r.final_state).z()) > 1.0);
   CHECK_FALSE(r.monitor->assume_law);
 }

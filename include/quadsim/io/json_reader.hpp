@@ -42,6 +42,9 @@ std::size_t edit_distance(const std::string& a, const std::string& b);
 /// Short rendering of a JSON value for error messages.
 std::string describe(const nlohmann::json& value);
 
+/// A number for an error message: 10 significant digits, no trailing zeros (e.g. "1e+06", "0.05").
+std::string format_number(double x);
+
 class JsonObject {
  public:
   /// Throws ConfigError if `value` is not an object.

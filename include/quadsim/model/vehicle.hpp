@@ -11,11 +11,14 @@
 
 namespace quadsim::model {
 
+/// Standard gravity of SPEC §1 [m/s²]: the one default of `vehicle.gravity` (config, monitor, certificate).
+inline constexpr double kStandardGravity = 9.806;
+
 /// Physical parameters; SI units. Immutable once built.
 struct VehicleParams {
   double mass = 0.0;                                    ///< m [kg]
   Eigen::Vector3d inertia = Eigen::Vector3d::Zero();    ///< I_f diagonal [kg m²]
-  double gravity = 9.806;                               ///< g [m/s²]
+  double gravity = kStandardGravity;                    ///< g [m/s²]
   double arm_length = 0.0;                              ///< l [m]
   double thrust_coefficient = 0.0;                      ///< b [N s²/rad²]
   double torque_coefficient = 0.0;                      ///< κ [N m s²/rad²]

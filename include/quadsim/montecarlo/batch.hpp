@@ -26,7 +26,9 @@ struct MonteCarloConfig {
   int worst_runs = 5;  ///< worst runs listed per claim
 };
 
-MonteCarloConfig parse_montecarlo(const nlohmann::json& document);
+/// Reads `document["montecarlo"]` (defaults when absent). Every sampled start must lie inside `limits`
+/// (simulation.divergence of the same document): a range reaching outside is a ConfigError naming it.
+MonteCarloConfig parse_montecarlo(const nlohmann::json& document, const io::DivergenceLimits& limits);
 nlohmann::json to_json(const MonteCarloConfig& mc);
 
 /// The embedded default study (identical to configs/montecarlo_default.json).
@@ -39,16 +41,24 @@ struct RunRecord {
   std::string status;   ///< "ok", "diverged", "solver_failure", "controller_failure"
   std::string message;
   double tilt0_deg = 0, body_rate0 = 0, speed0 = 0;
-  bool inside = false;       ///< Theorem 2's assumptions hold
-  bool claim[5] = {false, false, false, false, false};  ///< verify::kClaimNames order
+  /// Theorem 2's assumptions: inside (all known and true), outside, or unknown (not evaluable).
+  verify::Tristate assumptions = verify::Tristate::Unknown;
+  bool inside() const { return assumptions == verify::Tristate::True; }
+  /// verify::kClaimNames order.
+  verify::Outcome claim[verify::kClaimCount] = {verify::Outcome::NotJudged, verify::Outcome::NotJudged,
+                                                verify::Outcome::NotJudged, verify::Outcome::NotJudged,
+                                                verify::Outcome::NotJudged};
+  std::string not_judged;  ///< "claim: reason; ..." for the claims not judged
+  std::string converged_quantity;  ///< the final error nearest to failing (its ratio is converged_ratio)
   double min_ud_norm = 0, min_qtilde0 = 0, decay_rate = 0, r_squared = 0, max_relative_increase = 0;
   double convergence_time = 0, position_error = 0, velocity_error = 0, attitude_error_deg = 0, body_rate_error = 0;
-  double omega_tilde0 = 0, omega_tilde0_bound = 0, t_end = 0;
+  double omega_tilde0 = 0, omega_tilde0_bound = 0, t_end = 0, converged_ratio = 0, decay_rate_uncertainty = 0;
   long steps = 0, rhs_evals = 0;
-  bool all_claims() const;
-  /// The claims of Theorem 2's statement (‖u_d‖, q̃0, exponential decay, convergence). V's monotonicity
-  /// is a property of the continuous-time proof; under the 400 Hz hold V rises by O(T²) (reported).
-  bool theorem2_claims() const { return claim[0] && claim[1] && claim[2] && claim[4]; }
+  bool all_claims() const;  ///< every claim holds
+  /// Every claim of Theorem 2's statement (verify::kTheorem2Claim) holds.
+  bool theorem2_claims() const;
+  /// Some Theorem 2 claim fails (not judged is neither).
+  bool theorem2_fails() const;
 };
 
 /// Flies run `index` with `sim` (one per thread). Never throws for a flight failure (it is recorded).
@@ -78,7 +88,7 @@ std::pair<std::uint64_t, std::uint64_t> shard_range(std::uint64_t n, std::uint64
 BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, const MonteCarloConfig& mc,
                       const BatchOptions& opt);
 
-/// The report (schema "quadsim.montecarlo/1") from records; `timing` is the only non-deterministic part.
+/// The report (schema "quadsim.montecarlo/2") from records; `timing` is the only non-deterministic part.
 nlohmann::json build_report(const sim::FlightModel& model, const nlohmann::json& resolved_config,
                             const MonteCarloConfig& mc, const std::vector<RunRecord>& records, bool complete,
                             std::uint64_t shard_index, std::uint64_t shard_count, const nlohmann::json& timing);

@@ -7,6 +7,7 @@
 // a Simulator owns one integrator (one CVODE memory) and must be used by one thread at a time.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <variant>
@@ -33,6 +34,11 @@ struct FlightResult {
   FlightStatus status = FlightStatus::Ok;
   std::string message;              ///< empty when ok
   double t_end = 0.0;               ///< time reached [s]
+  /// Start of the period the configured integrator could not integrate [s] (NaN: none). The flight
+  /// then continues on a fixed-step RK4 only to tell divergence from a numerical failure: it ends
+  /// `diverged` if it leaves simulation.divergence, `solver_failure` otherwise, never `ok`.
+  double t_integrator_failure = std::numeric_limits<double>::quiet_NaN();
+  long fallback_periods = 0;        ///< periods integrated by that continuation
   long samples = 0;                 ///< controller samples evaluated
   model::StateVector final_state = model::StateVector::Zero();
   control::Diagnostics final_diagnostics;  ///< controller internals at the last sample

@@ -16,7 +16,7 @@ struct FinalErrors {
 };
 FinalErrors final_errors(const FlightResult& r);
 
-/// The summary document (schema "quadsim.run/1"), with `claims`, `lyapunov` and the certificate when
+/// The summary document (schema "quadsim.run/2"), with `claims`, `lyapunov` and the certificate when
 /// the model monitors the paper's claims.
 nlohmann::json flight_summary(const FlightResult& r, const FlightModel& model);
 

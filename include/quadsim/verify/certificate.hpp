@@ -32,9 +32,11 @@
 #include <string>
 #include <vector>
 
+#include "quadsim/model/vehicle.hpp"
+
 namespace quadsim::verify {
 
-inline constexpr double kStandardGravity = 9.806;  ///< g of SPEC §1 [m/s²]
+using model::kStandardGravity;  ///< g of SPEC §1 [m/s²], defined once in model/vehicle.hpp
 
 /// Diagonal gains per axis (SPEC §1). K_i all zero ⇒ velocity mode (6-state e = [x̃; ṽ]); otherwise position mode
 /// (9-state e = [w; x̃; ṽ]) and every k_i must be nonzero (D8: a mixed mode is not defined).

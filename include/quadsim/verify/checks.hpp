@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <limits>
 
 namespace quadsim::verify {
 
@@ -9,6 +10,13 @@ struct ChecksConfig {
   Eigen::MatrixXd lyapunov_Q;          ///< Q of (35); empty ⇒ identity of the mode's dimension
   double min_ud_norm = 0.1;            ///< ‖u_d‖ bounded away from zero: min ‖u_d‖ ≥ this [m/s²]
   double min_qtilde0 = 0.05;           ///< q̃0 bounded away from zero: min q̃0 ≥ this
+  /// δ and q_min of Theorem 2's ‖ω̃(0)‖ bound (certificate.hpp omega_tilde_bound), i.e. what the
+  /// theorem is asked to guarantee; NaN ⇒ the claim thresholds above. Separate keys so that a claim's
+  /// threshold can be moved without moving the assumption region (the detectors' negative controls).
+  double omega_bound_min_ud_norm = std::numeric_limits<double>::quiet_NaN();
+  double omega_bound_min_qtilde0 = std::numeric_limits<double>::quiet_NaN();
+  double bound_ud_norm() const { return omega_bound_min_ud_norm == omega_bound_min_ud_norm ? omega_bound_min_ud_norm : min_ud_norm; }
+  double bound_qtilde0() const { return omega_bound_min_qtilde0 == omega_bound_min_qtilde0 ? omega_bound_min_qtilde0 : min_qtilde0; }
   double min_decay_rate = 0.05;        ///< fitted decay rate of V ≥ this [1/s]
   double min_fit_r_squared = 0.0;      ///< optional extra: the log-linear fit of V must be at least this good
   double decay_envelope_factor = 10.0; ///< C of V(t) ≤ C V(t_peak) e^{−min_decay_rate (t − t_peak)}

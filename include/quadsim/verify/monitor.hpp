@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <cstddef>
 #include <optional>
 
 #include "quadsim/control/controller_io.hpp"
@@ -26,7 +27,6 @@ struct MonitorSetup {
   ChecksConfig checks;
   Eigen::Vector3d inertia;           ///< I_f diagonal [kg m²]
   double k_q = 0.0;
-  double gravity = 9.806;
   bool dt_shaping = false;           ///< reference.dt_shaping.enabled
   bool theory_law = false;           ///< attitude mode T or E (the law the theorem is about)
   bool ideal_actuator = false;
@@ -34,16 +34,54 @@ struct MonitorSetup {
   Eigen::Matrix<double, 9, 9> P = Eigen::Matrix<double, 9, 9>::Zero();  ///< certificate P, zero-padded
 };
 
-/// One claim's verdict: {holds, value, threshold}.
+/// A claim's outcome for one flight. `NotJudged` means the flight carries no evidence either way
+/// (numerical failure, nothing to decay, a fit window too short to decide); it is never counted as
+/// holding or failing.
+enum class Outcome : unsigned char { Holds, Fails, NotJudged };
+/// "holds", "fails" or "not_judged".
+const char* to_string(Outcome o);
+
+/// One claim's verdict: its outcome, the measured value, the threshold it is judged against, and a
+/// static reason string (why it was not judged, or what made it fail outright; "" otherwise).
 struct Verdict {
-  bool holds = false;
+  Outcome outcome = Outcome::NotJudged;
   double value = std::numeric_limits<double>::quiet_NaN();
   double threshold = std::numeric_limits<double>::quiet_NaN();
+  const char* reason = "";
+  bool holds() const { return outcome == Outcome::Holds; }
+  bool fails() const { return outcome == Outcome::Fails; }
+  bool judged() const { return outcome != Outcome::NotJudged; }
 };
+
+/// How the flight ended (mirrors sim::FlightStatus; verify does not depend on sim).
+enum class FlightEnd : unsigned char { Ok, Diverged, SolverFailure, ControllerFailure };
+
+/// A Theorem 2 assumption that depends on the flight: true, false, or unknown (cannot be evaluated,
+/// e.g. no controller sample or a bound that is not computable). Unknown is never "inside".
+enum class Tristate : unsigned char { False, True, Unknown };
+
+/// The claims, in report order (index into MonitorResult::claims).
+enum ClaimIndex : int { kUdBounded = 0, kQtilde0Bounded = 1, kExponentialDecay = 2, kLyapunovNonincreasing = 3, kConverged = 4 };
+inline constexpr int kClaimCount = 5;
+/// The names of the claims, in report order.
+inline constexpr const char* kClaimNames[kClaimCount] = {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero",
+                                                          "exponential_decay", "lyapunov_nonincreasing", "converged"};
+/// Whether claim i belongs to Theorem 2's statement. V's monotonicity belongs to the continuous-time
+/// proof: under the 400 Hz hold V rises by O(T²) (reported, not part of the verdict).
+inline constexpr bool kTheorem2Claim[kClaimCount] = {true, true, true, false, true};
+
+/// Evidence needed for a decay verdict (see FlightMonitor::finish and README "Exponential decay").
+/// The fitted rate r of ln V over a window of N samples spanning W seconds is decisive only if no
+/// ripple of relative size ε (the ZOH rise tolerance, `lyapunov_rise_tolerance`) can move it across
+/// γ_min. For a perturbation |δ_i| ≤ ε of ln V on N equally spaced samples the least-squares slope
+/// moves by at most ε Σ|t_i − t̄| / Σ(t_i − t̄)² = 3εN / ((N + 1) W) (even N; (N² − 1)/N² of it for odd N).
+/// Returns that bound [1/s]; +inf for N < 3 or W ≤ 0.
+double decay_rate_uncertainty(std::size_t points, double window_s, double ripple);
 
 struct MonitorResult {
   long samples = 0;
   double V0 = 0.0, V_final = 0.0;
+  double V_peak = 0.0, t_peak = 0.0;  ///< largest V of the flight and its time
   double min_ud_norm = std::numeric_limits<double>::infinity(), t_min_ud_norm = 0.0;
   double min_qtilde0 = std::numeric_limits<double>::infinity(), t_min_qtilde0 = 0.0;
   long increases = 0;                 ///< samples at which V rose (flip instants excluded)
@@ -51,20 +89,41 @@ struct MonitorResult {
   double t_max_relative_increase = 0.0;
   long flips = 0;                     ///< sign-rule flips of q̃ (D7)
   DecayFit fit;                       ///< log V vs t from the last maximum of V to the floor
+  double fit_uncertainty = std::numeric_limits<double>::infinity();  ///< decay_rate_uncertainty of the fit [1/s]
   double envelope_log_excess = 0.0;   ///< max of ln(V/V_peak) + γ_min (t − t_peak) after the peak
-  double envelope_worst_ratio = 0.0;  ///< max V(t)/(V(0) e^{−γ t}) with the certified γ
-  bool envelope_checked = false;      ///< γ > 0 (gain condition holds)
+  /// K of the form from V(0): max_t V(t) e^{γt} / V(0) with the certified γ (Theorem 2's V ≤ K V(0) e^{−γt};
+  /// the continuous-time proof gives K = 1). NaN when not computable (γ ≤ 0 or V(0) ≤ floor).
+  double envelope_worst_ratio = std::numeric_limits<double>::quiet_NaN();
+  bool envelope_checked = false;      ///< K computed (γ > 0 and V(0) above the floor)
   double ud_min_dt_path = std::numeric_limits<double>::infinity();  ///< min ‖ẍ_d + g e_z‖ seen [m/s²]
-  double omega_tilde0 = 0.0;          ///< ‖ω̃(0)‖ [rad/s]
+  double omega_tilde0 = std::numeric_limits<double>::quiet_NaN();   ///< ‖ω̃(0)‖ [rad/s] (NaN: no sample)
   double convergence_time = std::numeric_limits<double>::quiet_NaN();  ///< last time an error exceeded its threshold
-  // Verdicts (filled by finish()).
-  Verdict ud_bounded_away_from_zero, qtilde0_bounded_away_from_zero, exponential_decay, lyapunov_nonincreasing,
-      converged;
-  // Theorem 2's assumptions for this flight.
-  bool assumptions_hold = false, assume_dt = false, assume_gain = false, assume_omega = false, assume_law = false,
-       assume_actuator = false, assume_smooth = false;
-  double omega_tilde0_bound = 0.0;
-  bool all_claims_hold() const;
+  /// Final errors normalised by their thresholds; `converged` reports the largest (the one that fails first).
+  const char* converged_quantity = "position_error";
+  double converged_ratio = std::numeric_limits<double>::quiet_NaN();
+  FlightEnd end = FlightEnd::Ok;
+
+  Verdict claims[kClaimCount];  ///< kClaimNames order (filled by finish())
+  const Verdict& claim(int i) const { return claims[i]; }
+  const Verdict& ud_bounded_away_from_zero() const { return claims[kUdBounded]; }
+  const Verdict& qtilde0_bounded_away_from_zero() const { return claims[kQtilde0Bounded]; }
+  const Verdict& exponential_decay() const { return claims[kExponentialDecay]; }
+  const Verdict& lyapunov_nonincreasing() const { return claims[kLyapunovNonincreasing]; }
+  const Verdict& converged() const { return claims[kConverged]; }
+
+  // Theorem 2's assumptions for this flight. The configuration ones are always known; ‖ω̃(0)‖ ≤ bound
+  // is unknown when the flight has no sample or the bound is not computable.
+  bool assume_dt = false, assume_gain = false, assume_law = false, assume_actuator = false, assume_smooth = false;
+  Tristate assume_omega = Tristate::Unknown;
+  const char* omega_unknown_reason = "";
+  double omega_tilde0_bound = std::numeric_limits<double>::quiet_NaN();  ///< NaN when not computable
+  /// Inside (every assumption known and true), outside (one known false), or unknown (none false, one unknown).
+  Tristate assumptions = Tristate::Unknown;
+  bool assumptions_hold() const { return assumptions == Tristate::True; }
+
+  bool all_claims_hold() const;       ///< every claim holds (not judged counts as not holding)
+  bool theorem2_claims_hold() const;  ///< every Theorem 2 claim holds
+  bool any_theorem2_claim_fails() const;
 };
 
 class FlightMonitor {
@@ -74,8 +133,15 @@ class FlightMonitor {
   /// Call once per controller sample, in order. Returns V at this sample.
   double observe(double t, const control::Diagnostics& diag);
 
-  /// Verdicts from the flight's end state. `final_position_error` etc. from sim::final_errors.
-  MonitorResult finish(bool flight_ok, double position_error, double velocity_error, double attitude_error_deg,
+  /// Records the sample at which the controller failed (‖u_d‖ below its 1e-9 floor): the flight ends
+  /// there, and ‖u_d‖'s claim has demonstrably failed.
+  void observe_controller_failure(double t, double ud_norm);
+
+  /// Verdicts from the flight's end: `end` says how it ended, the errors are sim::final_errors.
+  /// Rules (README "Reading a verdict"): a solver failure judges nothing; a flight that diverged or
+  /// whose controller failed fails `converged` and `exponential_decay`, and its ‖u_d‖, q̃0 and V-rise
+  /// claims are judged on the samples it flew.
+  MonitorResult finish(FlightEnd end, double position_error, double velocity_error, double attitude_error_deg,
                        double body_rate_error);
 
  private:
@@ -90,6 +156,7 @@ class FlightMonitor {
   double log_V0_ = 0.0;                                             ///< ln V(0), once V(0) > 0
   double max_log_ratio_ = -std::numeric_limits<double>::infinity();  ///< max ln[V e^{γt} / V0]
   bool have_prev_ = false;
+  bool controller_failed_ = false;
 };
 
 /// V (34) of one sample.
@@ -98,9 +165,7 @@ double lyapunov_value(const MonitorSetup& setup, const control::Diagnostics& dia
 /// `claims`, `lyapunov` and the top-level keys of summary.json for this result.
 void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, nlohmann::json& summary);
 
-/// The names of the claims, in report order.
-inline constexpr const char* kClaimNames[] = {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero",
-                                              "exponential_decay", "lyapunov_nonincreasing", "converged"};
-const Verdict& verdict(const MonitorResult& r, int claim_index);
+/// JSON of one verdict: {holds: true|false|null, verdict, value, threshold[, reason][, quantity]}.
+nlohmann::json to_json(const Verdict& v);
 
 }  // namespace quadsim::verify
