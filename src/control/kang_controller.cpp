@@ -224,9 +224,13 @@ __attribute__((flatten)) bool KangController::update(double t, const model::Stat
             q_d = math::p_min(o.n) * math::q_z(o.desired.psi);
           } else {
             // n = −e_z exactly: p_min is singular; take the measured attitude turned minimally onto n.
+            // If the body z axis is antiparallel to n too (upright, thrust commanded straight down),
+            // any half turn about a horizontal body axis does it: q ⊗ q_x(π) has R e_z = −b3 = n
+            // (step 6 requires R(q_d) e_z = n; q_d = q would leave q̃ = 1 and no torque).
             const Quat& q = o.q_WB;
             const Vector3d b3 = o.R_WB.col(2);
-            q_d = b3.dot(o.n) > -1.0 + 1e-12 ? Quat(math::p_between(b3, o.n) * q) : q;
+            q_d = b3.dot(o.n) > -1.0 + 1e-12 ? Quat(math::p_between(b3, o.n) * q)
+                                             : Quat(q * math::q_axis(Vector3d::UnitX(), math::kPi));
           }
         } else {
           q_d = math::normalized(math::q_axis(o.n, T_ * st.s_prev) * math::p_between(st.n_prev, o.n) * st.q_d_prev);

@@ -95,9 +95,12 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   }
   // min ‖ẍ_d + g e_z‖ tracked squared (the root is taken in finish()).
   ud_min_dt_path_sq_ = std::min(ud_min_dt_path_sq_, Eigen::Vector3d(a_d.x(), a_d.y(), a_d.z() + setup_->certificate.gravity).squaredNorm());
-  if (d.sign_flipped) ++r_.flips;
-  // A flip changes q̃ → −q̃ and so ω̃_r: V jumps there (D7); judge monotonicity between flips only.
-  if (have_prev_ && !d.sign_flipped && V_prev_ > c.lyapunov_floor && V > V_prev_) {
+  // A flip instant is where the sign rule's choice changes (its flag differs from the previous
+  // sample's): q̃ jumps to −q̃ there and so does ω̃_r, and V jumps (D7). A flag that stays set is no
+  // jump (the rule then flips every sample, continuously). Monotonicity is judged between flips only.
+  const bool flip_instant = have_prev_ && d.sign_flipped != prev_flipped_;
+  if (flip_instant) ++r_.flips;
+  if (have_prev_ && !flip_instant && V_prev_ > c.lyapunov_floor && V > V_prev_) {
     ++r_.increases;
     const double rel = (V - V_prev_) / V_prev_;
     if (rel > r_.max_relative_increase) {
@@ -141,6 +144,7 @@ double FlightMonitor::observe(double t, const control::Diagnostics& d) {
   else if (!std::isfinite(r_.convergence_time) && r_.samples == 1)
     r_.convergence_time = 0.0;
   V_prev_ = V;
+  prev_flipped_ = d.sign_flipped;
   have_prev_ = true;
   return V;
 }

@@ -171,7 +171,7 @@ TEST_CASE("DT from q0 and -q0 gives the same desired signals", "[control][dt]") 
   }
 }
 
-TEST_CASE("DT disabled returns the reference unchanged; bad parameters throw", "[control][dt]") {
+TEST_CASE("DT disabled returns the reference unchanged, and bad parameters throw", "[control][dt]") {
   const TestReference ref;
   const Start st = random_start(3);
   const DtShaping off = DtShaping::build({false, 2.0, 0.0, true}, ref(0.0), st.x0, st.v0, st.q0, st.w0, kG, false);

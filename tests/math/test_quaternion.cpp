@@ -17,7 +17,7 @@ Quat random_unit(unsigned seed) {
 }
 }  // namespace
 
-TEST_CASE("R(q) matches the sandwich product q [0;v] q*", "[math][quaternion]") {
+TEST_CASE("R(q) matches the sandwich product q [0, v] q*", "[math][quaternion]") {
   for (unsigned s = 1; s < 20; ++s) {
     const Quat q = random_unit(s);
     const Vector3d v(0.3, -1.2, 2.5);

@@ -106,7 +106,8 @@ Control run_control(const std::string& dir, const std::string& name, const json&
 // inside the assumptions) that violate only that claim. For ‖u_d‖ and q̃0 the claim threshold is raised
 // to a level that some flights really dip below while others stay above, and the ‖ω̃(0)‖ bound keeps the
 // default δ = 0.1, q_min = 0.05 (checks.omega_bound_*), so the assumption region does not move with the
-// threshold. For the decay rate and convergence the threshold is one that no flight can meet. Replacing
+// threshold; the decay rate's threshold splits the study the same way. For convergence the threshold
+// is one that no flight can meet. Replacing
 // any one detector's comparison with `true` makes its scenario fail (checked by hand, issue 14).
 SCENARIO("Each Theorem 2 detector fires on healthy flights that violate only its claim", "[stability][detectors]") {
   const std::string d = tmp();
@@ -119,7 +120,10 @@ SCENARIO("Each Theorem 2 detector fires on healthy flights that violate only its
   const Case cases[] = {
       {"ud_bounded_away_from_zero", {{"min_ud_norm", 2.0}, {"omega_bound_min_ud_norm", 0.1}}, true},
       {"qtilde0_bounded_away_from_zero", {{"min_qtilde0", 0.99995}, {"omega_bound_min_qtilde0", 0.05}}, true},
-      {"exponential_decay", {{"min_decay_rate", 1000.0}}, false},
+      // The rate comparison itself: γ_min = 2 1/s splits the study (median fitted rate 1.5 1/s), and the
+      // envelope factor is lifted out of reach so that only the rate can fail (the envelope branch has
+      // its own test in tests/verify/test_monitor.cpp).
+      {"exponential_decay", {{"min_decay_rate", 2.0}, {"decay_envelope_factor", 1e300}}, true},
       {"converged", {{"converged_position", 1e-12}}, false}};
   // One study per case (no Catch sections: each would re-run the loop's studies).
   for (const Case& k : cases) {

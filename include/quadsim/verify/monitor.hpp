@@ -87,7 +87,7 @@ struct MonitorResult {
   long increases = 0;                 ///< samples at which V rose (flip instants excluded)
   double max_relative_increase = 0.0; ///< largest (V_k − V_{k−1})/V_{k−1} among them
   double t_max_relative_increase = 0.0;
-  long flips = 0;                     ///< sign-rule flips of q̃ (D7)
+  long flips = 0;                     ///< flip instants: samples where the sign rule's choice changed (D7)
   DecayFit fit;                       ///< log V vs t from the last maximum of V to the floor
   double fit_uncertainty = std::numeric_limits<double>::infinity();  ///< decay_rate_uncertainty of the fit [1/s]
   double envelope_log_excess = 0.0;   ///< max of ln(V/V_peak) + γ_min (t − t_peak) after the peak
@@ -157,6 +157,7 @@ class FlightMonitor {
   double max_log_ratio_ = -std::numeric_limits<double>::infinity();  ///< max ln[V e^{γt} / V0]
   bool have_prev_ = false;
   bool controller_failed_ = false;
+  bool prev_flipped_ = false;  ///< the previous sample's sign-rule flag
 };
 
 /// V (34) of one sample.
