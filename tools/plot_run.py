@@ -227,12 +227,22 @@ def summary_lines(summary):
     if isinstance(claims, dict) and claims:
         lines.append("claims:")
         for name, c in claims.items():
-            c = c if isinstance(c, dict) else {}
-            verdict = {True: "holds", False: "FAILS"}.get(c.get("holds"), "?")
+            if not isinstance(c, dict):  # all_hold, theorem2_verdict, theorem2_claims: summarised below
+                continue
+            if name == "theorem2_assumptions":
+                status = c.get("status", {True: "inside", False: "outside"}.get(c.get("holds"), "?"))
+                why = c.get("failed", []) + [f"{u} unknown" for u in c.get("unknown", [])]
+                lines.append(f"  {name}: {status}" + (f" ({', '.join(why)})" if why else ""))
+                continue
+            verdict = {True: "holds", False: "FAILS", None: "not judged"}.get(c.get("holds"), "?")
             detail = ""
             if isinstance(c.get("value"), (int, float)) and isinstance(c.get("threshold"), (int, float)):
                 detail = f" ({c['value']:.3g} vs {c['threshold']:.3g})"
+            if c.get("reason") and c.get("holds") is None:
+                detail += f": {c['reason'][:30]}"
             lines.append(f"  {name}: {verdict}{detail}")
+        if isinstance(claims.get("theorem2_verdict"), str):
+            lines.append(f"Theorem 2 on this flight: {claims['theorem2_verdict']}")
     return lines
 
 

@@ -203,7 +203,7 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
   const double mr = r.max_relative_increase;
   if (end == FlightEnd::SolverFailure) {
     // A numerical failure is no evidence about the controller: nothing is judged (counted apart).
-    const char* why = "solver_failure: the integrator failed, the flight says nothing about the claim";
+    const char* why = "solver_failure: a numerical failure (integrator or step budget) says nothing about the claim";
     v[kUdBounded] = not_judged(r.min_ud_norm, c.min_ud_norm, why);
     v[kQtilde0Bounded] = not_judged(r.min_qtilde0, c.min_qtilde0, why);
     v[kExponentialDecay] = not_judged(r.fit.valid ? r.fit.rate : std::nan(""), c.min_decay_rate, why);

@@ -141,3 +141,63 @@ SCENARIO("The RK4 fast path agrees with CVODE on every claim verdict of the defa
   CHECK(worst < 1e-4);
   CHECK(sh(bin + " montecarlo -q --threads 0 -n 2 -o " + d + "/z.json 2>/dev/null") == 2);
 }
+
+SCENARIO("A loop that diverges faster than the step budget allows is reported as diverging (issue 14)",
+         "[montecarlo][fault]") {
+  // Sampled at 10 or 15 Hz the 400 Hz gains drive the body rate up about fivefold per period; CVODE
+  // then runs out of steps in a period (CV_TOO_MUCH_WORK) while |w| is still under the limit. That is
+  // the loop diverging, not a numerical failure: the flight must say so, and not be a solver failure.
+  for (int hz : {10, 15}) {
+    INFO(hz << " Hz");
+    const std::string d = tmpdir();
+    json doc = json::parse(quadsim::montecarlo::default_config_text());
+    doc["controller"]["rate_hz"] = hz;
+    doc["simulation"]["output_rate_hz"] = hz;
+    doc["simulation"]["duration"] = 3.0;
+    doc["montecarlo"]["n"] = 30;
+    std::ofstream(d + "/slow.json") << doc.dump();
+    REQUIRE(sh(bin + " montecarlo -q --config " + d + "/slow.json -o " + d + "/r.json") == 0);
+    const json rep = load(d + "/r.json");
+    // None is a solver failure; every flight that is not ok diverged (most do within 3 s).
+    CHECK(rep["failures"]["solver_failure"] == 0);
+    const int diverged = rep["failures"]["diverged"].get<int>();
+    CHECK(diverged + rep["failures"]["ok"].get<int>() == 30);
+    CHECK(diverged >= 25);
+    // The branch is reached: some flights' divergence was found after CVODE had stopped.
+    int after_cvode_stopped = 0;
+    for (const auto& m : rep["runs"]["message"])
+      after_cvode_stopped += m.get<std::string>().find("CV_TOO_MUCH_WORK") != std::string::npos;
+    CHECK(after_cvode_stopped > 0);
+    // Diverged flights fail convergence and decay (judged), never "not judged".
+    CHECK(rep["claims"]["converged"]["fails_all"].get<int>() >= diverged);
+    CHECK(rep["claims"]["exponential_decay"]["fails_all"].get<int>() >= diverged);
+    CHECK(rep["verdict"]["numerical_failures"] == 0);
+  }
+}
+
+SCENARIO("A solver failure is counted apart and judges no claim (issue 14)", "[montecarlo][fault]") {
+  const std::string d = tmpdir();
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["simulation"]["duration"] = 1.0;
+  doc["simulation"]["max_total_steps"] = 2000;  // a healthy 1 s flight needs more
+  doc["montecarlo"]["n"] = 6;
+  std::ofstream(d + "/budget.json") << doc.dump();
+  REQUIRE(sh(bin + " montecarlo -q --config " + d + "/budget.json -o " + d + "/r.json") == 0);
+  const json rep = load(d + "/r.json");
+  REQUIRE(rep["failures"]["solver_failure"] == 6);
+  CHECK(rep["verdict"]["numerical_failures"] == 6);
+  CHECK(rep["verdict"]["runs_inside_with_a_failed_claim"] == 0);
+  CHECK(rep["verdict"]["status"] == "inconclusive");  // nothing judged: never "holds"
+  for (const char* c : {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero", "exponential_decay",
+                        "lyapunov_nonincreasing", "converged"}) {
+    CHECK(rep["claims"][c]["not_judged_all"] == 6);
+    CHECK(rep["claims"][c]["fails_all"] == 0);
+  }
+  // The gate refuses it for its solver failures and for judging nothing, not for a failed claim.
+  const std::string gate = "/usr/bin/python3 " + std::string(QUADSIM_SOURCE_DIR) + "/tools/stability_gate ";
+  CHECK(sh(gate + d + "/r.json > " + d + "/g.txt") == 1);
+  const std::string out = quadsim::io::read_text_file(d + "/g.txt");
+  CHECK(out.find("solver failure") != std::string::npos);
+  CHECK(out.find("INCONCLUSIVE") != std::string::npos);
+  CHECK(out.find("FAILED claim") == std::string::npos);
+}
