@@ -372,6 +372,10 @@ json build_report(const sim::FlightModel& model, const json& resolved, const Mon
                                       {"judged_inside", hi + fi},
                                       {"inside", inside},
                                       {"fraction_inside", fraction(hi, hi + fi)},
+                                      {"holds_outside", h - hi},
+                                      {"fails_outside", f - fi},
+                                      {"not_judged_outside", (done.size() - inside) - (h - hi) - (f - fi)},
+                                      {"not_inside", done.size() - inside},
                                       {"status_inside", status},
                                       {"part_of_theorem2", verify::kTheorem2Claim[c]}};
   }
