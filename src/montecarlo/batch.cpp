@@ -230,7 +230,10 @@ std::pair<std::uint64_t, std::uint64_t> shard_range(std::uint64_t n, std::uint64
 
 BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, const MonteCarloConfig& mc,
                       const BatchOptions& opt) {
-  const auto [begin, end] = shard_range(mc.n, opt.shard_index, opt.shard_count);
+  // Plain variables, not a structured binding: a lambda below captures `begin` (C++17 forbids
+  // capturing structured bindings; GCC accepts it as an extension, clang does not).
+  const std::pair<std::uint64_t, std::uint64_t> range = shard_range(mc.n, opt.shard_index, opt.shard_count);
+  const std::uint64_t begin = range.first, end = range.second;
   const std::size_t count = end - begin;
   BatchResult res;
   res.records.resize(count);
