@@ -119,6 +119,10 @@ int fallback_substeps(const model::QuadrotorPlant& plant, const model::StateVect
   return static_cast<int>(std::clamp(std::isfinite(n) ? n : 1e6, 1.0, 1e6));
 }
 
+bool finite_command(const model::PlantInput& u) {
+  return std::isfinite(u.f_t) && u.tau_B.allFinite() && std::isfinite(u.h_r);
+}
+
 /// State of the RK4 continuation after an integrator failure (see run_loop).
 struct Fallback {
   bool active = false;
@@ -156,9 +160,14 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     // Checked before the normalisation, which changes only q's scale (x0 is normalised above): the
     // check then reads the integrator's output without waiting for the rescaled quaternion.
     if (const char* why = divergence_reason(x, c.simulation.divergence)) {
-      res.status = FlightStatus::Diverged;
       std::ostringstream msg;
-      msg << why << " at t = " << t << " s";
+      if (k > 0 && !finite_command(out.plant)) {  // a NaN command made the state NaN (RK4 does not stop)
+        res.status = FlightStatus::ControllerFailure;
+        msg << "controller produced a non-finite command at t = " << t - T << " s";
+      } else {
+        res.status = FlightStatus::Diverged;
+        msg << why << " at t = " << t << " s";
+      }
       res.message = msg.str();
       break;
     }
@@ -185,10 +194,22 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     const model::StateVector x_start = x;
     const StepResult step = fallback.active ? StepResult{} : integ.advance(x, out.plant, t, t + T);
     if (!step.ok) {
-      // The integrator stopped inside the period. If the state it reached is already outside the
-      // divergence limits, the flight diverged faster than the step budget could follow: that is the
-      // closed loop's doing, not a numerical failure.
-      if (const char* why = divergence_reason(x, c.simulation.divergence)) {
+      // A non-finite held command (e.g. mode E exactly at its singularity) is the controller's failure,
+      // not the integrator's: checked here, off the per-sample path.
+      if (!finite_command(out.plant)) {
+        res.status = FlightStatus::ControllerFailure;
+        std::ostringstream msg;
+        msg << "controller produced a non-finite command at t = " << t << " s; the integrator then stopped: "
+            << cvode_flag_message(step.flag);
+        res.message = msg.str();
+        break;
+      }
+      // The integrator stopped inside the period. If the (finite) state it reached is already outside
+      // the divergence limits, the flight diverged faster than the step budget could follow: that is
+      // the closed loop's doing, not a numerical failure. A non-finite state proves nothing: the
+      // continuation below restarts from the period's start.
+      const char* why = x.allFinite() ? divergence_reason(x, c.simulation.divergence) : nullptr;
+      if (why) {
         res.status = FlightStatus::Diverged;
         std::ostringstream msg;
         msg << why << " during [" << t << ", " << t + T << "] s (the integrator stopped there: "

@@ -176,7 +176,7 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
 
   const bool sampled = r.samples > 0;
   const bool stopped = end == FlightEnd::Diverged || end == FlightEnd::ControllerFailure;
-  const char* stop_reason = end == FlightEnd::Diverged ? "flight diverged" : "controller failed (|u_d| below 1e-9)";
+  const char* stop_reason = end == FlightEnd::Diverged ? "flight diverged" : "controller failed";
   const bool above_floor = V_peak_ > c.lyapunov_floor;
 
   // Final errors against their thresholds; `converged` reports the one nearest to failing (the
@@ -213,7 +213,7 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
     // ‖u_d‖ and q̃0 on the samples flown (a controller failure is itself a ‖u_d‖ sample below 1e-9).
     if (sampled || controller_failed_) {
       v[kUdBounded] = {holds_if(r.min_ud_norm >= c.min_ud_norm), r.min_ud_norm, c.min_ud_norm, ""};
-      if (controller_failed_) v[kUdBounded].reason = stop_reason;
+      if (controller_failed_) v[kUdBounded].reason = "controller failed: |u_d| below 1e-9";
     } else {
       v[kUdBounded] = not_judged(r.min_ud_norm, c.min_ud_norm, "no controller sample");
     }

@@ -94,3 +94,25 @@ SCENARIO("Non-Hurwitz gains are refused with the field named", "[verify][claims]
     CHECK(e.path() == "controller.K_i[1]");
   }
 }
+
+SCENARIO("A non-finite command is a controller failure, not a solver failure or a divergence", "[verify][claims]") {
+  // Mode E is singular at n = −e_z (SPEC §5): at rest g/2 above a hover reference with DT off,
+  // u_d = −g e_z exactly and q_d = p_min(n) ⊗ q_z is undefined, so the held command is NaN. CVODE
+  // then stops; the flight must say that the controller failed.
+  json doc = json::parse(io::read_text_file(std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json"));
+  doc["vehicle"] = json::parse(io::read_text_file(std::string(QUADSIM_SOURCE_DIR) + "/configs/vehicles/paper_simulation.json"));
+  doc["initial_state"] = {{"position", {0.0, 0.0, 9.806 / 2}}};
+  doc["reference"] = {{"type", "hover"}, {"position", {0, 0, 0}}, {"dt_shaping", {{"enabled", false}}}};
+  doc["controller"]["attitude_mode"] = "explicit";
+  doc["simulation"]["duration"] = 0.1;
+  for (const char* integrator : {"cvode", "rk4"}) {
+    INFO(integrator);
+    doc["simulation"]["integrator"] = {{"type", integrator}};
+    const sim::FlightResult r = fly(io::parse_config(doc, "t"));
+    CHECK(r.status == sim::FlightStatus::ControllerFailure);
+    CHECK(r.message.find("non-finite command") != std::string::npos);
+    REQUIRE(r.monitor);
+    CHECK(r.monitor->converged().fails());
+    CHECK(std::string(r.monitor->converged().reason) == "controller failed");
+  }
+}
