@@ -18,6 +18,20 @@ import matplotlib
 matplotlib.use("Agg")  # headless: never try to open a window
 import matplotlib.pyplot as plt  # noqa: E402  (must follow matplotlib.use)
 
+DEFAULT_DPI = 120  # with the font sizes below, text stays readable when the PNG is shown at its natural size
+
+# Readable text at DEFAULT_DPI; legends are semi-opaque so a curve behind one stays visible.
+plt.rcParams.update({
+    "font.size": 10.5,
+    "axes.titlesize": 11.5,
+    "axes.labelsize": 10.5,
+    "xtick.labelsize": 9.5,
+    "ytick.labelsize": 9.5,
+    "legend.fontsize": 9,
+    "legend.framealpha": 0.8,
+    "figure.titlesize": 13,
+})
+
 EXIT_RUNTIME = 1
 EXIT_INPUT = 2
 
@@ -92,4 +106,21 @@ positive_int.__name__ = "positive integer"  # argparse uses the name in its erro
 
 def no_data(ax, message):
     """Mark an axis that has nothing to show with a centred grey note."""
-    ax.text(0.5, 0.5, message, transform=ax.transAxes, ha="center", va="center", color="0.4", fontsize=9)
+    ax.text(0.5, 0.5, message, transform=ax.transAxes, ha="center", va="center", color="0.4", fontsize=10)
+
+
+def legend_outside(ax, handles=None, labels=None, offset=0.0, **kw):
+    """Legend to the right of `ax`, outside the plot area, so it never covers a curve.
+
+    `offset` [inches] moves it further right, past a twin axis' tick labels and label.
+    """
+    width_in = ax.get_figure().get_figwidth() * ax.get_position().width
+    offset = offset / width_in if width_in > 0 else 0.0
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    if labels is None:
+        labels = [h.get_label() for h in handles]
+    return ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01 + offset, 1.0), borderaxespad=0.0,
+                     **kw)

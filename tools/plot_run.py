@@ -27,7 +27,8 @@ from _plotlib import plt  # noqa: E402
 
 PROG = "plot_run.py"
 XYZ_COLOURS = ("C0", "C1", "C2")
-SMALL = 8  # legend font size
+SMALL = 9  # legend and summary font size
+TWIN_OFFSET = 0.6  # legend offset past a twin y axis' ticks and label [inches]
 
 
 # ---------------------------------------------------------------------------------------------- input
@@ -82,24 +83,27 @@ def thrust_axis_pitch_deg(data):
 
 # --------------------------------------------------------------------------------------------- panels
 
+def plot_against_reference(ax, data, columns, what):
+    """Plot each column (solid) and its reference column + 'd' (dashed, only if it holds data: a flight without
+    the paper's law, e.g. open loop, writes NaN there). Sets the title to say whether a reference was drawn."""
+    drawn = 0
+    for c, colour in zip(columns, XYZ_COLOURS):
+        plot_if_present(ax, data, c, color=colour, label=c)
+        drawn += plot_if_present(ax, data, c + "d", color=colour, ls="--", lw=1.2, label=c + "d (ref)")
+    ax.set_title(f"{what} vs reference" if drawn else f"{what} (no reference: open-loop flight)")
+    pl.legend_outside(ax)
+
+
 def panel_position(ax, data, summary):
-    """Position x, y, z [m] (solid) against the reference xd, yd, zd [m] (dashed)."""
-    for axis, colour in zip("xyz", XYZ_COLOURS):
-        plot_if_present(ax, data, axis, color=colour, label=axis)
-        plot_if_present(ax, data, axis + "d", color=colour, ls="--", lw=1, label=axis + "d")
+    """Position x, y, z [m] (solid) against the reference xd, yd, zd [m] (dashed, if the controller has one)."""
+    plot_against_reference(ax, data, ("x", "y", "z"), "Position")
     ax.set_ylabel("position [m]")
-    ax.set_title("Position vs reference")
-    ax.legend(fontsize=SMALL, ncol=3, loc="best")
 
 
 def panel_velocity(ax, data, summary):
-    """Velocity vx, vy, vz [m/s] (solid) against the reference vxd, vyd, vzd [m/s] (dashed)."""
-    for axis, colour in zip("xyz", XYZ_COLOURS):
-        plot_if_present(ax, data, "v" + axis, color=colour, label="v" + axis)
-        plot_if_present(ax, data, "v" + axis + "d", color=colour, ls="--", lw=1, label="v" + axis + "d")
+    """Velocity vx, vy, vz [m/s] (solid) against the reference vxd, vyd, vzd [m/s] (dashed, if any)."""
+    plot_against_reference(ax, data, ("vx", "vy", "vz"), "Velocity")
     ax.set_ylabel("velocity [m/s]")
-    ax.set_title("Velocity vs reference")
-    ax.legend(fontsize=SMALL, ncol=3, loc="best")
 
 
 def panel_attitude(ax, data, summary):
@@ -117,7 +121,9 @@ def panel_attitude(ax, data, summary):
         twin.set_ylim(0.0, max(5.0, 1.05 * np.nanmax(data["tilt_deg"])))
         h2, l2 = twin.get_legend_handles_labels()
         handles, labels = handles + h2, labels + l2
-    ax.legend(handles, labels, fontsize=SMALL, ncol=5, loc="best")
+        pl.legend_outside(ax, handles, labels, offset=TWIN_OFFSET)
+    else:
+        pl.legend_outside(ax, handles, labels)
 
 
 def panel_rates(ax, data, summary):
@@ -126,7 +132,7 @@ def panel_rates(ax, data, summary):
         plot_if_present(ax, data, c, color=colour, label=c)
     ax.set_ylabel("body rate [rad/s]")
     ax.set_title("Body rates")
-    ax.legend(fontsize=SMALL, ncol=3, loc="best")
+    pl.legend_outside(ax)
 
 
 def panel_rotors(ax, data, summary):
@@ -135,7 +141,7 @@ def panel_rotors(ax, data, summary):
         plot_if_present(ax, data, f"rotor{i}", color=f"C{i - 1}", lw=1, label=f"rotor {i}")
     ax.set_ylabel("rotor speed [rad/s]")
     ax.set_title("Rotor speeds")
-    ax.legend(fontsize=SMALL, ncol=4, loc="best")
+    pl.legend_outside(ax)
 
 
 def panel_control(ax, data, summary):
@@ -151,13 +157,15 @@ def panel_control(ax, data, summary):
         pl.no_data(ax, "||u_d|| not available (open-loop flight)")
     ax.set_ylabel("||u_d|| [m/s²]")
     ax.set_title("Desired acceleration and q̃0")
+    offset = 0.0
     if has_data(data, ["qtilde0"]):
         twin = ax.twinx()
         handles += twin.plot(data["t"], data["qtilde0"], color="C3", label="q̃0")
         twin.set_ylabel("q̃0 [-]")
         twin.set_ylim(-1.05, 1.05)
         twin.axhline(0.0, color="C3", lw=0.5, ls=":")
-    ax.legend(handles=handles, fontsize=SMALL, loc="best")
+        offset = TWIN_OFFSET
+    pl.legend_outside(ax, handles, offset=offset)
 
 
 def panel_lyapunov(ax, data, summary):
@@ -172,7 +180,7 @@ def panel_lyapunov(ax, data, summary):
         ax.semilogy(tf, vf, color="C3", ls="--", lw=1.5, label=label)
     ax.set_ylabel("V [-]")
     ax.set_title("Lyapunov function")
-    ax.legend(fontsize=SMALL, loc="best")
+    pl.legend_outside(ax)
 
 
 def fitted_decay(fit):
@@ -196,26 +204,76 @@ def fitted_decay(fit):
 
 def panel_pitch(ax, data, summary):
     """Tilt angle [deg] and the unwrapped pitch of the thrust axis atan2(b3x, b3z) [deg] (Fig. 3c style)."""
-    ax.plot(data["t"], thrust_axis_pitch_deg(data), color="C0", label="thrust-axis pitch (unwrapped)")
+    ax.plot(data["t"], thrust_axis_pitch_deg(data), color="C0", label="thrust-axis\npitch\n(unwrapped)")
     plot_if_present(ax, data, "tilt_deg", color="k", ls=":", lw=1.5, label="tilt")
     ax.set_ylabel("angle [deg]")
     ax.set_title("Pitch of the thrust axis and tilt")
-    ax.legend(fontsize=SMALL, loc="best")
+    pl.legend_outside(ax)
 
 
 def panel_summary(ax, data, summary):
     """Text panel: run status, final errors and the Theorem-2 claim verdicts from summary.json."""
     ax.axis("off")
     ax.set_title("Summary")
-    ax.text(0.02, 0.98, "\n".join(summary_lines(summary)), transform=ax.transAxes, va="top", ha="left",
-            family="monospace", fontsize=SMALL)
+    ax.text(0.0, 1.0, "\n".join(summary_lines(summary)), transform=ax.transAxes, va="top", ha="left",
+            family="monospace", fontsize=SMALL - 0.5)
+
+
+def yes_no(value):
+    """'yes' / 'no' for a bool, 'not recorded' otherwise (never a bare '?')."""
+    return {True: "yes", False: "no"}.get(value, "not recorded") if isinstance(value, bool) else "not recorded"
+
+
+def shorten(text, width):
+    """`text` cut to `width` characters, with an ellipsis when cut."""
+    text = str(text)
+    return text if len(text) <= width else text[:width - 1] + "…"
+
+
+def fmt(x):
+    return f"{x:.3g}" if isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) else "n/a"
+
+
+def claim_line(name, c):
+    """'  name: holds (value vs threshold)' for one claim dict of summary['claims']."""
+    holds = c.get("holds")
+    verdict = {True: "holds", False: "FAILS", None: "not judged"}.get(holds) if holds in (True, False, None) else None
+    if verdict is None or "holds" not in c:
+        verdict = str(c.get("verdict") or "not judged").replace("_", " ")
+    detail = ""
+    if isinstance(c.get("value"), (int, float)) and isinstance(c.get("threshold"), (int, float)):
+        detail = f" ({fmt(c['value'])} vs {fmt(c['threshold'])})"
+    if c.get("reason") and holds is not True:
+        detail += ": " + shorten(c["reason"], 58)
+    return f"  {name}: {verdict}{detail}"
+
+
+def assumption_lines(a):
+    """Lines for summary['claims']['theorem2_assumptions']: status and which assumptions fail / are unknown."""
+    status = a.get("status")
+    if status not in ("inside", "outside", "unknown"):
+        status = {True: "inside", False: "outside"}.get(a.get("holds"), "unknown")
+    lines = [f"Theorem 2 assumptions: {status}"]
+    failed = [str(x) for x in a.get("failed", []) if x] if isinstance(a.get("failed"), list) else []
+    unknown = [str(x) for x in a.get("unknown", []) if x] if isinstance(a.get("unknown"), list) else []
+    if failed:
+        lines.append(f"  not met: {', '.join(failed)}")
+    if unknown:
+        lines.append(f"  unknown: {', '.join(unknown)}")
+    if isinstance(a.get("value"), (int, float)) or isinstance(a.get("threshold"), (int, float)):
+        within = {True: "within", False: "ABOVE", None: "not judged"}.get(a.get("omega_tilde0_within_bound"),
+                                                                          "not judged")
+        lines.append(f"  ||w~(0)|| {fmt(a.get('value'))} vs bound {fmt(a.get('threshold'))}: {within}")
+    if a.get("reason"):
+        lines.append(f"  ({shorten(a['reason'], 60)})")
+    return lines
 
 
 def summary_lines(summary):
-    """Lines of text for panel_summary."""
-    lines = [f"status: {summary.get('status', '?')}"]
+    """Lines of text for panel_summary. Nothing unknown is shown as '?': absent values say so."""
+    lines = [f"status: {summary.get('status') or 'not recorded'}"]
     if summary.get("message"):
-        lines.append(f"message: {str(summary['message'])[:60]}")
+        lines.append(f"message: {shorten(summary['message'], 60)}")
     final = summary.get("final") or {}
     for key, unit in (("position_error", "m"), ("velocity_error", "m/s"), ("attitude_error_deg", "deg")):
         if isinstance(final.get(key), (int, float)):
@@ -224,25 +282,24 @@ def summary_lines(summary):
     if isinstance(fit, dict) and isinstance(fit.get("decay_rate"), (int, float)):
         lines.append(f"V decay rate: {fit['decay_rate']:.3g} 1/s")
     claims = summary.get("claims")
-    if isinstance(claims, dict) and claims:
-        lines.append("claims:")
-        for name, c in claims.items():
-            if not isinstance(c, dict):  # all_hold, theorem2_verdict, theorem2_claims: summarised below
-                continue
-            if name == "theorem2_assumptions":
-                status = c.get("status", {True: "inside", False: "outside"}.get(c.get("holds"), "?"))
-                why = c.get("failed", []) + [f"{u} unknown" for u in c.get("unknown", [])]
-                lines.append(f"  {name}: {status}" + (f" ({', '.join(why)})" if why else ""))
-                continue
-            verdict = {True: "holds", False: "FAILS", None: "not judged"}.get(c.get("holds"), "?")
-            detail = ""
-            if isinstance(c.get("value"), (int, float)) and isinstance(c.get("threshold"), (int, float)):
-                detail = f" ({c['value']:.3g} vs {c['threshold']:.3g})"
-            if c.get("reason") and c.get("holds") is None:
-                detail += f": {c['reason'][:30]}"
-            lines.append(f"  {name}: {verdict}{detail}")
-        if isinstance(claims.get("theorem2_verdict"), str):
-            lines.append(f"Theorem 2 on this flight: {claims['theorem2_verdict']}")
+    if not (isinstance(claims, dict) and claims):
+        return lines
+    if isinstance(claims.get("theorem2_assumptions"), dict):
+        lines += assumption_lines(claims["theorem2_assumptions"])
+    per_claim = {k: v for k, v in claims.items() if isinstance(v, dict) and k != "theorem2_assumptions"}
+    names = claims.get("theorem2_claims")
+    theorem2 = [n for n in names if n in per_claim] if isinstance(names, list) else list(per_claim)
+    others = [n for n in per_claim if n not in theorem2]
+    verdict = claims.get("theorem2_verdict")
+    head = "Theorem 2 claims" + (f" (verdict: {str(verdict).replace('_', ' ')})" if isinstance(verdict, str) else "")
+    lines.append(head + ":")
+    lines += [claim_line(n, per_claim[n]) for n in theorem2]
+    if others:
+        lines.append("other checks (not in the verdict):")
+        lines += [claim_line(n, per_claim[n]) for n in others]
+    if "theorem2_claims_hold" in claims or "all_hold" in claims:
+        lines.append(f"Theorem 2 claims hold: {yes_no(claims.get('theorem2_claims_hold'))}; "
+                     f"all checks hold: {yes_no(claims.get('all_hold'))}")
     return lines
 
 
@@ -283,11 +340,14 @@ def available_panels(names, data, summary):
 # --------------------------------------------------------------------------------------------- figure
 
 def layout(n):
-    """(rows, cols, figsize) for n panels: one column up to 3 panels, else two columns."""
+    """(rows, cols, figsize) for n panels: one column up to 3 panels, else two columns.
+
+    The width leaves room for the legends, which sit to the right of each panel.
+    """
     cols = 1 if n <= 3 else 2
     rows = math.ceil(n / cols)
-    width = 8.0 if cols == 1 else 11.0
-    height = min(9.0, 0.9 + 2.3 * rows) if cols == 2 else 0.9 + 2.6 * rows
+    width = 10.0 if cols == 1 else 15.0
+    height = 1.0 + 2.8 * rows
     return rows, cols, (width, height)
 
 
@@ -306,8 +366,7 @@ def render(data, summary, panel_names, title):
             ax.set_xlim(data["t"][0], data["t"][-1])
             time_axes.append(ax)
     for ax in time_axes:
-        ax.set_xlabel("t [s]", fontsize=SMALL)
-        ax.tick_params(labelsize=SMALL)
+        ax.set_xlabel("t [s]")
     fig.suptitle(title)
     return fig
 
@@ -338,7 +397,8 @@ def parse_args(argv):
     p.add_argument("directory", metavar="DIR", help="output directory of 'quadsim run CONFIG --output DIR'")
     p.add_argument("-o", "--output", metavar="FILE.png", help="PNG to write (default DIR/run.png)")
     p.add_argument("--title", help="figure title (default: directory name and run status)")
-    p.add_argument("--dpi", type=pl.positive_int, default=80, help="resolution (default 80)")
+    p.add_argument("--dpi", type=pl.positive_int, default=pl.DEFAULT_DPI,
+                   help=f"resolution (default {pl.DEFAULT_DPI})")
     p.add_argument("--panels", type=parse_panels, default=DEFAULT_PANELS, metavar="LIST",
                    help="comma-separated subset, in order, e.g. velocity,pitch "
                         f"(default {','.join(DEFAULT_PANELS)})")

@@ -1,13 +1,20 @@
 // quadsim command line: parse, call the library, map errors to exit codes.
-//   0 success; 1 runtime/output error; 2 usage or configuration error; 3 a flight ended not ok.
+//   0 success; 1 runtime/output error; 2 usage or configuration error; 3 a flight ended not ok, the gain
+//   condition fails (certify) or the study's verdict is "fails" (montecarlo); 130 montecarlo interrupted.
 #include <CLI/CLI.hpp>
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
+#include <charconv>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <sstream>
 
 #include "quadsim/io/config.hpp"
 #include "quadsim/io/output.hpp"
@@ -21,6 +28,93 @@ namespace {
 constexpr int kExitRuntime = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitFlightNotOk = 3;
+constexpr int kExitInterrupted = 130;
+
+constexpr std::uint64_t kMaxRuns = 100'000'000;        // montecarlo.n's range, as in parse_montecarlo
+constexpr std::uint64_t kMaxSeed = std::uint64_t{1} << 62;  // montecarlo.seed's range, as in parse_montecarlo
+constexpr std::uint64_t kMaxThreads = 1024;
+
+/// Digits only, read in base 10: no sign, no spaces, no 0x; leading zeros are plain decimal ("010" = 10).
+/// Empty if `text` is not such a number or does not fit in 64 bits.
+std::optional<std::uint64_t> decimal(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  for (char ch : text)
+    if (ch < '0' || ch > '9') return std::nullopt;
+  std::uint64_t v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v, 10);
+  if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;
+  return v;
+}
+
+/// A numeric command-line option: decimal, in [lo, hi], or a usage error naming the option,
+/// e.g. `--n: must be a decimal integer in [1, 100000000] (got "-5")`.
+std::uint64_t numeric_option(const std::string& option, const std::string& text, std::uint64_t lo, std::uint64_t hi) {
+  const std::optional<std::uint64_t> v = decimal(text);
+  if (!v || *v < lo || *v > hi)
+    throw quadsim::io::ConfigError(option, "must be a decimal integer in [" + std::to_string(lo) + ", " +
+                                               std::to_string(hi) + "] (got \"" + text + "\")");
+  return *v;
+}
+
+/// The seed exactly as the document states it. parse_montecarlo reads numbers through a double, which
+/// cannot hold every integer above 2^53; the report must record (and the sampler use) the seed given.
+void take_exact_seed(const nlohmann::json& doc, quadsim::montecarlo::MonteCarloConfig& mc) {
+  if (!doc.is_object() || !doc.contains("montecarlo") || !doc["montecarlo"].is_object()) return;
+  const nlohmann::json& m = doc["montecarlo"];
+  if (!m.contains("seed")) return;
+  const nlohmann::json& s = m["seed"];
+  if (s.is_number_unsigned() || (s.is_number_integer() && s.get<std::int64_t>() >= 0)) {
+    const std::uint64_t seed = s.get<std::uint64_t>();
+    if (seed > kMaxSeed)
+      throw quadsim::io::ConfigError("montecarlo.seed", "must be in [0, " + std::to_string(kMaxSeed) + "] (got " +
+                                                            std::to_string(seed) + ")");
+    mc.seed = seed;
+  }
+}
+
+/// A word for a shell command line: as it is when it is safe, else in single quotes.
+std::string shell_word(const std::string& w) {
+  bool safe = !w.empty();
+  for (char ch : w)
+    safe = safe && (std::isalnum(static_cast<unsigned char>(ch)) || std::string("_./-+=:,@%").find(ch) != std::string::npos);
+  if (safe) return w;
+  std::string q = "'";
+  for (char ch : w) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+/// build_report writes each worst run's replay command with the placeholders REPORT and DIR; put in the
+/// report's real path and a directory of its own per run (out/run_<index>), so the command can be pasted.
+void fill_replay_commands(nlohmann::json& rep, const std::string& report_path) {
+  if (!rep.contains("worst_runs") || !rep["worst_runs"].is_object()) return;
+  for (auto& [claim, list] : rep["worst_runs"].items()) {
+    (void)claim;
+    if (!list.is_array()) continue;
+    for (auto& item : list) {
+      if (!item.is_object() || !item.contains("replay") || !item["replay"].is_string()) continue;
+      const std::string dir = item.contains("index") && item["index"].is_number_integer()
+                                  ? "out/run_" + std::to_string(item["index"].get<std::uint64_t>())
+                                  : "out/replay";
+      std::string cmd, word;
+      std::istringstream in(item["replay"].get<std::string>());
+      while (in >> word) {
+        if (word == "REPORT") word = shell_word(report_path);
+        else if (word == "DIR") word = shell_word(dir);
+        cmd += (cmd.empty() ? "" : " ") + word;
+      }
+      item["replay"] = cmd;
+    }
+  }
+}
+
+/// A report file to be written: refused before any work when it cannot be a file.
+void check_report_path(const std::string& path) {
+  if (path.empty()) throw quadsim::io::ConfigError("--output", "must name a report file (got \"\")");
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw quadsim::io::ConfigError("--output", "\"" + path + "\" is a directory; give a file name, e.g. " +
+                                                   (std::filesystem::path(path) / "montecarlo.json").string());
+}
 
 /// Loads a config; a ConfigError gets the file name in front ("config.json: vehicle.mass: ...").
 quadsim::io::Config load(const std::string& path) {
@@ -42,24 +136,48 @@ nlohmann::json read_json_file(const std::string& path) {
   }
 }
 
-int cmd_run(const std::string& config_path, const std::string& out_dir, const std::string& replay, long index) {
+struct RunArgs {
+  std::string config, output = "out", replay, index;
+  bool config_given = false, replay_given = false, index_given = false;
+};
+
+int cmd_run(const RunArgs& a) {
   using namespace quadsim;
+  if (a.replay_given && a.config_given)
+    throw io::ConfigError("", "--replay and a CONFIG are mutually exclusive: a replay flies the config stored in the "
+                              "report (give either CONFIG or --replay REPORT --index I)");
+  if (a.replay_given && !a.index_given)
+    throw io::ConfigError("", "--replay needs --index I, the run of the report to replay (0 <= I < the report's n)");
+  if (a.index_given && !a.replay_given) throw io::ConfigError("", "--index needs --replay REPORT");
+  if (!a.replay_given && !a.config_given)
+    throw io::ConfigError("", "run needs a CONFIG file, or --replay REPORT --index I (see quadsim run --help)");
+  const std::string& out_dir = a.output;
+  const std::string& replay = a.replay;
+  std::uint64_t index = 0;
   io::Config config;
-  if (!replay.empty()) {
+  if (a.replay_given) {
+    const std::optional<std::uint64_t> i = decimal(a.index);
+    if (!i) throw io::ConfigError("--index", "must be a decimal integer in [0, n), n = the report's number of runs (got \"" + a.index + "\")");
+    index = *i;
     // Replays run `index` of a Monte-Carlo report alone: its resolved config and its sampled start.
     const nlohmann::json rep = read_json_file(replay);
-    const std::string schema = rep.value("schema", "");
+    const std::string schema = rep.is_object() ? rep.value("schema", "") : "";
     if (schema != "quadsim.montecarlo/2" && schema != "quadsim.montecarlo/1")  // /1: only its config is read
       throw io::ConfigError("", replay + ": not a quadsim.montecarlo/2 report");
-    config = io::parse_config(rep.at("config"), replay);
-    const montecarlo::MonteCarloConfig mc =
-        montecarlo::parse_montecarlo(rep.at("config"), io::parse_config(rep.at("config"), replay).simulation.divergence);
-    if (index < 0 || static_cast<std::uint64_t>(index) >= mc.n)
-      throw io::ConfigError("--index", "must be in [0, " + std::to_string(mc.n) + ") (got " + std::to_string(index) + ")");
-    config.initial_state = montecarlo::initial_state_of(mc, static_cast<std::uint64_t>(index));
+    montecarlo::MonteCarloConfig mc;
+    try {
+      config = io::parse_config(rep.at("config"), replay);
+      mc = montecarlo::parse_montecarlo(rep.at("config"), config.simulation.divergence);
+      take_exact_seed(rep.at("config"), mc);
+    } catch (const io::ConfigError& e) {
+      throw e.with_source(replay);
+    }
+    if (index >= mc.n)
+      throw io::ConfigError("--index", "must be in [0, " + std::to_string(mc.n) + ") for " + replay + " (got \"" +
+                                           a.index + "\")");
+    config.initial_state = montecarlo::initial_state_of(mc, index);
   } else {
-    if (config_path.empty()) throw io::ConfigError("", "give a config file or --replay REPORT --index I");
-    config = load(config_path);
+    config = load(a.config);
   }
   for (const auto& n : config.notes) std::cerr << config.source << ": note: " << n << '\n';
   io::ensure_output_directory(out_dir);
@@ -68,7 +186,7 @@ int cmd_run(const std::string& config_path, const std::string& out_dir, const st
   sim::TrajectoryLog log;
   const sim::FlightResult r = simulator.fly(config.initial_state, &log);
   nlohmann::json summary = sim::flight_summary(r, *model);
-  if (!replay.empty()) summary["replay"] = {{"report", replay}, {"index", index}};
+  if (a.replay_given) summary["replay"] = {{"report", replay}, {"index", index}};
   io::write_file_atomic(out_dir + "/trajectory.csv", [&](std::ostream& os) { log.write_csv(os); });
   io::write_json_atomic(out_dir + "/summary.json", summary);
   std::cout << "status: " << summary["status"].get<std::string>();
@@ -99,25 +217,36 @@ int cmd_certify(const std::string& config_path, const std::string& out) {
 }
 
 struct McArgs {
-  std::string config, output = "montecarlo.json", shard;
-  long n = -1, seed = -1;
-  int threads = 0;
-  bool threads_given = false;
+  std::string config, output = "montecarlo.json", shard, n, seed, threads;
+  bool n_given = false, seed_given = false, threads_given = false, shard_given = false;
   bool quiet = false, progress = false;
 };
 
 int cmd_montecarlo(const McArgs& a) {
   using namespace quadsim;
+  if (a.quiet && a.progress) throw io::ConfigError("", "-q/--quiet and --progress are mutually exclusive");
+  // Every number of the command line is checked (and named) before anything else is read.
+  const std::optional<std::uint64_t> n = a.n_given ? std::optional(numeric_option("--n", a.n, 1, kMaxRuns)) : std::nullopt;
+  const std::optional<std::uint64_t> seed =
+      a.seed_given ? std::optional(numeric_option("--seed", a.seed, 0, kMaxSeed)) : std::nullopt;
+  const unsigned threads = a.threads_given ? static_cast<unsigned>(numeric_option("--threads", a.threads, 1, kMaxThreads)) : 0;
+  std::uint64_t k = 0, m = 1;
+  if (a.shard_given) {
+    const std::size_t slash = a.shard.find('/');
+    const std::optional<std::uint64_t> kk = slash == std::string::npos ? std::nullopt : decimal(a.shard.substr(0, slash));
+    const std::optional<std::uint64_t> mm = slash == std::string::npos ? std::nullopt : decimal(a.shard.substr(slash + 1));
+    if (!kk || !mm || *kk < 1 || *kk > *mm || *mm > kMaxRuns)
+      throw io::ConfigError("--shard", "must be K/M, decimal integers with 1 <= K <= M <= " + std::to_string(kMaxRuns) +
+                                           " (got \"" + a.shard + "\")");
+    k = *kk - 1;
+    m = *mm;
+  }
+  check_report_path(a.output);
   nlohmann::json doc = a.config.empty() ? io::parse_json_text(montecarlo::default_config_text()) : read_json_file(a.config);
-  if (a.n == 0) throw io::ConfigError("--n", "must be >= 1 (got 0)");
-  if (a.n > 100'000'000) throw io::ConfigError("--n", "must be <= 1e8 (got " + std::to_string(a.n) + ")");
-  if ((a.threads_given && a.threads == 0) || a.threads < 0 || a.threads > 1024) throw io::ConfigError("--threads", "must be in [1, 1024] (got " + std::to_string(a.threads) + ")");
-  if (doc.is_object() && doc.contains("montecarlo") && doc["montecarlo"].is_object()) {
-    if (a.n > 0) doc["montecarlo"]["n"] = a.n;
-    if (a.seed >= 0) doc["montecarlo"]["seed"] = a.seed;
-  } else if (doc.is_object()) {
-    if (a.n > 0) doc["montecarlo"]["n"] = a.n;
-    if (a.seed >= 0) doc["montecarlo"]["seed"] = a.seed;
+  // (A `montecarlo` that is not an object is left for parse_montecarlo to refuse, naming it.)
+  if (doc.is_object() && (!doc.contains("montecarlo") || doc["montecarlo"].is_object())) {
+    if (n) doc["montecarlo"]["n"] = *n;
+    if (seed) doc["montecarlo"]["seed"] = *seed;  // stored as an unsigned 64-bit integer
   }
   const std::string source = a.config.empty() ? "<embedded default>" : a.config;
   io::Config config;
@@ -125,25 +254,17 @@ int cmd_montecarlo(const McArgs& a) {
   try {
     config = io::parse_config(doc, source);
     mc = montecarlo::parse_montecarlo(doc, config.simulation.divergence);
+    take_exact_seed(doc, mc);
   } catch (const io::ConfigError& e) {
     throw e.with_source(source);
   }
   if (config.controller.type != io::ControllerConfig::Type::Kang)
     throw io::ConfigError("controller.type", source + ": montecarlo needs the \"kang\" controller");
-  std::uint64_t k = 0, m = 1;
-  if (!a.shard.empty()) {
-    unsigned long long kk = 0, mm = 0;
-    char extra = 0;
-    if (std::sscanf(a.shard.c_str(), "%llu/%llu%c", &kk, &mm, &extra) != 2 || mm == 0 || kk == 0 || kk > mm)
-      throw io::ConfigError("--shard", "must be K/M with 1 <= K <= M (got \"" + a.shard + "\")");
-    k = kk - 1;
-    m = mm;
-  }
   // Fail on an unwritable output before flying for minutes.
   {
     const std::string probe = a.output + ".probe." + std::to_string(::getpid());
     std::FILE* f = std::fopen(probe.c_str(), "w");
-    if (!f) throw io::OutputError("cannot write " + a.output + ": " + std::strerror(errno));
+    if (!f) throw io::OutputError("--output: cannot write " + a.output + ": " + std::strerror(errno));
     std::fclose(f);
     std::remove(probe.c_str());
   }
@@ -154,7 +275,7 @@ int cmd_montecarlo(const McArgs& a) {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   montecarlo::BatchOptions opt;
-  opt.threads = static_cast<unsigned>(a.threads);
+  opt.threads = threads;
   opt.shard_index = k;
   opt.shard_count = m;
   opt.progress = !a.quiet && (a.progress || ::isatty(STDERR_FILENO));
@@ -166,7 +287,8 @@ int cmd_montecarlo(const McArgs& a) {
                                  {"cpu_s", b.cpu_s},
                                  {"threads", b.threads},
                                  {"flights_per_s", b.wall_s > 0 ? finished / b.wall_s : 0.0}};
-  const nlohmann::json rep = montecarlo::build_report(*model, resolved, mc, b.records, b.complete, k, m, timing);
+  nlohmann::json rep = montecarlo::build_report(*model, resolved, mc, b.records, b.complete, k, m, timing);
+  fill_replay_commands(rep, a.output);
   io::write_json_atomic(a.output, rep);
   if (!a.quiet) {
     const auto& v = rep["verdict"];
@@ -188,10 +310,16 @@ int cmd_montecarlo(const McArgs& a) {
                  timing["flights_per_s"].get<double>(), b.threads, rep["inside_assumptions"]["count"].get<std::size_t>(),
                  status == "holds" ? "yes" : status == "fails" ? "NO" : "INCONCLUSIVE", detail.c_str());
   }
-  return b.complete ? 0 : 130;
+  if (!b.complete) return kExitInterrupted;
+  return rep["verdict"]["status"] == "fails" ? kExitFlightNotOk : 0;
 }
 
-int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
+int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bool out_given) {
+  check_report_path(out);
+  std::error_code ec;
+  if (!out_given && std::filesystem::exists(out, ec))
+    throw quadsim::io::ConfigError("--output", out + " exists and merge replaces a file only when told to: give -o " +
+                                                   out + " to replace it, or -o ANOTHER.json");
   std::vector<nlohmann::json> shards;
   for (const auto& p : inputs) shards.push_back(read_json_file(p));
   nlohmann::json merged;
@@ -200,6 +328,7 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
   } catch (const std::runtime_error& e) {
     throw quadsim::io::ConfigError("", e.what());
   }
+  fill_replay_commands(merged, out);
   quadsim::io::write_json_atomic(out, merged);
   std::fprintf(stderr, "merged %zu reports into %s (complete: %s)\n", inputs.size(), out.c_str(),
                merged["complete"].get<bool>() ? "yes" : "no");
@@ -210,19 +339,31 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out) {
 
 int main(int argc, char** argv) {
   CLI::App app{"quadsim: batch simulator for the quaternion quadrotor controller of Kang, Sadegh & Urschel.\n"
-               "Exit codes: 0 ok, 1 runtime or output error, 2 usage or configuration error, 3 a flight ended\n"
-               "with a status other than ok (its summary is still written)."};
+               "Exit codes: 0 ok; 1 runtime or output error; 2 usage or configuration error (the message names\n"
+               "the option or JSON path); 3 a flight ended with a status other than ok (its summary is still\n"
+               "written), certify found the gain condition fails, or montecarlo's verdict is \"fails\" (its\n"
+               "complete report is still written); 130 montecarlo was interrupted (partial report written).\n"
+               "Numbers on the command line are decimal integers: digits only, no sign; leading zeros are\n"
+               "plain decimal (010 = 10)."};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("quadsim ") + QUADSIM_VERSION);
 
-  std::string run_config, run_out = "out", run_replay;
-  long run_index = -1;
+  RunArgs ra;
   CLI::App* run = app.add_subcommand("run", "Fly one configuration; write DIR/summary.json (status, final state, claims,\n"
-                                            "Lyapunov trace) and DIR/trajectory.csv (time series at simulation.output_rate_hz).");
-  run->add_option("config", run_config, "Configuration file (JSON; see README 'Configuration')");
-  run->add_option("-o,--output", run_out, "Output directory (created if missing)")->capture_default_str();
-  run->add_option("--replay", run_replay, "Replay one run of a Monte-Carlo report (with --index) instead of a config");
-  run->add_option("--index", run_index, "Run index to replay from --replay REPORT");
+                                            "Lyapunov trace) and DIR/trajectory.csv (time series at simulation.output_rate_hz).\n"
+                                            "Either CONFIG, or --replay REPORT --index I (not both).\n"
+                                            "Exit 0 if the flight ended ok, 3 if not (its summary is still written).");
+  CLI::Option* run_config_opt =
+      run->add_option("config", ra.config, "Configuration file (JSON; see README 'Configuration')")->type_name("CONFIG");
+  run->add_option("-o,--output", ra.output, "Output directory (created if missing)")->type_name("DIR")->capture_default_str();
+  CLI::Option* replay_opt =
+      run->add_option("--replay", ra.replay, "Replay one run of a Monte-Carlo report instead of a CONFIG: its resolved\n"
+                                             "config and that run's sampled start, bit for bit. Needs --index.")
+          ->type_name("REPORT");
+  CLI::Option* index_opt =
+      run->add_option("--index", ra.index, "Run to replay from --replay REPORT: decimal integer in [0, n), n = the\n"
+                                           "report's number of runs (010 = 10). No default.")
+          ->type_name("I");
 
   std::string cert_config, cert_out;
   CLI::App* cert = app.add_subcommand("certify", "Lyapunov certificate of a configuration: P of (35), c = |PB|, Theorem 2's\n"
@@ -235,22 +376,43 @@ int main(int argc, char** argv) {
   CLI::App* mcc = app.add_subcommand("montecarlo", "Fly N random initial conditions (uniform SO(3) attitude, box position,\n"
                                                    "ball velocity and body rate) on a thread pool and report, per Theorem 2\n"
                                                    "claim, where it holds. Deterministic: depends only on config and seed.\n"
-                                                   "Exit 0 when complete, 130 when interrupted (partial report written).");
+                                                   "Exit codes: 0 the report is complete and its verdict (verdict.status) is\n"
+                                                   "\"holds\" or \"inconclusive\"; 3 complete and \"fails\" (a run inside the\n"
+                                                   "assumptions failed a claim); 130 interrupted (partial report written,\n"
+                                                   "\"complete\": false); 2 a bad option or config, refused before any flight.\n"
+                                                   "Numbers are decimal integers (digits only; 010 = 10).");
   mcc->add_option("-c,--config", mc.config, "Configuration with a `montecarlo` section (default: the embedded study,\n"
                                             "= configs/montecarlo_default.json)");
-  mcc->add_option("-n,--n", mc.n, "Number of runs (overrides montecarlo.n)");
-  mcc->add_option("-s,--seed", mc.seed, "Seed (overrides montecarlo.seed)");
-  CLI::Option* threads_opt = mcc->add_option("-j,--threads", mc.threads, "Worker threads (default: the hardware's cores)");
-  mcc->add_option("-o,--output", mc.output, "Report file (written atomically)")->capture_default_str();
-  mcc->add_option("--shard", mc.shard, "Run only slice K of M (K/M, 1-based); combine with `quadsim merge`");
-  mcc->add_flag("-q,--quiet", mc.quiet, "No progress and no summary line on stderr");
-  mcc->add_flag("--progress", mc.progress, "Progress on stderr even when it is not a terminal");
+  CLI::Option* n_opt = mcc->add_option("-n,--n", mc.n, "Number of runs, in [1, 100000000] (default: montecarlo.n of the config)")
+                           ->type_name("N");
+  CLI::Option* seed_opt =
+      mcc->add_option("-s,--seed", mc.seed, "Seed of the sampler, in [0, 4611686018427387904 = 2^62]\n"
+                                            "(default: montecarlo.seed of the config)")
+          ->type_name("SEED");
+  CLI::Option* threads_opt =
+      mcc->add_option("-j,--threads", mc.threads, "Worker threads, in [1, 1024] (default: the hardware's cores); the\n"
+                                                  "report does not depend on it")
+          ->type_name("THREADS");
+  mcc->add_option("-o,--output", mc.output, "Report file (written atomically; an existing file is replaced). Must\n"
+                                            "not be a directory; checked before the first flight")
+      ->type_name("FILE")
+      ->capture_default_str();
+  CLI::Option* shard_opt =
+      mcc->add_option("--shard", mc.shard, "Run only slice K of M: K/M with 1 <= K <= M <= 100000000 (1-based;\n"
+                                           "default 1/1, the whole study); combine the slices with `quadsim merge`")
+          ->type_name("K/M");
+  mcc->add_flag("-q,--quiet", mc.quiet, "No progress and no summary line on stderr (not with --progress)");
+  mcc->add_flag("--progress", mc.progress, "Progress on stderr even when it is not a terminal (not with --quiet)");
 
   std::vector<std::string> merge_in;
   std::string merge_out = "montecarlo.json";
-  CLI::App* merge = app.add_subcommand("merge", "Combine shard reports of one study into the report a single run would give.");
+  CLI::App* merge = app.add_subcommand("merge", "Combine shard reports of one study into the report a single run would give.\n"
+                                                "Exit 0 when merged, 2 when the reports do not belong together.");
   merge->add_option("reports", merge_in, "Shard reports")->required();
-  merge->add_option("-o,--output", merge_out, "Merged report")->capture_default_str();
+  CLI::Option* merge_out_opt =
+      merge->add_option("-o,--output", merge_out, "Merged report (default montecarlo.json, which merge refuses to replace\n"
+                                                  "if it exists; an explicit -o FILE replaces FILE)")
+          ->type_name("FILE");
 
   try {
     app.parse(argc, argv);
@@ -260,13 +422,21 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*run) return cmd_run(run_config, run_out, run_replay, run_index);
+    if (*run) {
+      ra.config_given = run_config_opt->count() > 0;
+      ra.replay_given = replay_opt->count() > 0;
+      ra.index_given = index_opt->count() > 0;
+      return cmd_run(ra);
+    }
     if (*cert) return cmd_certify(cert_config, cert_out);
     if (*mcc) {
+      mc.n_given = n_opt->count() > 0;
+      mc.seed_given = seed_opt->count() > 0;
       mc.threads_given = threads_opt->count() > 0;
+      mc.shard_given = shard_opt->count() > 0;
       return cmd_montecarlo(mc);
     }
-    if (*merge) return cmd_merge(merge_in, merge_out);
+    if (*merge) return cmd_merge(merge_in, merge_out, merge_out_opt->count() > 0);
   } catch (const quadsim::io::ConfigError& e) {
     std::cerr << "error: " << e.what() << '\n';
     return kExitUsage;

@@ -374,7 +374,9 @@ std::string read_text_file(const std::string& path) {
   return ss.str();
 }
 
-Config load_config(const std::string& path) {
+Config load_config(const std::string& path) { return parse_config(load_config_document(path), path); }
+
+json load_config_document(const std::string& path) {
   json doc = parse_json_text(read_text_file(path));
   // "vehicle": "FILE" includes a vehicle section from a file (path relative to this config).
   if (doc.is_object() && doc.contains("vehicle") && doc["vehicle"].is_string()) {
@@ -390,7 +392,7 @@ Config load_config(const std::string& path) {
     json& included = v.contains("vehicle") ? v["vehicle"] : v;
     doc["vehicle"] = std::move(included);
   }
-  return parse_config(doc, path);
+  return doc;
 }
 
 namespace {

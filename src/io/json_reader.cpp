@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 #include <type_traits>
 
@@ -142,9 +143,22 @@ long JsonObject::integer(const std::string& key, long fallback, long min, long m
   const json& v = required(key);
   if (!v.is_number_integer() && !(v.is_number_float() && std::floor(v.get<double>()) == v.get<double>()))
     fail(key, "must be an integer (got " + describe(v) + ")");
-  const double d = v.get<double>();
-  if (d < static_cast<double>(min) || d > static_cast<double>(max))
+  auto range_error = [&] {
     fail(key, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "] (got " + describe(v) + ")");
+  };
+  // Integers are compared exactly (a seed above 2^53 must not round through a double).
+  if (v.is_number_unsigned()) {
+    const std::uint64_t u = v.get<std::uint64_t>();
+    if (max < 0 || u > static_cast<std::uint64_t>(max) || (min > 0 && u < static_cast<std::uint64_t>(min))) range_error();
+    return static_cast<long>(u);
+  }
+  if (v.is_number_integer()) {
+    const std::int64_t i = v.get<std::int64_t>();
+    if (i < min || i > max) range_error();
+    return static_cast<long>(i);
+  }
+  const double d = v.get<double>();
+  if (d < static_cast<double>(min) || d > static_cast<double>(max)) range_error();
   return static_cast<long>(d);
 }
 

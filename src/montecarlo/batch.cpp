@@ -83,7 +83,7 @@ const char* default_config_text() {
 }
 
 MonteCarloConfig parse_montecarlo(const json& document, const io::DivergenceLimits& limits) {
-  MonteCarloConfig mc;
+  MonteCarloConfig mc;  // the default study's sampling (README): a missing key or section means it
   if (!document.is_object() || !document.contains("montecarlo")) return mc;
   const io::JsonObject o(document["montecarlo"], "montecarlo");
   mc.n = static_cast<std::uint64_t>(o.integer("n", static_cast<long>(mc.n), 1, 100'000'000));

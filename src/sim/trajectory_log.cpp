@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace quadsim::sim {
 
@@ -16,26 +17,30 @@ const std::array<const char*, TrajectoryLog::kColumns>& TrajectoryLog::columns()
 
 void TrajectoryLog::append(double t, const model::StateVector& x, const control::ControlOutput& out,
                            const control::Diagnostics& d, double V) {
+  // A controller without the paper's law (open loop) has no reference, no u_d, no q̃ and no ω̃_r: those
+  // columns are NaN ("nan" in the CSV), never a made-up 0 or identity that a plot would draw as a reference.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const bool law = d.has_law;
   Row r;
   r[0] = t;
   for (int i = 0; i < model::kStateSize; ++i) r[1 + i] = x[i];
   for (int i = 0; i < 4; ++i) r[14 + i] = out.rotor_speed[i];
   for (int i = 0; i < 3; ++i) {
-    r[18 + i] = d.x_d_W[i];
-    r[21 + i] = d.v_d_W[i];
+    r[18 + i] = law ? d.x_d_W[i] : nan;
+    r[21 + i] = law ? d.v_d_W[i] : nan;
   }
-  r[24] = d.has_law ? d.ud_norm : std::nan("");
-  r[25] = d.q_tilde.w();
-  r[26] = d.q_tilde.x();
-  r[27] = d.q_tilde.y();
-  r[28] = d.q_tilde.z();
+  r[24] = law ? d.ud_norm : nan;
+  r[25] = law ? d.q_tilde.w() : nan;
+  r[26] = law ? d.q_tilde.x() : nan;
+  r[27] = law ? d.q_tilde.y() : nan;
+  r[28] = law ? d.q_tilde.z() : nan;
   r[29] = out.plant.f_t;
   for (int i = 0; i < 3; ++i) r[30 + i] = out.plant.tau_B[i];
-  r[33] = d.psi_d;
-  for (int i = 0; i < 3; ++i) r[34 + i] = d.w_tilde_r_B[i];
+  r[33] = law ? d.psi_d : nan;
+  for (int i = 0; i < 3; ++i) r[34 + i] = law ? d.w_tilde_r_B[i] : nan;
   r[37] = math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi;
   r[38] = V;
-  r[39] = d.sign_flipped ? 1.0 : 0.0;
+  r[39] = law ? (d.sign_flipped ? 1.0 : 0.0) : nan;
   rows_.push_back(r);
 }
 
@@ -46,8 +51,13 @@ void TrajectoryLog::write_csv(std::ostream& os) const {
   char buf[32];
   for (const Row& r : rows_) {
     for (int i = 0; i < kColumns; ++i) {
-      std::snprintf(buf, sizeof(buf), "%.10g", r[i]);
-      os << (i ? "," : "") << buf;
+      // NaN is always written as "nan" (printf may give "-nan" for a NaN with the sign bit set).
+      const char* text = buf;
+      if (std::isnan(r[i]))
+        text = "nan";
+      else
+        std::snprintf(buf, sizeof(buf), "%.10g", r[i]);
+      os << (i ? "," : "") << text;
     }
     os << '\n';
   }

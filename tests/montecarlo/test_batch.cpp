@@ -20,10 +20,15 @@ std::string tmpdir() {
   return mkdtemp(t);
 }
 json load(const std::string& p) { return json::parse(quadsim::io::read_text_file(p)); }
+// Timing is the report's only non-deterministic part; the replay commands name the report's own file.
 json strip_timing(json j) {
   j.erase("timing");
+  for (auto& [claim, list] : j["worst_runs"].items())
+    for (auto& w : list) w.erase("replay");
   return j;
 }
+// montecarlo exits 3 when the study's verdict is "fails" (after writing the report), 0 otherwise.
+int expected_exit(const json& report) { return report["verdict"]["status"] == "fails" ? 3 : 0; }
 int sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
 // A small, fast study: the default config with short flights and RK4 (the claims are not the point).
 std::string small_config(const std::string& dir) {
@@ -109,8 +114,9 @@ SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[
   doc["simulation"]["divergence"] = {{"max_velocity", 1.5}};
   doc["montecarlo"]["n"] = 20;
   std::ofstream(d + "/f.json") << doc.dump();
-  REQUIRE(sh(bin + " montecarlo -q --config " + d + "/f.json -o " + d + "/f_rep.json") == 0);
+  const int rc = sh(bin + " montecarlo -q --config " + d + "/f.json -o " + d + "/f_rep.json");
   const json rep = load(d + "/f_rep.json");
+  CHECK(rc == expected_exit(rep));
   CHECK(rep["complete"] == true);
   CHECK(rep["finished"] == 20);
   CHECK(rep["failures"]["diverged"].get<int>() > 0);
@@ -156,8 +162,9 @@ SCENARIO("A loop that diverges faster than the step budget allows is reported as
     doc["simulation"]["duration"] = 3.0;
     doc["montecarlo"]["n"] = 30;
     std::ofstream(d + "/slow.json") << doc.dump();
-    REQUIRE(sh(bin + " montecarlo -q --config " + d + "/slow.json -o " + d + "/r.json") == 0);
+    const int rc = sh(bin + " montecarlo -q --config " + d + "/slow.json -o " + d + "/r.json");
     const json rep = load(d + "/r.json");
+    CHECK(rc == expected_exit(rep));
     // None is a solver failure; every flight that is not ok diverged (most do within 3 s).
     CHECK(rep["failures"]["solver_failure"] == 0);
     const int diverged = rep["failures"]["diverged"].get<int>();

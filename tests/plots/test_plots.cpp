@@ -11,12 +11,16 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -79,32 +83,60 @@ struct TempDir {
 
 std::string script(const std::string& name) { return quote(kPython) + " " + quote(kSource + "/tools/" + name); }
 
-/// A small report in the "quadsim.montecarlo/2" schema covering every outcome class, inside and outside the
-/// assumptions, and null decay rates / convergence times.
+/// A small report in the "quadsim.montecarlo/2" schema (the per-run `runs` table of src/montecarlo/batch.cpp
+/// build_report) covering every outcome class, inside / outside / unknown assumptions, claims that hold, fail or
+/// are not judged (null), null decay rates / convergence times and runs without a certified ω̃(0) bound.
 json synthetic_report() {
-  json runs = {{"index", json::array()},           {"tilt0_deg", json::array()},   {"body_rate0", json::array()},
-               {"speed0", json::array()},          {"status", json::array()},      {"inside_assumptions", json::array()},
-               {"all_claims_hold", json::array()}, {"failed_claims", json::array()}, {"min_ud_norm", json::array()},
-               {"min_qtilde0", json::array()},     {"decay_rate", json::array()},  {"convergence_time", json::array()}};
+  const char* claim_names[] = {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero", "exponential_decay",
+                               "lyapunov_nonincreasing", "converged"};
+  json runs;
+  for (const char* c : {"index", "tilt0_deg", "body_rate0", "speed0", "status", "message", "inside_assumptions",
+                        "assumptions", "all_claims_hold", "theorem2_claims_hold", "failed_claims", "not_judged",
+                        "converged_quantity", "min_ud_norm", "min_qtilde0", "decay_rate", "convergence_time",
+                        "omega_tilde0", "omega_tilde0_bound"})
+    runs[c] = json::array();
+  for (const char* c : claim_names) runs[std::string("claim_") + c] = json::array();
   const int n = 24;
   for (int i = 0; i < n; ++i) {
     const double tilt = 7.5 * i;
-    const bool inside = tilt < 90.0;
     const char* status = (i == 5) ? "diverged" : (i == 17) ? "solver_failure" : (i == 20) ? "controller_failure" : "ok";
     const bool ok = std::string(status) == "ok";
-    const bool holds = ok && !(i == 19 || i == 22);
+    const std::string assumptions = (i == 11) ? "unknown" : tilt < 90.0 ? "inside" : "outside";
+    const bool has_bound = i % 6 != 3;  // a few runs have no certified bound (null)
+    json claim[5];
+    for (auto& c : claim) c = ok ? json(true) : json(nullptr);
+    if (i == 19 || i == 22) claim[0] = claim[2] = false;  // two runs fail claims
+    if (i == 8) claim[2] = nullptr;                        // decay not judged (window too short)
+    if (i % 4 == 1 && ok) claim[3] = false;                // V's monotonicity: outside the verdict
+    bool all = true, t2 = true;
+    std::string failed, not_judged;
+    for (int c = 0; c < 5; ++c) {
+      const bool holds = claim[c].is_boolean() && claim[c].get<bool>();
+      all = all && holds;
+      if (c != 3) t2 = t2 && holds;
+      if (claim[c].is_boolean() && !claim[c].get<bool>()) failed += (failed.empty() ? "" : ",") + std::string(claim_names[c]);
+      if (claim[c].is_null() && ok) not_judged += std::string(claim_names[c]) + ": fit window too short";
+      runs[std::string("claim_") + claim_names[c]].push_back(claim[c]);
+    }
     runs["index"].push_back(i);
     runs["tilt0_deg"].push_back(tilt);
     runs["body_rate0"].push_back(0.4 * (i % 7));
     runs["speed0"].push_back(0.25 * (i % 5));
     runs["status"].push_back(status);
-    runs["inside_assumptions"].push_back(inside);
-    runs["all_claims_hold"].push_back(holds);
-    runs["failed_claims"].push_back(holds ? "" : ok ? "ud_bounded_away_from_zero,exponential_decay" : "");
+    runs["message"].push_back(ok ? "" : "synthetic failure");
+    runs["inside_assumptions"].push_back(assumptions == "inside");
+    runs["assumptions"].push_back(assumptions);
+    runs["all_claims_hold"].push_back(all);
+    runs["theorem2_claims_hold"].push_back(t2);
+    runs["failed_claims"].push_back(failed);
+    runs["not_judged"].push_back(not_judged);
+    runs["converged_quantity"].push_back("velocity_error");
     runs["min_ud_norm"].push_back(9.8 - 0.05 * tilt);
-    runs["min_qtilde0"].push_back(1.0 - tilt / 200.0);
-    runs["decay_rate"].push_back(ok ? json(1.5 - 0.004 * tilt) : json(nullptr));
+    runs["min_qtilde0"].push_back(i == 0 ? 1.0 : 1.0 - std::pow(10.0, -9.0 + 0.35 * i));
+    runs["decay_rate"].push_back(ok && i != 8 ? json(1.5 - 0.004 * tilt) : json(nullptr));
     runs["convergence_time"].push_back(ok ? json(2.0 + 0.01 * tilt) : json(nullptr));
+    runs["omega_tilde0"].push_back(0.35 * (i % 7));
+    runs["omega_tilde0_bound"].push_back(has_bound ? json(7.5 - 0.03 * tilt) : json(nullptr));
   }
   return {{"schema", "quadsim.montecarlo/2"},
           {"n", n},
@@ -115,7 +147,46 @@ json synthetic_report() {
            {{"ud_bounded_away_from_zero",
              {{"holds_all", 20}, {"fraction_all", 20.0 / 24}, {"holds_inside", 12}, {"fraction_inside", 1.0},
               {"inside", 12}}}}},
+          {"verdict",
+           {{"status", "fails"},
+            {"theorem2_claims",
+             {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero", "exponential_decay", "converged"}}}},
           {"runs", runs}};
+}
+
+/// The lines of plot_run.py's summary panel for DIR/summary.json (summary_lines, printed one per line).
+std::string summary_panel_text(const fs::path& dir, const fs::path& log) {
+  const fs::path out = dir.parent_path() / (dir.filename().string() + "_summary.txt");
+  const std::string code = "import sys, json; sys.path.insert(0, sys.argv[1]); sys.dont_write_bytecode = True; "
+                           "import plot_run; lines = plot_run.summary_lines(json.load(open(sys.argv[2]))); "
+                           "open(sys.argv[3], 'w').write(chr(10).join(lines) + chr(10))";
+  const int rc = run(quote(kPython) + " -c " + quote(code) + " " + quote(kSource + "/tools") + " " +
+                         quote((dir / "summary.json").string()) + " " + quote(out.string()),
+                     log);
+  return rc == 0 ? slurp(out) : std::string();
+}
+
+/// The values of column `name` of a trajectory.csv, as text.
+std::vector<std::string> csv_column(const fs::path& csv, const std::string& name) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    for (std::string f; std::getline(ss, f, ',');) v.push_back(f);
+    return v;
+  };
+  const std::vector<std::string> header = split(line);
+  const auto it = std::find(header.begin(), header.end(), name);
+  if (it == header.end()) return {};
+  const std::size_t k = static_cast<std::size_t>(it - header.begin());
+  std::vector<std::string> values;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = split(line);
+    values.push_back(k < f.size() ? f[k] : std::string());
+  }
+  return values;
 }
 
 }  // namespace
@@ -142,6 +213,78 @@ TEST_CASE("plot_run.py renders a 30 deg tilt recovery flight to PNG", "[plots]")
   // Default output DIR/run.png, and the Fig. 3c-style subset with the unwrapped thrust-axis pitch.
   CHECK(run(script("plot_run.py") + " " + quote(flight.string()) + " --panels velocity,pitch --title 'subset'", log) == 0);
   CHECK(is_png(flight / "run.png"));
+
+  // The summary panel states every verdict: no "?" placeholder (all_hold used to print as "all_hold: ?").
+  const std::string text = summary_panel_text(flight, log);
+  INFO("summary panel:\n" << text);
+  CHECK_FALSE(text.empty());
+  CHECK(text.find('?') == std::string::npos);
+  CHECK(text.find("Theorem 2 assumptions: inside") != std::string::npos);
+  CHECK(text.find("Theorem 2 claims (verdict: ") != std::string::npos);
+  CHECK(text.find("all checks hold: ") != std::string::npos);
+}
+
+TEST_CASE("plot_run.py names the failing assumption of the Fig. 3a step flight", "[plots]") {
+  if (!matplotlib_available()) {
+    WARN("/usr/bin/python3 cannot import matplotlib and numpy: plot rendering not tested (tools/setup.sh installs them)");
+    return;
+  }
+  TempDir tmp("fig3a");
+  const fs::path log = tmp.path / "log.txt";
+  const fs::path flight = tmp.path / "fig3a";
+  REQUIRE(run(quote(kQuadsim) + " run " + quote(kSource + "/configs/paper_fig3a_velocity_step.json") + " --output " +
+                  quote(flight.string()),
+              log) == 0);
+  const std::string text = summary_panel_text(flight, log);
+  INFO(slurp(log) << "summary panel:\n" << text);
+  CHECK(text.find('?') == std::string::npos);
+  // The velocity steps are not smooth: that assumption is named, not the (met) omega bound "0 vs 7.42".
+  CHECK(text.find("Theorem 2 assumptions: outside") != std::string::npos);
+  CHECK(text.find("not met: smooth_reference") != std::string::npos);
+  CHECK(text.find("FAILS (0 vs") == std::string::npos);
+  const fs::path png = tmp.path / "fig3a.png";
+  CHECK(run(script("plot_run.py") + " " + quote(flight.string()) + " --panels velocity,attitude --output " +
+                quote(png.string()),
+            log) == 0);
+  CHECK(is_png(png));
+}
+
+TEST_CASE("an open-loop flight has NaN reference columns and is plotted without a reference", "[plots]") {
+  TempDir tmp("open_loop");
+  const fs::path log = tmp.path / "log.txt";
+  const fs::path flight = tmp.path / "open_loop";
+  REQUIRE(run(quote(kQuadsim) + " run " + quote(kSource + "/configs/open_loop_hover.json") + " --output " +
+                  quote(flight.string()),
+              log) == 0);
+  const fs::path csv = flight / "trajectory.csv";
+  REQUIRE(fs::is_regular_file(csv));
+  // The open-loop controller has no reference and no law: those columns are "nan", not a fake 0 or 1.
+  for (const char* column : {"xd", "yd", "zd", "vxd", "vyd", "vzd", "ud_norm", "qtilde0", "qtilde1", "psid",
+                             "wtr_x", "qtilde_flip"}) {
+    const std::vector<std::string> values = csv_column(csv, column);
+    INFO("column " << column);
+    REQUIRE_FALSE(values.empty());
+    CHECK(std::all_of(values.begin(), values.end(), [](const std::string& v) { return v == "nan"; }));
+  }
+  // The flown state is real numbers.
+  const std::vector<std::string> z = csv_column(csv, "z");
+  REQUIRE_FALSE(z.empty());
+  CHECK(std::none_of(z.begin(), z.end(), [](const std::string& v) { return v.find("nan") != std::string::npos; }));
+
+  if (!matplotlib_available()) {
+    WARN("/usr/bin/python3 cannot import matplotlib and numpy: plot rendering not tested (tools/setup.sh installs them)");
+    return;
+  }
+  const fs::path png = tmp.path / "open_loop.png";
+  const int rc = run(script("plot_run.py") + " " + quote(flight.string()) + " --output " + quote(png.string()), log);
+  const std::string out = slurp(log);
+  INFO(out);
+  CHECK(rc == 0);
+  CHECK(is_png(png));
+  CHECK(out.find("panel 'control' skipped") != std::string::npos);  // ||u_d|| and q~0 are all NaN
+  const std::string text = summary_panel_text(flight, log);
+  INFO("summary panel:\n" << text);
+  CHECK(text.find('?') == std::string::npos);
 }
 
 TEST_CASE("plot_montecarlo.py renders a synthetic report to PNG", "[plots]") {
@@ -162,6 +305,16 @@ TEST_CASE("plot_montecarlo.py renders a synthetic report to PNG", "[plots]") {
   int entries = 0;
   for (const auto& e : fs::directory_iterator(tmp.path)) entries += e.path().filename().string().rfind(".plot-", 0) == 0;
   CHECK(entries == 0);
+
+  // A report from before the omega_tilde0 / assumptions / claim_* columns still renders (|ω| map, no bound curve).
+  json old = synthetic_report();
+  for (const char* c : {"omega_tilde0", "omega_tilde0_bound", "assumptions", "claim_ud_bounded_away_from_zero"})
+    old["runs"].erase(c);
+  const fs::path old_path = tmp.path / "old.json";
+  std::ofstream(old_path) << old.dump();
+  CHECK(run(script("plot_montecarlo.py") + " " + quote(old_path.string()) + " --dpi 60", log) == 0);
+  CHECK(is_png(tmp.path / "old.png"));
+  INFO(slurp(log));
 }
 
 TEST_CASE("plot tools reject missing or invalid input with exit code 2 and write nothing", "[plots]") {

@@ -60,7 +60,9 @@ SCENARIO("Negative controls are reported as violations", "[stability]") {
   const std::string d = tmp();
   for (const char* n : {"neg_impl_gains", "neg_inverted_no_dt", "neg_paper_mode", "neg_destabilising_gain"}) {
     INFO(n);
-    REQUIRE(sh(bin + " montecarlo -q --config " + src + "/tests/stability/" + n + ".json -o " + d + "/" + n + ".json") == 0);
+    const int rc = sh(bin + " montecarlo -q --config " + src + "/tests/stability/" + n + ".json -o " + d + "/" + n + ".json");
+    // exit 3 exactly when the study's verdict is "fails" (none inside: "inconclusive", exit 0)
+    CHECK(rc == (load(d + "/" + n + ".json")["verdict"]["status"] == "fails" ? 3 : 0));
     // The gate must fail on it, and recognise it as a violation in negative-control mode.
     CHECK(sh(gate() + d + "/" + n + ".json > /dev/null") == 1);
     CHECK(sh(gate() + d + "/" + n + ".json --expect-violation > /dev/null") == 0);
@@ -68,7 +70,8 @@ SCENARIO("Negative controls are reported as violations", "[stability]") {
   // certify flags the implementation gains.
   CHECK(sh(bin + " certify " + src + "/tests/stability/neg_impl_gains.json -o /dev/null 2>/dev/null") == 3);
   // Body rates far beyond the certified bound: the runs are reported outside the assumptions.
-  REQUIRE(sh(bin + " montecarlo -q --config " + src + "/tests/stability/neg_body_rate.json -o " + d + "/br.json") == 0);
+  const int br_rc = sh(bin + " montecarlo -q --config " + src + "/tests/stability/neg_body_rate.json -o " + d + "/br.json");
+  REQUIRE((br_rc == 0 || br_rc == 3));
   const json br = load(d + "/br.json");
   CHECK(br["inside_assumptions"]["fraction"].get<double>() < 0.1);
   // And the gate catches a doctored report in which a run inside the assumptions failed a claim.
@@ -93,8 +96,10 @@ Control run_control(const std::string& dir, const std::string& name, const json&
   const std::string cfg = dir + "/" + name + ".json", rep = dir + "/" + name + "_report.json";
   std::ofstream(cfg) << doc.dump();
   Control c;
-  if (sh(bin + " montecarlo -q --config " + cfg + " -o " + rep) != 0) return c;
+  const int rc = sh(bin + " montecarlo -q --config " + cfg + " -o " + rep);
+  if (rc != 0 && rc != 3) return c;
   c.report = load(rep);
+  CHECK(rc == (c.report["verdict"]["status"] == "fails" ? 3 : 0));  // montecarlo's verdict exit code
   const std::string out = dir + "/" + name + "_gate.txt";
   c.gate_code = sh(gate() + rep + " > " + out);
   c.gate_output = quadsim::io::read_text_file(out);

@@ -77,6 +77,11 @@ Config parse_config(const nlohmann::json& document, const std::string& source = 
 /// Reads and parses a file; I/O and syntax problems are ConfigError too.
 Config load_config(const std::string& path);
 
+/// The JSON document of a config file with `"vehicle": "FILE"` replaced by that file's vehicle
+/// section (path relative to the config), as load_config reads it; for callers that read other
+/// sections (the `montecarlo` study) from the same document.
+nlohmann::json load_config_document(const std::string& path);
+
 /// The fully resolved configuration (defaults filled in): parse_config(to_json(c)) reproduces c.
 nlohmann::json to_json(const Config& config);
 

@@ -18,11 +18,23 @@
 
 namespace quadsim::montecarlo {
 
-/// Config section `montecarlo`.
+/// The default study's sampling (configs/montecarlo_default.json): attitudes uniform on SO(3),
+/// positions in the 2 m box [−1, 1]³ m, velocities in the 1 m/s ball, body rates in the 0.5 rad/s ball.
+inline SamplerParams default_study_sampler() {
+  SamplerParams s;
+  s.position_min = Eigen::Vector3d::Constant(-1.0);
+  s.position_max = Eigen::Vector3d::Constant(1.0);
+  s.velocity_radius = 1.0;
+  s.body_rate_radius = 0.5;
+  return s;
+}
+
+/// Config section `montecarlo`. Every key defaults to the default study's value, so a missing section
+/// (or `{"n": 20}`) samples what README says; a zero range must be asked for explicitly.
 struct MonteCarloConfig {
   std::uint64_t n = 1000;
   std::uint64_t seed = 1;
-  SamplerParams sampler;
+  SamplerParams sampler = default_study_sampler();
   int worst_runs = 5;  ///< worst runs listed per claim
 };
 

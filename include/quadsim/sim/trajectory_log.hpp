@@ -18,6 +18,9 @@ class TrajectoryLog {
 
   /// Column names, in order (the CSV header). Contract: t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz,
   /// rotor1..rotor4, xd,yd,zd,vxd,vyd,vzd, ud_norm, qtilde0..qtilde3, f_t, tau_x,tau_y,tau_z, ...
+  /// For a controller without the paper's law (Diagnostics::has_law false, e.g. open loop) the
+  /// reference and controller-internal columns (xd..vzd, ud_norm, qtilde0..3, psid, wtr_*, qtilde_flip)
+  /// are NaN, written "nan" by write_csv; V is NaN when not monitored.
   static const std::array<const char*, kColumns>& columns();
 
   void reserve(std::size_t rows) { rows_.reserve(rows); }

@@ -1,0 +1,335 @@
+// Issue 15: the command line a control engineer can rely on. Numbers are read strictly in decimal,
+// range-checked and named in their errors; output paths are checked before the first flight and merge
+// does not replace a file it was not told to; contradictory options are refused; montecarlo's exit code
+// tells the verdict; the replay commands in a report can be pasted as they are. Each case runs the
+// binary in a fresh temporary directory (its working directory) on a small, fast study.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "quadsim/montecarlo/batch.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const std::string kBin = QUADSIM_BINARY;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+/// A fresh working directory with a small study (the default config, 1 s flights on RK4).
+class Sandbox {
+ public:
+  Sandbox() {
+    char t[] = "/tmp/quadsim_cli_XXXXXX";
+    dir_ = mkdtemp(t);
+    json doc = json::parse(quadsim::montecarlo::default_config_text());
+    doc["simulation"]["duration"] = 1.0;
+    doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
+    doc["montecarlo"]["n"] = 6;
+    std::ofstream(dir_ / "small.json") << doc.dump(2);
+    // The same study with a convergence threshold no flight can meet: its verdict is "fails".
+    doc["checks"]["converged_position"] = 1e-12;
+    std::ofstream(dir_ / "fails.json") << doc.dump(2);
+  }
+  ~Sandbox() {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  const fs::path& dir() const { return dir_; }
+  fs::path path(const std::string& name) const { return dir_ / name; }
+  bool exists(const std::string& name) const { return fs::exists(dir_ / name); }
+  json load(const std::string& name) const { return json::parse(slurp(dir_ / name)); }
+
+  /// Runs `quadsim ARGS` (ARGS is shell text) in the sandbox.
+  Result quadsim(const std::string& args) const { return shell(quote(kBin) + " " + args); }
+  Result shell(const std::string& command) const {
+    const std::string cmd = "cd " + quote(dir_.string()) + " && " + command + " >" + quote((dir_ / "stdout.txt").string()) +
+                            " 2>" + quote((dir_ / "stderr.txt").string());
+    const int status = std::system(cmd.c_str());
+    Result r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    r.out = slurp(dir_ / "stdout.txt");
+    r.err = slurp(dir_ / "stderr.txt");
+    return r;
+  }
+
+ private:
+  fs::path dir_;
+};
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+struct Refusal {
+  std::string args;    ///< montecarlo options (shell text)
+  std::string option;  ///< the option the error must name
+  std::string got;     ///< the text the error must quote
+};
+
+/// Each refusal: exit 2 before any flight, "error: --OPTION: ..." quoting what was given, no report.
+void check_refusals(const std::vector<Refusal>& cases) {
+  const Sandbox box;
+  for (const Refusal& c : cases) {
+    INFO("quadsim montecarlo -c small.json " << c.args);
+    fs::remove(box.path("o.json"));
+    const Result r = box.quadsim("montecarlo -q -c small.json " + c.args + " -o o.json");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "error: " + c.option + ": "));
+    CHECK(contains(r.err, "(got \"" + c.got + "\")"));
+    CHECK_FALSE(box.exists("o.json"));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("montecarlo refuses negative and non-decimal numbers, naming the option", "[cli]") {
+  // Before: `-n -5` and `--n=-5` flew the config's n runs with exit 0, `-s -1` used the config's seed,
+  // and `--shard 1/-3` flew nothing and reported complete.
+  check_refusals({{"-n -5", "--n", "-5"},
+                  {"--n=-5", "--n", "-5"},
+                  {"-n 0x3", "--n", "0x3"},
+                  {"-n +5", "--n", "+5"},
+                  {"-n 2.5", "--n", "2.5"},
+                  {"-n ''", "--n", ""},
+                  {"-s -1", "--seed", "-1"},
+                  {"--seed=-1", "--seed", "-1"},
+                  {"-s 1e3", "--seed", "1e3"},
+                  {"-j -1", "--threads", "-1"},
+                  {"-j 2x", "--threads", "2x"},
+                  {"--shard 1/-3", "--shard", "1/-3"},
+                  {"--shard -1/3", "--shard", "-1/3"},
+                  {"--shard +1/2", "--shard", "+1/2"},
+                  {"--shard 1", "--shard", "1"},
+                  {"--shard 1/2/3", "--shard", "1/2/3"},
+                  {"--shard ''", "--shard", ""}});
+}
+
+TEST_CASE("montecarlo refuses numbers out of range, naming the option and not the config", "[cli]") {
+  // Before: a seed just above 2^62 went through a double, was rounded to 2^62 and accepted; a larger
+  // one was blamed on "<embedded default>: montecarlo.seed".
+  check_refusals({{"-n 0", "--n", "0"},
+                  {"-n 100000001", "--n", "100000001"},
+                  {"-s 4611686018427387905", "--seed", "4611686018427387905"},
+                  {"-s 18446744073709551616", "--seed", "18446744073709551616"},
+                  {"-j 0", "--threads", "0"},
+                  {"-j 1025", "--threads", "1025"},
+                  {"--shard 0/2", "--shard", "0/2"},
+                  {"--shard 3/2", "--shard", "3/2"},
+                  {"--shard 1/100000001", "--shard", "1/100000001"}});
+  const Sandbox box;
+  const Result r = box.quadsim("montecarlo -q -s 9223372036854775807 -o o.json");
+  CHECK(r.code == 2);
+  CHECK(contains(r.err, "error: --seed: "));
+  CHECK_FALSE(contains(r.err, "montecarlo.seed"));
+  CHECK_FALSE(contains(r.err, "<embedded default>"));
+}
+
+TEST_CASE("montecarlo reads leading zeros as decimal", "[cli]") {
+  // Before: strtol with base 0 read 010 as octal 8.
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -n 010 -o n.json").code == 0);
+  const json n = box.load("n.json");
+  CHECK(n["n"] == 10);
+  CHECK(n["finished"] == 10);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -s 010 -o s.json").code == 0);
+  const json s = box.load("s.json");
+  CHECK(s["seed"] == 10);
+  CHECK(s["config"]["montecarlo"]["seed"] == 10);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -n 12 -j 010 -o j.json").code == 0);
+  CHECK(box.load("j.json")["timing"]["threads"] == 10);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --shard 02/03 -o k.json").code == 0);
+  const json k = box.load("k.json");
+  CHECK(k["shard"]["index"] == 2);
+  CHECK(k["shard"]["count"] == 3);
+}
+
+TEST_CASE("montecarlo keeps a seed above 2^53 exactly", "[cli]") {
+  // Before: the seed went through a double: 2^53 + 1 was recorded (and sampled) as 2^53.
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -s 9007199254740993 -o odd.json").code == 0);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -s 9007199254740992 -o even.json").code == 0);
+  const json odd = box.load("odd.json"), even = box.load("even.json");
+  CHECK(odd["seed"].is_number_unsigned());
+  CHECK(odd["seed"].get<std::uint64_t>() == 9007199254740993ULL);
+  CHECK(odd["config"]["montecarlo"]["seed"].get<std::uint64_t>() == 9007199254740993ULL);
+  CHECK(contains(slurp(box.path("odd.json")), "9007199254740993"));
+  // The sampler used it: the two seeds give different starts.
+  CHECK(odd["runs"]["tilt0_deg"] != even["runs"]["tilt0_deg"]);
+  // The top of the range is accepted.
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -n 1 -s 4611686018427387904 -o top.json").code == 0);
+  CHECK(box.load("top.json")["seed"].get<std::uint64_t>() == (std::uint64_t{1} << 62));
+}
+
+TEST_CASE("run --index is decimal and checked against the report", "[cli]") {
+  // Before: --index 010 replayed run 8.
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -n 12 -o r.json").code == 0);
+  const json rep = box.load("r.json");
+  REQUIRE(box.quadsim("run --replay r.json --index 010 -o replay").code == 0);
+  const json s = box.load("replay/summary.json");
+  CHECK(s["replay"]["index"] == 10);
+  CHECK(s["min_qtilde0"] == rep["runs"]["min_qtilde0"][10]);
+  for (const std::string bad : {"-1", "0x1", "1.0", "", "12", "18446744073709551616"}) {
+    INFO("--index '" << bad << "'");
+    const Result r = box.quadsim("run --replay r.json --index '" + bad + "' -o bad");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "error: --index: "));
+    CHECK(contains(r.err, "(got \"" + bad + "\")"));
+    CHECK_FALSE(box.exists("bad/summary.json"));
+  }
+}
+
+TEST_CASE("montecarlo checks --output before the first flight", "[cli]") {
+  // Before: both flew the whole study, then failed to write the report (exit 1).
+  const Sandbox box;
+  fs::create_directories(box.path("existing_dir"));
+  for (const std::string out : {"existing_dir", "''"}) {
+    INFO("-o " << out);
+    const Result r = box.quadsim("montecarlo -c small.json -o " + out);
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "error: --output: "));
+    CHECK_FALSE(contains(r.err, "runs in"));  // no summary line: nothing was flown
+  }
+  CHECK(fs::is_empty(box.path("existing_dir")));
+}
+
+TEST_CASE("merge without -o does not replace an existing montecarlo.json", "[cli]") {
+  // Before: `merge A B` silently replaced ./montecarlo.json.
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --shard 1/2 -o s1.json").code == 0);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --shard 2/2 -o s2.json").code == 0);
+  std::ofstream(box.path("montecarlo.json")) << "precious";
+  const Result refused = box.quadsim("merge s1.json s2.json");
+  CHECK(refused.code == 2);
+  CHECK(contains(refused.err, "error: --output: "));
+  CHECK(contains(refused.err, "montecarlo.json"));
+  CHECK(slurp(box.path("montecarlo.json")) == "precious");
+  // Told to, it replaces it; with no file there, the default name is used.
+  REQUIRE(box.quadsim("merge s1.json s2.json -o montecarlo.json").code == 0);
+  CHECK(box.load("montecarlo.json")["complete"] == true);
+  fs::remove(box.path("montecarlo.json"));
+  REQUIRE(box.quadsim("merge s1.json s2.json").code == 0);
+  CHECK(box.load("montecarlo.json")["finished"] == 6);
+  // A directory or an empty name is refused like in montecarlo.
+  CHECK(box.quadsim("merge s1.json s2.json -o .").code == 2);
+  CHECK(box.quadsim("merge s1.json s2.json -o ''").code == 2);
+}
+
+TEST_CASE("contradictory or incomplete options are refused", "[cli]") {
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -o r.json").code == 0);
+  {  // Before: CONFIG was silently ignored.
+    const Result r = box.quadsim("run --replay r.json --index 1 small.json -o out1");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "--replay and a CONFIG are mutually exclusive"));
+    CHECK_FALSE(box.exists("out1"));
+  }
+  {  // Before: -q silently won.
+    const Result r = box.quadsim("montecarlo -c small.json -q --progress -o p.json");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "--quiet"));
+    CHECK(contains(r.err, "--progress"));
+    CHECK_FALSE(box.exists("p.json"));
+  }
+  {  // Before: a range error about --index "-1", an option never given.
+    const Result r = box.quadsim("run --replay r.json -o out2");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "--replay needs --index"));
+    CHECK_FALSE(box.exists("out2"));
+  }
+  {  // Before: "give a config file or ...", which does not say that --index was ignored.
+    const Result r = box.quadsim("run --index 1 -o out3");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "--index needs --replay"));
+    CHECK_FALSE(box.exists("out3"));
+  }
+  {  // Neither a CONFIG nor --replay.
+    const Result r = box.quadsim("run -o out4");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "CONFIG"));
+    CHECK(contains(r.err, "--replay REPORT --index I"));
+    CHECK_FALSE(box.exists("out4"));
+  }
+}
+
+TEST_CASE("montecarlo exits 3 when the verdict is \"fails\", after writing the complete report", "[cli]") {
+  // Before: exit 0 whatever the verdict.
+  const Sandbox box;
+  const Result fails = box.quadsim("montecarlo -c fails.json -o f.json");
+  CHECK(fails.code == 3);
+  REQUIRE(box.exists("f.json"));
+  const json f = box.load("f.json");
+  CHECK(f["complete"] == true);
+  CHECK(f["verdict"]["status"] == "fails");
+  CHECK(f["finished"] == 6);
+  const Result holds = box.quadsim("montecarlo -q -c small.json -o h.json");
+  CHECK(holds.code == 0);
+  CHECK(box.load("h.json")["verdict"]["status"] == "holds");
+  // Documented in both help texts.
+  const Result help = box.quadsim("montecarlo --help");
+  CHECK(help.code == 0);
+  CHECK(contains(help.out, "3 complete and \"fails\""));
+  CHECK(contains(help.out, "130"));
+  const Result top = box.quadsim("--help");
+  CHECK(contains(top.out, "montecarlo's verdict is \"fails\""));
+}
+
+TEST_CASE("worst_runs[].replay is a command that can be pasted as it is", "[cli]") {
+  // Before: "quadsim run --replay REPORT --index I --output DIR", with placeholders.
+  const Sandbox box;
+  const std::string report = "my study.json";  // a space: the command must quote it
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -o '" + report + "'").code == 0);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --shard 1/2 -o s1.json").code == 0);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --shard 2/2 -o s2.json").code == 0);
+  REQUIRE(box.quadsim("merge s1.json s2.json -o merged.json").code == 0);
+  for (const auto& [file, quoted] : {std::pair<std::string, std::string>{report, "'my study.json'"},
+                                     std::pair<std::string, std::string>{"merged.json", "merged.json"}}) {
+    const json rep = box.load(file);
+    std::size_t commands = 0;
+    for (const auto& [claim, list] : rep["worst_runs"].items()) {
+      for (const json& w : list) {
+        INFO(file << ": worst_runs." << claim << ": " << w["replay"]);
+        const std::string cmd = w["replay"].get<std::string>();
+        const std::string i = std::to_string(w["index"].get<std::uint64_t>());
+        CHECK_FALSE(contains(cmd, "REPORT"));
+        CHECK_FALSE(contains(cmd, " DIR"));
+        CHECK(cmd == "quadsim run --replay " + quoted + " --index " + i + " --output out/run_" + i);
+        ++commands;
+      }
+    }
+    REQUIRE(commands > 0);
+  }
+  // Pasted into a shell (with this build's binary for `quadsim`), the first one replays its run.
+  const json rep = box.load(report);
+  const json& w = rep["worst_runs"]["converged"][0];
+  const std::string cmd = w["replay"].get<std::string>();
+  const std::string i = std::to_string(w["index"].get<std::uint64_t>());
+  REQUIRE(box.shell(quote(kBin) + cmd.substr(std::string("quadsim").size())).code == 0);
+  const json s = box.load("out/run_" + i + "/summary.json");
+  CHECK(s["replay"]["index"] == w["index"]);
+  CHECK(s["min_qtilde0"] == rep["runs"]["min_qtilde0"][w["index"].get<std::size_t>()]);
+}
