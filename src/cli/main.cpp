@@ -117,9 +117,24 @@ void check_report_path(const std::string& path) {
 }
 
 /// Loads a config; a ConfigError gets the file name in front ("config.json: vehicle.mass: ...").
+/// A `montecarlo` section, if present, is validated as `montecarlo` would, so that `run` and `certify`
+/// refuse a config that a study would refuse.
 quadsim::io::Config load(const std::string& path) {
   try {
-    return quadsim::io::load_config(path);
+    const nlohmann::json doc = quadsim::io::load_config_document(path);
+    quadsim::io::Config config = quadsim::io::parse_config(doc, path);
+    if (doc.is_object() && doc.contains("montecarlo"))
+      quadsim::montecarlo::parse_montecarlo(doc, config.simulation.divergence);
+    return config;
+  } catch (const quadsim::io::ConfigError& e) {
+    throw e.with_source(path);
+  }
+}
+
+/// A config file's document with its `"vehicle": "FILE"` include resolved (as `run` reads it).
+nlohmann::json read_config_document(const std::string& path) {
+  try {
+    return quadsim::io::load_config_document(path);
   } catch (const quadsim::io::ConfigError& e) {
     throw e.with_source(path);
   }
@@ -242,7 +257,8 @@ int cmd_montecarlo(const McArgs& a) {
     m = *mm;
   }
   check_report_path(a.output);
-  nlohmann::json doc = a.config.empty() ? io::parse_json_text(montecarlo::default_config_text()) : read_json_file(a.config);
+  nlohmann::json doc =
+      a.config.empty() ? io::parse_json_text(montecarlo::default_config_text()) : read_config_document(a.config);
   // (A `montecarlo` that is not an object is left for parse_montecarlo to refuse, naming it.)
   if (doc.is_object() && (!doc.contains("montecarlo") || doc["montecarlo"].is_object())) {
     if (n) doc["montecarlo"]["n"] = *n;
@@ -268,8 +284,15 @@ int cmd_montecarlo(const McArgs& a) {
     std::fclose(f);
     std::remove(probe.c_str());
   }
+  // A study samples its own initial states: the config's initial_state is not used, so it is not
+  // recorded either (the resolved reference carries its start position explicitly).
   nlohmann::json resolved = io::to_json(config);
+  resolved.erase("initial_state");
   resolved["montecarlo"] = montecarlo::to_json(mc);
+  const bool had_initial_state = doc.is_object() && doc.contains("initial_state");
+  if (had_initial_state && !a.quiet)
+    std::fprintf(stderr, "note: %s: initial_state is ignored: a study samples its own initial states (montecarlo.*)\n",
+                 source.c_str());
   auto model = std::make_shared<const sim::FlightModel>(config);
 
   std::signal(SIGINT, on_signal);
@@ -289,6 +312,9 @@ int cmd_montecarlo(const McArgs& a) {
                                  {"flights_per_s", b.wall_s > 0 ? finished / b.wall_s : 0.0}};
   nlohmann::json rep = montecarlo::build_report(*model, resolved, mc, b.records, b.complete, k, m, timing);
   fill_replay_commands(rep, a.output);
+  if (had_initial_state)
+    rep["notes"] = {"initial_state of the config is ignored and not recorded: a study samples its own initial "
+                    "states (montecarlo.*)"};
   io::write_json_atomic(a.output, rep);
   if (!a.quiet) {
     const auto& v = rep["verdict"];

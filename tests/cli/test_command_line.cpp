@@ -333,3 +333,52 @@ TEST_CASE("worst_runs[].replay is a command that can be pasted as it is", "[cli]
   CHECK(s["replay"]["index"] == w["index"]);
   CHECK(s["min_qtilde0"] == rep["runs"]["min_qtilde0"][w["index"].get<std::size_t>()]);
 }
+
+SCENARIO("Settings of a study are used as documented or refused", "[cli]") {
+  const Sandbox box;
+  const std::string src = QUADSIM_SOURCE_DIR;
+  GIVEN("a shipped flight config whose vehicle is a file (configs/tilt30_recovery.json)") {
+    WHEN("it is used for a study") {
+      const Result r = box.quadsim("montecarlo -q -c " + quote(src + "/configs/tilt30_recovery.json") + " -n 4 -o t.json");
+      THEN("it works (the vehicle include is resolved as for run), and the study samples its own starts") {
+        CHECK(r.code == 0);
+        REQUIRE(box.exists("t.json"));
+        const json rep = box.load("t.json");
+        CHECK(rep["finished"] == 4);
+        // initial_state is not used by a study: it is not recorded, and a note says so
+        CHECK_FALSE(rep["config"].contains("initial_state"));
+        CHECK(contains(rep["notes"][0].get<std::string>(), "samples its own initial states"));
+        // no montecarlo section: the default study's ranges (README), not a zero box
+        CHECK(rep["config"]["montecarlo"]["body_rate_radius"] == 0.5);
+        CHECK(rep["config"]["montecarlo"]["position_max"] == json({1.0, 1.0, 1.0}));
+      }
+    }
+  }
+  GIVEN("a config with an invalid montecarlo section") {
+    json doc = box.load("small.json");
+    doc["montecarlo"]["velocity_radius"] = -1;
+    std::ofstream(box.path("badmc.json")) << doc.dump();
+    for (const char* cmd : {"run badmc.json -o out", "certify badmc.json -o c.json", "montecarlo -q -c badmc.json -o m.json"}) {
+      WHEN(std::string("quadsim ") + cmd) {
+        const Result r = box.quadsim(cmd);
+        THEN("it is refused with exit 2, the field named, nothing written") {
+          CHECK(r.code == 2);
+          CHECK(contains(r.err, "montecarlo.velocity_radius"));
+          CHECK_FALSE(box.exists("out/summary.json"));
+          CHECK_FALSE(box.exists("c.json"));
+          CHECK_FALSE(box.exists("m.json"));
+        }
+      }
+    }
+  }
+  GIVEN("a uniform attitude distribution with a max_tilt_deg") {
+    json doc = box.load("small.json");
+    doc["montecarlo"]["attitude"] = {{"distribution", "uniform"}, {"max_tilt_deg", 30}};
+    std::ofstream(box.path("tilt.json")) << doc.dump();
+    const Result r = box.quadsim("montecarlo -q -c tilt.json -o m.json");
+    THEN("it is refused, not silently flown at every tilt") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "montecarlo.attitude.max_tilt_deg"));
+    }
+  }
+}
