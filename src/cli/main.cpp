@@ -131,6 +131,15 @@ quadsim::io::Config load(const std::string& path) {
   }
 }
 
+/// The flight model of a config; its own errors (e.g. checks.lyapunov_Q's size) name the file too.
+std::shared_ptr<const quadsim::sim::FlightModel> make_model(const quadsim::io::Config& config, const std::string& source) {
+  try {
+    return std::make_shared<const quadsim::sim::FlightModel>(config);
+  } catch (const quadsim::io::ConfigError& e) {
+    throw e.with_source(source);
+  }
+}
+
 /// A config file's document with its `"vehicle": "FILE"` include resolved (as `run` reads it).
 nlohmann::json read_config_document(const std::string& path) {
   try {
@@ -195,8 +204,8 @@ int cmd_run(const RunArgs& a) {
     config = load(a.config);
   }
   for (const auto& n : config.notes) std::cerr << config.source << ": note: " << n << '\n';
+  auto model = make_model(config, a.replay_given ? replay : a.config);
   io::ensure_output_directory(out_dir);
-  auto model = std::make_shared<const sim::FlightModel>(config);
   sim::Simulator simulator(model);
   sim::TrajectoryLog log;
   const sim::FlightResult r = simulator.fly(config.initial_state, &log);
@@ -215,8 +224,9 @@ int cmd_certify(const std::string& config_path, const std::string& out) {
   using namespace quadsim;
   const io::Config config = load(config_path);
   if (config.controller.type != io::ControllerConfig::Type::Kang)
-    throw io::ConfigError("controller.type", "certify needs the \"kang\" controller");
-  const sim::FlightModel model(config);
+    throw io::ConfigError("controller.type", "certify needs the \"kang\" controller (got \"open_loop\")").with_source(config_path);
+  const auto model_ptr = make_model(config, config_path);
+  const sim::FlightModel& model = *model_ptr;
   const verify::Certificate& c = model.monitor_setup()->certificate;
   nlohmann::json j = verify::to_json(c);
   j["schema"] = "quadsim.certificate/1";
@@ -275,7 +285,7 @@ int cmd_montecarlo(const McArgs& a) {
     throw e.with_source(source);
   }
   if (config.controller.type != io::ControllerConfig::Type::Kang)
-    throw io::ConfigError("controller.type", source + ": montecarlo needs the \"kang\" controller");
+    throw io::ConfigError("controller.type", "montecarlo needs the \"kang\" controller (got \"open_loop\")").with_source(source);
   // Fail on an unwritable output before flying for minutes.
   {
     const std::string probe = a.output + ".probe." + std::to_string(::getpid());
@@ -293,7 +303,7 @@ int cmd_montecarlo(const McArgs& a) {
   if (had_initial_state && !a.quiet)
     std::fprintf(stderr, "note: %s: initial_state is ignored: a study samples its own initial states (montecarlo.*)\n",
                  source.c_str());
-  auto model = std::make_shared<const sim::FlightModel>(config);
+  auto model = make_model(config, source);
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -358,6 +368,13 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bo
   quadsim::io::write_json_atomic(out, merged);
   std::fprintf(stderr, "merged %zu reports into %s (complete: %s)\n", inputs.size(), out.c_str(),
                merged["complete"].get<bool>() ? "yes" : "no");
+  if (merged.contains("missing_shards")) {
+    // Written (nothing lost), but not a success: name what is missing.
+    std::fprintf(stderr, "error: merge: shard(s) %s of %s missing: %s is marked complete=false\n",
+                 merged["missing_shards"]["indices"].dump().c_str(), merged["missing_shards"]["of"].dump().c_str(),
+                 out.c_str());
+    return kExitRuntime;
+  }
   return 0;
 }
 

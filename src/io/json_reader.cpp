@@ -71,6 +71,8 @@ std::string type_name(const json& v) {
   return "an object";
 }
 std::string fmt(double x) { return format_number(x); }
+/// "null", or the kind and the value ("a string \"abc\"").
+std::string got(const json& v) { return v.is_null() ? "null" : type_name(v) + " " + describe(v); }
 }  // namespace
 
 std::string format_number(double x) {
@@ -108,7 +110,7 @@ const json& JsonObject::required(const std::string& key) const {
 }
 
 double JsonObject::as_number(const json& v, const std::string& path) const {
-  if (!v.is_number()) throw ConfigError(path, "must be a number (got " + type_name(v) + " " + describe(v) + ")");
+  if (!v.is_number()) throw ConfigError(path, "must be a number (got " + got(v) + ")");
   const double x = v.get<double>();
   if (!std::isfinite(x)) throw ConfigError(path, "must be finite (got " + describe(v) + ")");
   return x;
@@ -174,7 +176,7 @@ bool JsonObject::boolean(const std::string& key, bool fallback) const {
 
 std::string JsonObject::string(const std::string& key) const {
   const json& v = required(key);
-  if (!v.is_string()) fail(key, "must be a string (got " + type_name(v) + " " + describe(v) + ")");
+  if (!v.is_string()) fail(key, "must be a string (got " + got(v) + ")");
   return v.get<std::string>();
 }
 std::string JsonObject::string(const std::string& key, const std::string& fallback) const {

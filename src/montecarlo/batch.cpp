@@ -540,11 +540,16 @@ json merge_reports(const std::vector<json>& shards) {
   const json& first = shards.front();
   for (const json& s : shards) {
     if (s.value("schema", "") != "quadsim.montecarlo/2") throw std::runtime_error("merge: not a quadsim.montecarlo/2 report");
+    // Seed and n first: they are part of the config too, and a seed mismatch is the common mistake.
+    if (s.at("seed") != first.at("seed"))
+      throw std::runtime_error("merge: reports have different seeds (" + s.at("seed").dump() + " vs " +
+                               first.at("seed").dump() + ")");
+    if (s.at("n") != first.at("n"))
+      throw std::runtime_error("merge: reports have different run counts n (" + s.at("n").dump() + " vs " +
+                               first.at("n").dump() + ")");
     if (s.at("config_hash") != first.at("config_hash"))
       throw std::runtime_error("merge: reports come from different configurations (config_hash " +
                                s.at("config_hash").get<std::string>() + " vs " + first.at("config_hash").get<std::string>() + ")");
-    if (s.at("seed") != first.at("seed") || s.at("n") != first.at("n"))
-      throw std::runtime_error("merge: reports have different seeds or run counts");
     if (s.at("shard").at("count") != first.at("shard").at("count"))
       throw std::runtime_error("merge: reports were split into different shard counts");
   }
@@ -566,11 +571,16 @@ json merge_reports(const std::vector<json>& shards) {
       cpu += s["timing"].value("cpu_s", 0.0);
     }
   }
-  if (seen.size() != m) complete = false;  // missing shards: the merged report says so
+  json missing = json::array();
+  for (std::uint64_t k = 1; k <= m; ++k)
+    if (!seen.count(k)) missing.push_back(k);
+  if (!missing.empty()) complete = false;  // missing shards: the merged report says so, and names them
   for (std::uint64_t i = 0; i < mc.n; ++i) all[i].index = i;
   const sim::FlightModel model(cfg);
-  return build_report(model, resolved, mc, all, complete, 0, 1,
-                      {{"wall_s", wall}, {"cpu_s", cpu}, {"merged_from", shards.size()}});
+  json rep = build_report(model, resolved, mc, all, complete, 0, 1,
+                          {{"wall_s", wall}, {"cpu_s", cpu}, {"merged_from", shards.size()}});
+  if (!missing.empty()) rep["missing_shards"] = {{"of", m}, {"indices", missing}};
+  return rep;
 }
 
 }  // namespace quadsim::montecarlo

@@ -382,3 +382,66 @@ SCENARIO("Settings of a study are used as documented or refused", "[cli]") {
     }
   }
 }
+
+SCENARIO("merge names what is missing or different", "[cli]") {
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --shard 1/3 -o s1.json").code == 0);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --shard 3/3 -o s3.json").code == 0);
+  WHEN("a shard is missing") {
+    const Result r = box.quadsim("merge s1.json s3.json -o m.json");
+    THEN("the report is written, marked incomplete with the shard named, and the exit code is 1") {
+      CHECK(r.code == 1);
+      CHECK(contains(r.err, "shard(s) [2] of 3 missing"));
+      REQUIRE(box.exists("m.json"));
+      const json m = box.load("m.json");
+      CHECK(m["complete"] == false);
+      CHECK(m["missing_shards"]["indices"] == json({2}));
+    }
+  }
+  WHEN("a shard comes from another seed") {
+    REQUIRE(box.quadsim("montecarlo -q -c small.json -s 9 --shard 2/3 -o x2.json").code == 0);
+    const Result r = box.quadsim("merge s1.json x2.json s3.json -o m.json");
+    THEN("the error says the seeds differ (not 'different configurations')") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "different seeds (9 vs 1)"));
+      CHECK_FALSE(box.exists("m.json"));
+    }
+  }
+}
+
+SCENARIO("Messages name the file and say what was found", "[cli]") {
+  const Sandbox box;
+  const std::string src = QUADSIM_SOURCE_DIR;
+  WHEN("certify is given an open-loop config") {
+    const Result r = box.quadsim("certify " + quote(src + "/configs/open_loop_hover.json"));
+    THEN("the error names the file and the field") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "open_loop_hover.json"));
+      CHECK(contains(r.err, "controller.type"));
+    }
+  }
+  WHEN("vehicle.mass is null") {
+    json doc = box.load("small.json");
+    doc["vehicle"]["mass"] = nullptr;
+    std::ofstream(box.path("null.json")) << doc.dump();
+    const Result r = box.quadsim("run null.json -o out");
+    THEN("the message says null once") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "vehicle.mass"));
+      CHECK(contains(r.err, "(got null)"));
+      CHECK_FALSE(contains(r.err, "null null"));
+    }
+  }
+  WHEN("checks.lyapunov_Q has the wrong size") {
+    json doc = box.load("small.json");
+    doc["checks"]["lyapunov_Q"] = {1, 1, 1};
+    std::ofstream(box.path("q.json")) << doc.dump();
+    const Result r = box.quadsim("run q.json -o out");
+    THEN("the error names the file and the key, and nothing is written") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "q.json"));
+      CHECK(contains(r.err, "checks.lyapunov_Q"));
+      CHECK_FALSE(box.exists("out"));
+    }
+  }
+}
