@@ -8,8 +8,10 @@
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <memory>
 #include <set>
 #include <stdexcept>
+#include <unistd.h>
 
 #include "quadsim/io/json_reader.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
@@ -250,11 +252,20 @@ BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, cons
   std::vector<char> completed;
   std::function<void(const BatchProgress&)> progress;
   if (opt.progress) {
-    progress = [](const BatchProgress& p) {
+    // On a terminal one line is redrawn (\r); into a file or pipe, whole lines at most every 10 s
+    // (and the last one), so a log reads line by line. No ETA before the first run has finished.
+    const bool terminal = ::isatty(STDERR_FILENO) != 0;
+    auto last_line_s = std::make_shared<double>(-1e300);
+    progress = [terminal, last_line_s](const BatchProgress& p) {
+      const bool last = p.done == p.total;
+      if (!terminal && !last && p.elapsed_s - *last_line_s < 10.0) return;
+      *last_line_s = p.elapsed_s;
       const double rate = p.elapsed_s > 0 ? p.done / p.elapsed_s : 0.0;
-      const double eta = rate > 0 ? (p.total - p.done) / rate : 0.0;
-      std::fprintf(stderr, "\r[montecarlo] %zu/%zu runs  %.1f runs/s  ETA %.0f s   ", p.done, p.total, rate, eta);
-      if (p.done == p.total) std::fprintf(stderr, "\n");
+      char eta[48] = "ETA --";
+      if (p.done > 0 && rate > 0) std::snprintf(eta, sizeof eta, "ETA %.0f s", (p.total - p.done) / rate);
+      std::fprintf(stderr, "%s[montecarlo] %zu/%zu runs  %.1f runs/s  %s%s", terminal ? "\r" : "", p.done, p.total,
+                   rate, eta, terminal ? "   " : "\n");
+      if (terminal && last) std::fprintf(stderr, "\n");
       std::fflush(stderr);
     };
   }

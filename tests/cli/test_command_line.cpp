@@ -445,3 +445,17 @@ SCENARIO("Messages name the file and say what was found", "[cli]") {
     }
   }
 }
+
+SCENARIO("--progress into a file writes whole lines and no ETA before a run has finished", "[cli]") {
+  const Sandbox box;
+  const Result r = box.quadsim("montecarlo -c small.json -n 6 --progress -o p.json");
+  REQUIRE(r.code == 0);
+  CHECK(r.err.find('\r') == std::string::npos);
+  CHECK(contains(r.err, "[montecarlo] 6/6 runs"));
+  CHECK_FALSE(contains(r.err, "0/6 runs  0.0 runs/s  ETA 0 s"));
+  // every progress report is its own line
+  std::istringstream lines(r.err);
+  int progress_lines = 0;
+  for (std::string line; std::getline(lines, line);) progress_lines += contains(line, "[montecarlo]");
+  CHECK(progress_lines >= 1);
+}
