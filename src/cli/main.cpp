@@ -150,7 +150,11 @@ nlohmann::json read_config_document(const std::string& path) {
 }
 
 std::atomic<bool> g_stop{false};
-extern "C" void on_signal(int) { g_stop.store(true); }
+/// First SIGINT/SIGTERM: stop handing out runs, finish the in-flight ones, write the partial report.
+/// Second: stop at once (exit 130, no report; _exit is async-signal-safe).
+extern "C" void on_signal(int) {
+  if (g_stop.exchange(true)) _exit(130);
+}
 
 nlohmann::json read_json_file(const std::string& path) {
   try {
@@ -206,6 +210,12 @@ int cmd_run(const RunArgs& a) {
   for (const auto& n : config.notes) std::cerr << config.source << ": note: " << n << '\n';
   auto model = make_model(config, a.replay_given ? replay : a.config);
   io::ensure_output_directory(out_dir);
+  // Both outputs must be writable files before flying: a folder in the way would lose the summary.
+  for (const char* name : {"summary.json", "trajectory.csv"}) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(out_dir + "/" + name, ec))
+      throw io::OutputError("--output: " + out_dir + "/" + name + " is a directory; nothing was written");
+  }
   sim::Simulator simulator(model);
   sim::TrajectoryLog log;
   const sim::FlightResult r = simulator.fly(config.initial_state, &log);
@@ -321,11 +331,18 @@ int cmd_montecarlo(const McArgs& a) {
                                  {"threads", b.threads},
                                  {"flights_per_s", b.wall_s > 0 ? finished / b.wall_s : 0.0}};
   nlohmann::json rep = montecarlo::build_report(*model, resolved, mc, b.records, b.complete, k, m, timing);
-  fill_replay_commands(rep, a.output);
+  // An interrupted study never replaces an existing file (it may be a complete report): its partial
+  // report goes next to it.
+  std::string output = a.output;
+  if (!b.complete && std::filesystem::exists(output)) {
+    output = a.output + ".partial.json";
+    std::fprintf(stderr, "note: %s exists; the partial report is written to %s instead\n", a.output.c_str(), output.c_str());
+  }
+  fill_replay_commands(rep, output);
   if (had_initial_state)
     rep["notes"] = {"initial_state of the config is ignored and not recorded: a study samples its own initial "
                     "states (montecarlo.*)"};
-  io::write_json_atomic(a.output, rep);
+  io::write_json_atomic(output, rep);
   if (!a.quiet) {
     const auto& v = rep["verdict"];
     const std::string status = v["status"].get<std::string>();
@@ -341,7 +358,7 @@ int cmd_montecarlo(const McArgs& a) {
     if (numerical) detail += "; " + std::to_string(numerical) + " solver failure(s), not judged";
     std::fprintf(stderr, "%s: %zu/%llu runs%s in %.1f s (%.0f flights/s on %u threads); inside Theorem 2's assumptions: %zu; "
                  "Theorem 2 holds for all of them: %s (%s)\n",
-                 a.output.c_str(), finished, static_cast<unsigned long long>(rep["shard"]["end"].get<std::uint64_t>() - rep["shard"]["begin"].get<std::uint64_t>()),
+                 output.c_str(), finished, static_cast<unsigned long long>(rep["shard"]["end"].get<std::uint64_t>() - rep["shard"]["begin"].get<std::uint64_t>()),
                  b.complete ? "" : " (INTERRUPTED: report marked complete=false)", b.wall_s,
                  timing["flights_per_s"].get<double>(), b.threads, rep["inside_assumptions"]["count"].get<std::size_t>(),
                  status == "holds" ? "yes" : status == "fails" ? "NO" : "INCONCLUSIVE", detail.c_str());

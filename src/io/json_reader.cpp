@@ -105,7 +105,21 @@ void JsonObject::fail(const std::string& key, const std::string& message) const 
 const json& JsonObject::required(const std::string& key) const {
   used_.insert(key);
   auto it = value_->find(key);
-  if (it == value_->end()) fail(key, "required key is missing");
+  if (it == value_->end()) {
+    // Name a present key that is probably meant: a near miss or the same name in another unit.
+    std::string hint;
+    const auto stem = [](const std::string& k) {
+      for (const char* suf : {"_rad", "_deg", "_hz", "_s"}) {
+        const std::string f = suf;
+        if (k.size() > f.size() && k.compare(k.size() - f.size(), f.size(), f) == 0) return k.substr(0, k.size() - f.size());
+      }
+      return k;
+    };
+    for (auto other = value_->begin(); other != value_->end() && hint.empty(); ++other)
+      if (edit_distance(other.key(), key) <= 2 || (stem(other.key()) == stem(key) && other.key() != key))
+        hint = " (found \"" + other.key() + "\": did you mean \"" + key + "\"?)";
+    fail(key, "required key is missing" + hint);
+  }
   return *it;
 }
 
@@ -272,6 +286,18 @@ void JsonObject::finish() const {
       if (d < best_d) {
         best_d = d;
         best = known;
+      }
+    }
+    // A key that differs from a known one only in its unit suffix (angle_rad for angle_deg, ...):
+    // say which unit this key takes.
+    if (best.empty()) {
+      const std::pair<const char*, const char*> units[] = {{"_rad", "_deg"}, {"_deg", "_rad"}, {"_hz", "_s"}, {"_s", "_hz"}};
+      for (const auto& [from, to] : units) {
+        const std::string f = from;
+        if (key.size() > f.size() && key.compare(key.size() - f.size(), f.size(), f) == 0) {
+          const std::string alt = key.substr(0, key.size() - f.size()) + to;
+          if (used_.count(alt)) best = alt;
+        }
       }
     }
     std::string known_list;

@@ -459,3 +459,28 @@ SCENARIO("--progress into a file writes whole lines and no ETA before a run has 
   for (std::string line; std::getline(lines, line);) progress_lines += contains(line, "[montecarlo]");
   CHECK(progress_lines >= 1);
 }
+
+SCENARIO("run checks its output files before flying, and a unit-suffix typo is pointed at", "[cli]") {
+  const Sandbox box;
+  const std::string src = QUADSIM_SOURCE_DIR;
+  WHEN("DIR/summary.json is a folder") {
+    fs::create_directories(box.path("out/summary.json"));
+    const Result r = box.quadsim("run " + quote(src + "/configs/tilt30_recovery.json") + " -o out");
+    THEN("nothing is flown or written, and the error names it") {
+      CHECK(r.code != 0);
+      CHECK(contains(r.err, "summary.json is a directory"));
+      CHECK_FALSE(box.exists("out/trajectory.csv"));
+    }
+  }
+  WHEN("axis_angle is given angle_rad instead of angle_deg") {
+    json doc = box.load("small.json");
+    doc["initial_state"] = {{"attitude", {{"axis_angle", {{"axis", {1, 0, 0}}, {"angle_rad", 0.5}}}}}};
+    std::ofstream(box.path("rad.json")) << doc.dump();
+    const Result r = box.quadsim("run rad.json -o out");
+    THEN("the error suggests angle_deg") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "angle_rad"));
+      CHECK(contains(r.err, "did you mean \"angle_deg\""));
+    }
+  }
+}

@@ -105,6 +105,33 @@ SCENARIO("SIGINT during a batch leaves a valid partial report", "[montecarlo][in
   CHECK(rep["runs"]["index"].size() == rep["finished"].get<std::size_t>());
 }
 
+SCENARIO("An interrupted study does not replace an existing report (issue 15)", "[montecarlo][interrupt]") {
+  const std::string d = tmpdir();
+  const std::string complete = "{\"schema\": \"quadsim.montecarlo/2\", \"complete\": true}\n";
+  std::ofstream(d + "/r.json") << complete;
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["montecarlo"]["n"] = 100000;
+  doc["simulation"]["duration"] = 2.0;
+  std::ofstream(d + "/big.json") << doc.dump();
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    execl(bin.c_str(), bin.c_str(), "montecarlo", "-q", "--config", (d + "/big.json").c_str(), "--threads", "2", "-o",
+          (d + "/r.json").c_str(), (char*)nullptr);
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 130);
+  CHECK(quadsim::io::read_text_file(d + "/r.json") == complete);  // untouched
+  const json rep = load(d + "/r.json.partial.json");               // the partial report, beside it
+  CHECK(rep["complete"] == false);
+  CHECK(rep["finished"].get<int>() > 0);
+}
+
 SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[montecarlo][fault]") {
   const std::string d = tmpdir();
   json doc = json::parse(quadsim::montecarlo::default_config_text());
