@@ -117,11 +117,53 @@ void check_report_path(const std::string& path) {
 }
 
 /// Loads a config; a ConfigError gets the file name in front ("config.json: vehicle.mass: ...").
+/// `--set key.path=value` overrides (run, certify, montecarlo), in command-line order.
+std::vector<std::string> g_overrides;
+
+/// Applies g_overrides to a config document. The value is JSON (1e-9, true, [1,2,3], {"a":1}, "text");
+/// anything that is not JSON is taken as a string (transport). Paths are dot-separated keys with
+/// optional [i] array indices (controller.K_v[1]); missing objects are created, and the result is
+/// validated like the file itself (unknown keys refused with a did-you-mean).
+void apply_overrides(nlohmann::json& doc) {
+  for (const std::string& o : g_overrides) {
+    const std::size_t eq = o.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw quadsim::io::ConfigError("--set", "must be key.path=value, e.g. controller.k_q=2.0 (got \"" + o + "\")");
+    const std::string path = o.substr(0, eq), text = o.substr(eq + 1);
+    nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (value.is_discarded()) value = text;
+    nlohmann::json* cur = &doc;
+    std::size_t i = 0;
+    while (i < path.size()) {
+      if (path[i] == '.') { ++i; continue; }
+      if (path[i] == '[') {
+        const std::size_t close = path.find(']', i);
+        const std::optional<std::uint64_t> k = close == std::string::npos ? std::nullopt : decimal(path.substr(i + 1, close - i - 1));
+        if (!k || !cur->is_array() || *k >= cur->size())
+          throw quadsim::io::ConfigError("--set", "bad array index in \"" + path + "\" (the value there must be an array "
+                                                  "and the index a decimal integer within it)");
+        cur = &(*cur)[static_cast<std::size_t>(*k)];
+        i = close + 1;
+        continue;
+      }
+      const std::size_t end = path.find_first_of(".[", i);
+      const std::string key = path.substr(i, end == std::string::npos ? std::string::npos : end - i);
+      if (cur->is_null()) *cur = nlohmann::json::object();
+      if (!cur->is_object())
+        throw quadsim::io::ConfigError("--set", "\"" + path + "\": \"" + key + "\" is inside a value that is not an object");
+      cur = &(*cur)[key];
+      i = end == std::string::npos ? path.size() : end;
+    }
+    *cur = value;
+  }
+}
+
 /// A `montecarlo` section, if present, is validated as `montecarlo` would, so that `run` and `certify`
 /// refuse a config that a study would refuse.
 quadsim::io::Config load(const std::string& path) {
   try {
-    const nlohmann::json doc = quadsim::io::load_config_document(path);
+    nlohmann::json doc = quadsim::io::load_config_document(path);
+    apply_overrides(doc);
     quadsim::io::Config config = quadsim::io::parse_config(doc, path);
     if (doc.is_object() && doc.contains("montecarlo"))
       quadsim::montecarlo::parse_montecarlo(doc, config.simulation.divergence);
@@ -183,6 +225,8 @@ int cmd_run(const RunArgs& a) {
   const std::string& replay = a.replay;
   std::uint64_t index = 0;
   io::Config config;
+  if (a.replay_given && !g_overrides.empty())
+    throw io::ConfigError("--set", "does not apply to --replay: a replay flies the config stored in the report");
   if (a.replay_given) {
     const std::optional<std::uint64_t> i = decimal(a.index);
     if (!i) throw io::ConfigError("--index", "must be a decimal integer in [0, n), n = the report's number of runs (got \"" + a.index + "\")");
@@ -220,6 +264,7 @@ int cmd_run(const RunArgs& a) {
   sim::TrajectoryLog log;
   const sim::FlightResult r = simulator.fly(config.initial_state, &log);
   nlohmann::json summary = sim::flight_summary(r, *model);
+  if (!g_overrides.empty()) summary["overrides"] = g_overrides;
   if (a.replay_given) summary["replay"] = {{"report", replay}, {"index", index}};
   io::write_file_atomic(out_dir + "/trajectory.csv", [&](std::ostream& os) { log.write_csv(os); });
   io::write_json_atomic(out_dir + "/summary.json", summary);
@@ -279,6 +324,7 @@ int cmd_montecarlo(const McArgs& a) {
   check_report_path(a.output);
   nlohmann::json doc =
       a.config.empty() ? io::parse_json_text(montecarlo::default_config_text()) : read_config_document(a.config);
+  apply_overrides(doc);
   // (A `montecarlo` that is not an object is left for parse_montecarlo to refuse, naming it.)
   if (doc.is_object() && (!doc.contains("montecarlo") || doc["montecarlo"].is_object())) {
     if (n) doc["montecarlo"]["n"] = *n;
@@ -339,6 +385,7 @@ int cmd_montecarlo(const McArgs& a) {
     std::fprintf(stderr, "note: %s exists; the partial report is written to %s instead\n", a.output.c_str(), output.c_str());
   }
   fill_replay_commands(rep, output);
+  if (!g_overrides.empty()) rep["overrides"] = g_overrides;
   if (had_initial_state)
     rep["notes"] = {"initial_state of the config is ignored and not recorded: a study samples its own initial "
                     "states (montecarlo.*)"};
@@ -416,6 +463,8 @@ int main(int argc, char** argv) {
   CLI::Option* run_config_opt =
       run->add_option("config", ra.config, "Configuration file (JSON; see README 'Configuration')")->type_name("CONFIG");
   run->add_option("-o,--output", ra.output, "Output directory (created if missing)")->type_name("DIR")->capture_default_str();
+  run->add_option("--set", g_overrides, "Override one config value, key.path=VALUE (VALUE as JSON; repeatable; validated like\n"
+                 "the file and recorded in the resolved config), e.g. --set controller.k_q=2 --set controller.K_v[2]=3")->type_name("KEY=VALUE");
   CLI::Option* replay_opt =
       run->add_option("--replay", ra.replay, "Replay one run of a Monte-Carlo report instead of a CONFIG: its resolved\n"
                                              "config and that run's sampled start, bit for bit. Needs --index.")
@@ -431,6 +480,8 @@ int main(int argc, char** argv) {
                                                  "condition holds, 3 if not.");
   cert->add_option("config", cert_config, "Configuration file with controller.type \"kang\"")->required();
   cert->add_option("-o,--output", cert_out, "Write the certificate JSON here (default: stdout)");
+  cert->add_option("--set", g_overrides, "Override one config value, key.path=VALUE (VALUE as JSON; repeatable; validated like\n"
+                 "the file and recorded in the resolved config), e.g. --set controller.k_q=2 --set controller.K_v[2]=3")->type_name("KEY=VALUE");
 
   McArgs mc;
   CLI::App* mcc = app.add_subcommand("montecarlo", "Fly N random initial conditions (uniform SO(3) attitude, box position,\n"
@@ -461,13 +512,16 @@ int main(int argc, char** argv) {
       mcc->add_option("--shard", mc.shard, "Run only slice K of M: K/M with 1 <= K <= M <= 100000000 (1-based;\n"
                                            "default 1/1, the whole study); combine the slices with `quadsim merge`")
           ->type_name("K/M");
+  mcc->add_option("--set", g_overrides, "Override one config value, key.path=VALUE (VALUE as JSON; repeatable; validated like\n"
+                 "the file and recorded in the resolved config), e.g. --set controller.k_q=2 --set controller.K_v[2]=3")->type_name("KEY=VALUE");
   mcc->add_flag("-q,--quiet", mc.quiet, "No progress and no summary line on stderr (not with --progress)");
   mcc->add_flag("--progress", mc.progress, "Progress on stderr even when it is not a terminal (not with --quiet)");
 
   std::vector<std::string> merge_in;
   std::string merge_out = "montecarlo.json";
   CLI::App* merge = app.add_subcommand("merge", "Combine shard reports of one study into the report a single run would give.\n"
-                                                "Exit 0 when merged, 2 when the reports do not belong together.");
+                                                "Exit 0 when merged, 2 when the reports do not belong together, 1 when a shard is\n"
+                                                "missing (the report is still written, marked complete: false).");
   merge->add_option("reports", merge_in, "Shard reports")->required();
   CLI::Option* merge_out_opt =
       merge->add_option("-o,--output", merge_out, "Merged report (default montecarlo.json, which merge refuses to replace\n"

@@ -484,3 +484,48 @@ SCENARIO("run checks its output files before flying, and a unit-suffix typo is p
     }
   }
 }
+
+SCENARIO("--set overrides a config value, validated like the file and recorded", "[cli]") {
+  const Sandbox box;
+  const std::string src = QUADSIM_SOURCE_DIR, cfg = quote(src + "/configs/tilt30_recovery.json");
+  WHEN("run gets two overrides, one into an array") {
+    const Result r = box.quadsim("run " + cfg + " --set controller.k_q=2.5 --set 'controller.K_v[2]=3' -o out");
+    THEN("the flight uses them and the summary records them") {
+      CHECK(r.code == 0);
+      const json s = box.load("out/summary.json");
+      CHECK(s["config"]["controller"]["k_q"] == 2.5);
+      CHECK(s["config"]["controller"]["K_v"] == json({2.5, 2.5, 3.0}));
+      CHECK(s["overrides"] == json({"controller.k_q=2.5", "controller.K_v[2]=3"}));
+    }
+  }
+  WHEN("the key is misspelt") {
+    const Result r = box.quadsim("run " + cfg + " --set controller.kq=2.5 -o out");
+    THEN("it is refused like a misspelt key in the file") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "controller.kq: unknown key; did you mean \"k_q\"?"));
+      CHECK_FALSE(box.exists("out/summary.json"));
+    }
+  }
+  WHEN("the value is invalid or the syntax wrong") {
+    CHECK(box.quadsim("run " + cfg + " --set vehicle.mass=-1 -o out").code == 2);
+    const Result r = box.quadsim("run " + cfg + " --set controller.k_q -o out");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, "--set: must be key.path=value"));
+  }
+  WHEN("montecarlo and certify get an override") {
+    const Result m = box.quadsim("montecarlo -q -c small.json --set checks.min_ud_norm=0.2 -o m.json");
+    CHECK(m.code == 0);
+    CHECK(box.load("m.json")["config"]["checks"]["min_ud_norm"] == 0.2);
+    CHECK(box.load("m.json")["overrides"] == json({"checks.min_ud_norm=0.2"}));
+    // a gain that breaks Theorem 2's gain condition: certify says so with exit 3
+    CHECK(box.quadsim("certify " + cfg + " --set controller.lambda_u=0.01 -o c.json").code == 3);
+  }
+  WHEN("a replay is given an override") {
+    REQUIRE(box.quadsim("montecarlo -q -c small.json -o r.json").code == 0);
+    const Result r = box.quadsim("run --replay r.json --index 1 --set controller.k_q=2 -o out");
+    THEN("it is refused: a replay flies the report's config") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "--set"));
+    }
+  }
+}
