@@ -55,6 +55,27 @@ target_link_libraries(quadsim_core PUBLIC
 file(GLOB QUADSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(quadsim ${QUADSIM_CLI_SOURCES})
 target_link_libraries(quadsim PRIVATE quadsim_core CLI11::CLI11)
+
+# Provenance of every summary and report (issue 15): the git commit, refreshed at every build, and the
+# build's configuration, fixed at configure time.
+add_custom_target(quadsim_git_provenance
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PROJECT_BINARY_DIR}/generated/quadsim_git.h
+          -P ${PROJECT_SOURCE_DIR}/tools/cmake/provenance.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/quadsim_git.h
+  COMMENT "quadsim: git provenance")
+add_dependencies(quadsim quadsim_git_provenance)
+target_include_directories(quadsim PRIVATE ${PROJECT_BINARY_DIR}/generated)
+if(SUNDIALS_DIR MATCHES "_deps/sundials-install")
+  set(quadsim_sundials_build "optimised source build (tools/build_sundials.sh)")
+else()
+  set(quadsim_sundials_build "system package")
+endif()
+string(TOUPPER "${CMAKE_BUILD_TYPE}" quadsim_bt)
+target_compile_definitions(quadsim PRIVATE
+  QUADSIM_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  QUADSIM_CXX_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${quadsim_bt}}"
+  QUADSIM_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  QUADSIM_SUNDIALS_BUILD="${quadsim_sundials_build}")
 target_compile_options(quadsim PRIVATE -Wall -Wextra)
 
 if(QUADSIM_BUILD_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)

@@ -22,6 +22,7 @@
 #include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
 #include "quadsim/sim/summary.hpp"
+#include "provenance.hpp"
 
 namespace {
 
@@ -265,6 +266,7 @@ int cmd_run(const RunArgs& a) {
   const sim::FlightResult r = simulator.fly(config.initial_state, &log);
   nlohmann::json summary = sim::flight_summary(r, *model);
   if (!g_overrides.empty()) summary["overrides"] = g_overrides;
+  summary["provenance"] = quadsim::cli::provenance();  // left out of determinism comparisons
   if (a.replay_given) summary["replay"] = {{"report", replay}, {"index", index}};
   io::write_file_atomic(out_dir + "/trajectory.csv", [&](std::ostream& os) { log.write_csv(os); });
   io::write_json_atomic(out_dir + "/summary.json", summary);
@@ -386,6 +388,7 @@ int cmd_montecarlo(const McArgs& a) {
   }
   fill_replay_commands(rep, output);
   if (!g_overrides.empty()) rep["overrides"] = g_overrides;
+  rep["provenance"] = quadsim::cli::provenance();  // left out of determinism comparisons, like timing
   if (had_initial_state)
     rep["notes"] = {"initial_state of the config is ignored and not recorded: a study samples its own initial "
                     "states (montecarlo.*)"};
@@ -429,6 +432,7 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bo
     throw quadsim::io::ConfigError("", e.what());
   }
   fill_replay_commands(merged, out);
+  merged["provenance"] = quadsim::cli::provenance();
   quadsim::io::write_json_atomic(out, merged);
   std::fprintf(stderr, "merged %zu reports into %s (complete: %s)\n", inputs.size(), out.c_str(),
                merged["complete"].get<bool>() ? "yes" : "no");
@@ -453,7 +457,8 @@ int main(int argc, char** argv) {
                "Numbers on the command line are decimal integers: digits only, no sign; leading zeros are\n"
                "plain decimal (010 = 10)."};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("quadsim ") + QUADSIM_VERSION);
+  quadsim::cli::set_command_line(argc, argv);
+  app.set_version_flag("--version", quadsim::cli::version_text());
 
   RunArgs ra;
   CLI::App* run = app.add_subcommand("run", "Fly one configuration; write DIR/summary.json (status, final state, claims,\n"

@@ -529,3 +529,22 @@ SCENARIO("--set overrides a config value, validated like the file and recorded",
     }
   }
 }
+
+SCENARIO("Every summary and report says what produced it; --version prints the same", "[cli]") {
+  const Sandbox box;
+  const std::string src = QUADSIM_SOURCE_DIR;
+  const Result v = box.quadsim("--version");
+  CHECK(v.code == 0);
+  for (const char* part : {"quadsim ", "git commit: ", "SUNDIALS 6.", "compiler: "}) CHECK(contains(v.out, part));
+  REQUIRE(box.quadsim("run " + quote(src + "/configs/tilt30_recovery.json") + " -o out").code == 0);
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -o m.json").code == 0);
+  for (const json& doc : {box.load("out/summary.json"), box.load("m.json")}) {
+    const json& p = doc["provenance"];
+    for (const char* key : {"quadsim_version", "git_commit", "git_dirty", "sundials_version", "sundials_build", "compiler",
+                            "cxx_flags", "command_line", "utc_time", "host"})
+      CHECK(p.contains(key));
+    CHECK(p["git_commit"].get<std::string>().size() >= 7);
+    CHECK(contains(p["command_line"].get<std::string>(), "quadsim"));
+  }
+  CHECK(contains(box.load("m.json")["provenance"]["command_line"].get<std::string>(), "montecarlo -q -c small.json"));
+}

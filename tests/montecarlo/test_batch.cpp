@@ -20,9 +20,11 @@ std::string tmpdir() {
   return mkdtemp(t);
 }
 json load(const std::string& p) { return json::parse(quadsim::io::read_text_file(p)); }
-// Timing is the report's only non-deterministic part; the replay commands name the report's own file.
+// Timing and provenance are the report's only non-deterministic parts; the replay commands name the
+// report's own file.
 json strip_timing(json j) {
   j.erase("timing");
+  j.erase("provenance");
   for (auto& [claim, list] : j["worst_runs"].items())
     for (auto& w : list) w.erase("replay");
   return j;
