@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -547,4 +548,48 @@ SCENARIO("Every summary and report says what produced it; --version prints the s
     CHECK(contains(p["command_line"].get<std::string>(), "quadsim"));
   }
   CHECK(contains(box.load("m.json")["provenance"]["command_line"].get<std::string>(), "montecarlo -q -c small.json"));
+}
+
+SCENARIO("export writes the per-run table as CSV with each run's initial state", "[cli]") {
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -q -c small.json -o m.json").code == 0);
+  REQUIRE(box.quadsim("export m.json --csv runs.csv").code == 0);
+  const json rep = box.load("m.json");
+  std::istringstream in(slurp(box.path("runs.csv")));
+  std::string header;
+  std::getline(in, header);
+  std::vector<std::string> names;
+  for (std::size_t p = 0, q; p <= header.size(); p = q + 1) {
+    q = header.find(',', p);
+    if (q == std::string::npos) q = header.size();
+    names.push_back(header.substr(p, q - p));
+  }
+  auto col = [&](const std::string& n) {
+    for (std::size_t i = 0; i < names.size(); ++i)
+      if (names[i] == n) return i;
+    FAIL("no column " << n);
+    return std::size_t(0);
+  };
+  int rows = 0;
+  for (std::string line; std::getline(in, line); ++rows) {
+    std::vector<std::string> f;
+    for (std::size_t p = 0, q; p <= line.size(); p = q + 1) {  // the small study's fields have no commas
+      q = line.find(',', p);
+      if (q == std::string::npos) q = line.size();
+      f.push_back(line.substr(p, q - p));
+    }
+    REQUIRE(f.size() == names.size());
+    auto num = [&](const std::string& n) { return std::stod(f[col(n)]); };
+    // The initial state against quantities the report computed from it, by independent formulas:
+    // tilt = angle(R e_z, e_z) with cos = 1 − 2(qx² + qy²); speed and body rate are norms.
+    const double qx = num("qx0"), qy = num("qy0");
+    CHECK(std::acos(1 - 2 * (qx * qx + qy * qy)) * 180 / M_PI == Approx(num("tilt0_deg")).margin(1e-9));
+    CHECK(std::hypot(num("vx0"), num("vy0"), num("vz0")) == Approx(num("speed0")).margin(1e-12));
+    CHECK(std::hypot(num("wx0"), num("wy0"), num("wz0")) == Approx(num("body_rate0")).margin(1e-12));
+    CHECK(f[col("status")] == rep["runs"]["status"][rows].get<std::string>());
+  }
+  CHECK(rows == 6);
+  // A file that is not a report is refused, and nothing is written.
+  CHECK(box.quadsim("export small.json --csv bad.csv").code == 2);
+  CHECK_FALSE(box.exists("bad.csv"));
 }
