@@ -269,11 +269,16 @@ int cmd_run(const RunArgs& a) {
   summary["provenance"] = quadsim::cli::provenance();  // left out of determinism comparisons
   if (a.replay_given) summary["replay"] = {{"report", replay}, {"index", index}};
   io::write_file_atomic(out_dir + "/trajectory.csv", [&](std::ostream& os) { log.write_csv(os); });
+  {  // sidecar: each column's unit, for readers of the CSV
+    nlohmann::json units = nlohmann::json::object();
+    for (int i = 0; i < sim::TrajectoryLog::kColumns; ++i) units[sim::TrajectoryLog::columns()[i]] = sim::TrajectoryLog::units()[i];
+    io::write_json_atomic(out_dir + "/trajectory.units.json", {{"file", "trajectory.csv"}, {"units", units}});
+  }
   io::write_json_atomic(out_dir + "/summary.json", summary);
   std::cout << "status: " << summary["status"].get<std::string>();
   if (!r.message.empty()) std::cout << " (" << r.message << ")";
   std::cout << "\nwrote " << out_dir << "/summary.json and " << out_dir << "/trajectory.csv (" << log.rows().size()
-            << " rows)\n";
+            << " rows; units in trajectory.units.json)\n";
   return r.status == sim::FlightStatus::Ok ? 0 : kExitFlightNotOk;
 }
 

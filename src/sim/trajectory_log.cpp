@@ -15,6 +15,17 @@ const std::array<const char*, TrajectoryLog::kColumns>& TrajectoryLog::columns()
   return names;
 }
 
+const std::array<const char*, TrajectoryLog::kColumns>& TrajectoryLog::units() {
+  // Same order as columns(). V of (34) mixes ½ω̃ᵀI_fω̃ + 2k_q(1 − q̃0) [J] with eᵀPe, whose P comes from
+  // the weight Q of (35) and so has no single unit.
+  static const std::array<const char*, kColumns> u = {
+      "s",     "m",     "m",     "m",     "m/s",   "m/s",   "m/s",   "1",     "1",      "1",
+      "1",     "rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "m",      "m",
+      "m",     "m/s",   "m/s",   "m/s",   "m/s^2", "1",     "1",     "1",     "1",      "N",
+      "N m",   "N m",   "N m",   "rad",   "rad/s", "rad/s", "rad/s", "deg",   "J + e'Pe (mixed, see (34))", "1 if the sign rule flipped q~ at this sample, else 0"};
+  return u;
+}
+
 void TrajectoryLog::append(double t, const model::StateVector& x, const control::ControlOutput& out,
                            const control::Diagnostics& d, double V) {
   // A controller without the paper's law (open loop) has no reference, no u_d, no q̃ and no ω̃_r: those

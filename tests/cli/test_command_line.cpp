@@ -593,3 +593,23 @@ SCENARIO("export writes the per-run table as CSV with each run's initial state",
   CHECK(box.quadsim("export small.json --csv bad.csv").code == 2);
   CHECK_FALSE(box.exists("bad.csv"));
 }
+
+SCENARIO("trajectory.csv has a sidecar naming each column's unit", "[cli]") {
+  const Sandbox box;
+  REQUIRE(box.quadsim("run " + quote(std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json") + " -o out").code == 0);
+  const json u = box.load("out/trajectory.units.json")["units"];
+  std::istringstream in(slurp(box.path("out/trajectory.csv")));
+  std::string header;
+  std::getline(in, header);
+  std::size_t n = 0;
+  for (std::size_t p = 0, q; p <= header.size(); p = q + 1, ++n) {
+    q = header.find(',', p);
+    if (q == std::string::npos) q = header.size();
+    CHECK(u.contains(header.substr(p, q - p)));
+  }
+  CHECK(u.size() == n);
+  CHECK(u["t"] == "s");
+  CHECK(u["wx"] == "rad/s");
+  CHECK(u["tau_z"] == "N m");
+  CHECK(u["tilt_deg"] == "deg");
+}

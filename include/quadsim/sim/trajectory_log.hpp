@@ -22,6 +22,8 @@ class TrajectoryLog {
   /// reference and controller-internal columns (xd..vzd, ud_norm, qtilde0..3, psid, wtr_*, qtilde_flip)
   /// are NaN, written "nan" by write_csv; V is NaN when not monitored.
   static const std::array<const char*, kColumns>& columns();
+  /// The unit of each column, in the order of columns() (SI; "1" for dimensionless).
+  static const std::array<const char*, kColumns>& units();
 
   void reserve(std::size_t rows) { rows_.reserve(rows); }
   void clear() { rows_.clear(); }
