@@ -81,23 +81,31 @@ SCENARIO("quadsim run --replay reproduces one run of a report bit for bit", "[mo
   CHECK(s["final"]["position_error"] == rep["runs"]["position_error"][i]);
 }
 
-SCENARIO("SIGINT during a batch leaves a valid partial report", "[montecarlo][interrupt]") {
-  const std::string d = tmpdir();
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
-  doc["montecarlo"]["n"] = 100000;  // far more than can finish before the signal
-  doc["simulation"]["duration"] = 2.0;
-  std::ofstream(d + "/big.json") << doc.dump();
+namespace {
+/// Starts `quadsim montecarlo` on `config` writing `out`, sends SIGINT after 1.5 s, returns the wait status.
+int interrupted_study(const std::string& config, const std::string& out) {
   const pid_t pid = fork();
   REQUIRE(pid >= 0);
   if (pid == 0) {
-    execl(bin.c_str(), bin.c_str(), "montecarlo", "-q", "--config", (d + "/big.json").c_str(), "--threads", "2", "-o",
-          (d + "/partial.json").c_str(), (char*)nullptr);
+    execl(bin.c_str(), bin.c_str(), "montecarlo", "-q", "--config", config.c_str(), "--threads", "2", "-o", out.c_str(),
+          (char*)nullptr);
     _exit(127);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   kill(pid, SIGINT);
   int status = 0;
   waitpid(pid, &status, 0);
+  return status;
+}
+}  // namespace
+
+SCENARIO("SIGINT during a batch leaves a valid partial report", "[montecarlo][interrupt]") {
+  const std::string d = tmpdir();
+  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  doc["montecarlo"]["n"] = 100000;  // far more than can finish before the signal
+  doc["simulation"]["duration"] = 2.0;
+  std::ofstream(d + "/big.json") << doc.dump();
+  const int status = interrupted_study(d + "/big.json", d + "/partial.json");
   CHECK(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 130);
   const json rep = load(d + "/partial.json");
@@ -115,17 +123,7 @@ SCENARIO("An interrupted study does not replace an existing report (issue 15)", 
   doc["montecarlo"]["n"] = 100000;
   doc["simulation"]["duration"] = 2.0;
   std::ofstream(d + "/big.json") << doc.dump();
-  const pid_t pid = fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    execl(bin.c_str(), bin.c_str(), "montecarlo", "-q", "--config", (d + "/big.json").c_str(), "--threads", "2", "-o",
-          (d + "/r.json").c_str(), (char*)nullptr);
-    _exit(127);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  kill(pid, SIGINT);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  const int status = interrupted_study(d + "/big.json", d + "/r.json");
   CHECK(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 130);
   CHECK(quadsim::io::read_text_file(d + "/r.json") == complete);  // untouched
