@@ -121,6 +121,15 @@ void check_report_path(const std::string& path) {
 /// `--set key.path=value` overrides (run, certify, montecarlo), in command-line order.
 std::vector<std::string> g_overrides;
 
+/// The --set option of run, certify and montecarlo (one text for the three).
+void add_set_option(CLI::App& command) {
+  command
+      .add_option("--set", g_overrides,
+                  "Override one config value, key.path=VALUE (VALUE as JSON; repeatable; validated like\n"
+                  "the file and recorded in the resolved config), e.g. --set controller.k_q=2 --set controller.K_v[2]=3")
+      ->type_name("KEY=VALUE");
+}
+
 /// Applies g_overrides to a config document. The value is JSON (1e-9, true, [1,2,3], {"a":1}, "text");
 /// anything that is not JSON is taken as a string (transport). Paths are dot-separated keys with
 /// optional [i] array indices (controller.K_v[1]); missing objects are created, and the result is
@@ -529,8 +538,7 @@ int main(int argc, char** argv) {
   CLI::Option* run_config_opt =
       run->add_option("config", ra.config, "Configuration file (JSON; see README 'Configuration')")->type_name("CONFIG");
   run->add_option("-o,--output", ra.output, "Output directory (created if missing)")->type_name("DIR")->capture_default_str();
-  run->add_option("--set", g_overrides, "Override one config value, key.path=VALUE (VALUE as JSON; repeatable; validated like\n"
-                 "the file and recorded in the resolved config), e.g. --set controller.k_q=2 --set controller.K_v[2]=3")->type_name("KEY=VALUE");
+  add_set_option(*run);
   CLI::Option* replay_opt =
       run->add_option("--replay", ra.replay, "Replay one run of a Monte-Carlo report instead of a CONFIG: its resolved\n"
                                              "config and that run's sampled start, bit for bit. Needs --index.")
@@ -546,8 +554,7 @@ int main(int argc, char** argv) {
                                                  "condition holds, 3 if not.");
   cert->add_option("config", cert_config, "Configuration file with controller.type \"kang\"")->required();
   cert->add_option("-o,--output", cert_out, "Write the certificate JSON here (default: stdout)");
-  cert->add_option("--set", g_overrides, "Override one config value, key.path=VALUE (VALUE as JSON; repeatable; validated like\n"
-                 "the file and recorded in the resolved config), e.g. --set controller.k_q=2 --set controller.K_v[2]=3")->type_name("KEY=VALUE");
+  add_set_option(*cert);
 
   McArgs mc;
   CLI::App* mcc = app.add_subcommand("montecarlo", "Fly N random initial conditions (uniform SO(3) attitude, box position,\n"
@@ -570,16 +577,16 @@ int main(int argc, char** argv) {
       mcc->add_option("-j,--threads", mc.threads, "Worker threads, in [1, 1024] (default: the hardware's cores); the\n"
                                                   "report does not depend on it")
           ->type_name("THREADS");
-  mcc->add_option("-o,--output", mc.output, "Report file (written atomically; an existing file is replaced). Must\n"
-                                            "not be a directory; checked before the first flight")
+  mcc->add_option("-o,--output", mc.output, "Report file (written atomically; a complete study replaces an existing\n"
+                                            "file, an interrupted one writes FILE.partial.json beside it). Must not be\n"
+                                            "a directory; checked before the first flight")
       ->type_name("FILE")
       ->capture_default_str();
   CLI::Option* shard_opt =
       mcc->add_option("--shard", mc.shard, "Run only slice K of M: K/M with 1 <= K <= M <= 100000000 (1-based;\n"
                                            "default 1/1, the whole study); combine the slices with `quadsim merge`")
           ->type_name("K/M");
-  mcc->add_option("--set", g_overrides, "Override one config value, key.path=VALUE (VALUE as JSON; repeatable; validated like\n"
-                 "the file and recorded in the resolved config), e.g. --set controller.k_q=2 --set controller.K_v[2]=3")->type_name("KEY=VALUE");
+  add_set_option(*mcc);
   mcc->add_flag("-q,--quiet", mc.quiet, "No progress and no summary line on stderr (not with --progress)");
   mcc->add_flag("--progress", mc.progress, "Progress on stderr even when it is not a terminal (not with --quiet)");
 

@@ -6,23 +6,42 @@
 
 namespace quadsim::sim {
 
+namespace {
+/// Every column with its unit, in CSV order: the one table behind columns() and units(). V of (34)
+/// mixes ½ω̃ᵀI_fω̃ + 2k_q(1 − q̃0) [J] with eᵀPe, whose P comes from the weight Q of (35) and so has no
+/// single unit.
+struct Column {
+  const char* name;
+  const char* unit;
+};
+constexpr Column kColumnTable[TrajectoryLog::kColumns] = {
+    {"t", "s"}, {"x", "m"}, {"y", "m"}, {"z", "m"},
+    {"vx", "m/s"}, {"vy", "m/s"}, {"vz", "m/s"}, {"qw", "1"},
+    {"qx", "1"}, {"qy", "1"}, {"qz", "1"}, {"wx", "rad/s"},
+    {"wy", "rad/s"}, {"wz", "rad/s"}, {"rotor1", "rad/s"}, {"rotor2", "rad/s"},
+    {"rotor3", "rad/s"}, {"rotor4", "rad/s"}, {"xd", "m"}, {"yd", "m"},
+    {"zd", "m"}, {"vxd", "m/s"}, {"vyd", "m/s"}, {"vzd", "m/s"},
+    {"ud_norm", "m/s^2"}, {"qtilde0", "1"}, {"qtilde1", "1"}, {"qtilde2", "1"},
+    {"qtilde3", "1"}, {"f_t", "N"}, {"tau_x", "N m"}, {"tau_y", "N m"},
+    {"tau_z", "N m"}, {"psid", "rad"}, {"wtr_x", "rad/s"}, {"wtr_y", "rad/s"},
+    {"wtr_z", "rad/s"}, {"tilt_deg", "deg"}, {"V", "J + e'Pe (mixed, see (34))"}, {"qtilde_flip", "1 if the sign rule flipped q~ at this sample, else 0"},
+};
+
+template <const char* Column::*Field>
+std::array<const char*, TrajectoryLog::kColumns> column_field() {
+  std::array<const char*, TrajectoryLog::kColumns> out{};
+  for (int i = 0; i < TrajectoryLog::kColumns; ++i) out[i] = kColumnTable[i].*Field;
+  return out;
+}
+}  // namespace
+
 const std::array<const char*, TrajectoryLog::kColumns>& TrajectoryLog::columns() {
-  static const std::array<const char*, kColumns> names = {
-      "t",      "x",       "y",       "z",       "vx",      "vy",      "vz",     "qw",     "qx",     "qy",
-      "qz",     "wx",      "wy",      "wz",      "rotor1",  "rotor2",  "rotor3", "rotor4", "xd",     "yd",
-      "zd",     "vxd",     "vyd",     "vzd",     "ud_norm", "qtilde0", "qtilde1", "qtilde2", "qtilde3", "f_t",
-      "tau_x",  "tau_y",   "tau_z",   "psid",    "wtr_x",   "wtr_y",   "wtr_z",  "tilt_deg", "V",     "qtilde_flip"};
+  static const std::array<const char*, kColumns> names = column_field<&Column::name>();
   return names;
 }
 
 const std::array<const char*, TrajectoryLog::kColumns>& TrajectoryLog::units() {
-  // Same order as columns(). V of (34) mixes ½ω̃ᵀI_fω̃ + 2k_q(1 − q̃0) [J] with eᵀPe, whose P comes from
-  // the weight Q of (35) and so has no single unit.
-  static const std::array<const char*, kColumns> u = {
-      "s",     "m",     "m",     "m",     "m/s",   "m/s",   "m/s",   "1",     "1",      "1",
-      "1",     "rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "rad/s", "m",      "m",
-      "m",     "m/s",   "m/s",   "m/s",   "m/s^2", "1",     "1",     "1",     "1",      "N",
-      "N m",   "N m",   "N m",   "rad",   "rad/s", "rad/s", "rad/s", "deg",   "J + e'Pe (mixed, see (34))", "1 if the sign rule flipped q~ at this sample, else 0"};
+  static const std::array<const char*, kColumns> u = column_field<&Column::unit>();
   return u;
 }
 
