@@ -12,7 +12,7 @@ cd "$here"
 build_dir="${BUILD_DIR:-build}"
 jobs="${JOBS:-$(nproc 2>/dev/null || echo 2)}"
 
-packages=(g++ make cmake pkg-config xz-utils libeigen3-dev libsundials-dev libcli11-dev nlohmann-json3-dev catch2 parallel libboost-math-dev
+packages=(g++ make cmake pkg-config xz-utils libeigen3-dev libsundials-dev libcli11-dev nlohmann-json3-dev catch2 parallel libboost-math-dev libnlopt-cxx-dev
           python3 python3-numpy python3-matplotlib)
 
 install_missing() {
