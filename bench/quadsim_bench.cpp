@@ -43,7 +43,8 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "quadsim/io/config.hpp"
+#include "quadsim/io/montecarlo_config.hpp"
+#include "quadsim//io/config.hpp"
 #include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/montecarlo/sampler.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
@@ -61,8 +62,9 @@ using nlohmann::json;
 using quadsim::io::Config;
 using quadsim::io::IntegratorConfig;
 using quadsim::sim::CvodeSettings;
-using quadsim::sim::FlightModel;
-using quadsim::sim::Simulator;
+// Flights as quadsim flies them: with the claims monitor of the configuration (Kang) attached.
+using FlightModel = quadsim::verify::CheckedModel;
+using Simulator = quadsim::verify::CheckedSimulator;
 using quadsim::sim::TrajectoryLog;
 
 double thread_cpu_s() {
@@ -176,14 +178,14 @@ Setting named(const IntegratorConfig& ic) {
 
 // The general default: what a config that says only {"type": "cvode"} gets.
 Setting default_setting() {
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   doc["simulation"]["integrator"] = {{"type", "cvode"}};
   return named(quadsim::io::parse_config(doc, "<general default>").simulation.integrator);
 }
 
 // The default Monte-Carlo study's integrator (configs/montecarlo_default.json, embedded).
 Setting study_setting() {
-  const Config c = quadsim::io::parse_config(json::parse(quadsim::montecarlo::default_config_text()), "<embedded default>");
+  const Config c = quadsim::io::parse_config(json::parse(quadsim::io::default_config_text()), "<embedded default>");
   return named(c.simulation.integrator);
 }
 
@@ -201,7 +203,7 @@ std::shared_ptr<const FlightModel> make_model(Config c, const IntegratorConfig& 
   c.simulation.integrator = ic;
   // Log every controller sample: accuracy is compared at the samples (logging is off while timing).
   c.simulation.output_rate_hz = c.controller.rate_hz;
-  return std::make_shared<const FlightModel>(std::move(c));
+  return std::make_shared<const FlightModel>(c, c.checks);
 }
 
 // ---- accuracy ----
@@ -236,7 +238,7 @@ Errors compare(const TrajectoryLog& a, const TrajectoryLog& ref) {
 
 struct Timed {
   double cpu_us_median = 0, cpu_us_min = 0;
-  quadsim::sim::FlightResult result;
+  quadsim::verify::CheckedFlight result;
 };
 
 Timed time_flights(Simulator& sim, const quadsim::io::InitialStateConfig& x0, int repeats) {
@@ -400,10 +402,10 @@ json bench_flight(const std::string& name, const Config& base, const quadsim::io
 // The embedded default study of `quadsim montecarlo` (configs/montecarlo_default.json), with its
 // integrator section replaced by `integrator` when that is not null.
 std::pair<Config, quadsim::montecarlo::MonteCarloConfig> default_study(const json& integrator) {
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   if (!integrator.is_null()) doc["simulation"]["integrator"] = integrator;
   quadsim::io::Config config = quadsim::io::parse_config(doc, "<embedded default>");
-  return {config, quadsim::montecarlo::parse_montecarlo(doc, config.simulation.divergence)};
+  return {config, quadsim::io::parse_montecarlo(doc, config.simulation.divergence)};
 }
 
 // Throughput of run_batch (the code path of `quadsim montecarlo`, without writing the report) on the
@@ -412,7 +414,7 @@ json bench_montecarlo(const json& integrator, std::size_t n, const std::vector<u
   auto [config, mc] = default_study(integrator);
   mc.n = n;
   const json integ = describe(config.simulation.integrator);
-  auto model = std::make_shared<const FlightModel>(std::move(config));
+  auto model = std::make_shared<const FlightModel>(config, config.checks);
   json runs = json::array();
   double fps1 = 0;
   std::map<std::string, int> statuses;
@@ -503,7 +505,7 @@ json bench_rotor_lag(const Config& base, const quadsim::io::InitialStateConfig& 
   json rows = json::array(), allocs = json::array();
   for (const auto& s : settings) {
     Simulator off(make_model(base, s.integrator)), on(make_model(lag, s.integrator));
-    quadsim::sim::FlightResult r_off = off.fly(x0), r_on = on.fly(x0);  // warm-up
+    quadsim::verify::CheckedFlight r_off = off.fly(x0), r_on = on.fly(x0);  // warm-up
     std::vector<double> us_off, us_on;
     for (int r = 0; r < std::max(repeats, 3); ++r) {
       double c0 = thread_cpu_s();
@@ -608,7 +610,7 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
     json per_setting = json::array();
     for (const auto& s : settings) {
       std::vector<std::unique_ptr<Simulator>> sims;
-      std::vector<quadsim::sim::FlightResult> res(nc);
+      std::vector<quadsim::verify::CheckedFlight> res(nc);
       std::vector<std::vector<double>> us(nc);
       for (std::size_t c = 0; c < nc; ++c) {
         sims.push_back(std::make_unique<Simulator>(make_model(cases[c].config, s.integrator)));
@@ -671,7 +673,7 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
     }
     xs.push_back(xs[0]);
     const auto once = [&](std::size_t i, quadsim::bench::AllocCounts& a) {
-      const auto& v = models[i == 3 ? 0 : i]->controller();
+      const auto& v = models[i == 3 ? 0 : i]->flight().controller();
       switch (i) {
         case 0: return replay_once(std::get<quadsim::control::KangController>(v), xs[0], T, nullptr, a);
         case 1: return replay_once(std::get<quadsim::control::LeeController>(v), xs[1], T, nullptr, a);

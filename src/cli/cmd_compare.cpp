@@ -76,7 +76,7 @@ int cmd_compare(const CompareArgs& a) {
       config = io::parse_config(doc, path);
       // The sampled starts are the first config's (its montecarlo section, or the default study's);
       // the others' montecarlo sections are validated but not used.
-      montecarlo::MonteCarloConfig mc = montecarlo::parse_montecarlo(doc, config.simulation.divergence);
+      montecarlo::MonteCarloConfig mc = io::parse_montecarlo(doc, config.simulation.divergence);
       if (i == 0) {
         take_exact_seed(doc, mc);
         settings.sampling = mc;
@@ -92,7 +92,7 @@ int cmd_compare(const CompareArgs& a) {
                                       "): give files different names");
     e.resolved = io::to_json(config);
     e.resolved.erase("initial_state");
-    e.model = make_model(config, path);
+    e.model = make_model(config, path)->flight_ptr();  // compare judges recovery, not the claims
     entries.push_back(std::move(e));
   }
   if (n) settings.sampling.n = *n;

@@ -89,7 +89,7 @@ nlohmann::json resolved(const std::string& path) {
     config = io::parse_config(doc, path);
     nlohmann::json j = io::to_json(config);
     if (doc.is_object() && doc.contains("montecarlo"))
-      j["montecarlo"] = montecarlo::to_json(montecarlo::parse_montecarlo(doc, config.simulation.divergence));
+      j["montecarlo"] = montecarlo::to_json(io::parse_montecarlo(doc, config.simulation.divergence));
     return j;
   } catch (const io::ConfigError& e) {
     throw e.with_source(path);

@@ -22,7 +22,7 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bo
   for (const auto& p : inputs) shards.push_back(read_json_file(p));
   nlohmann::json merged;
   try {
-    merged = montecarlo::merge_reports(shards);
+    merged = io::merge_reports(shards);
   } catch (const std::runtime_error& e) {
     throw io::ConfigError("", e.what());
   }

@@ -82,7 +82,7 @@ Study new_study(const McArgs& a) {
   if (a.shard_given) std::tie(s.shard_index, s.shard_count) = parse_shard(a.shard);
   check_report_path(a.output);
   nlohmann::json doc =
-      a.config.empty() ? io::parse_json_text(montecarlo::default_config_text()) : read_config_document(a.config);
+      a.config.empty() ? io::parse_json_text(io::default_config_text()) : read_config_document(a.config);
   apply_overrides(doc);
   // (A `montecarlo` that is not an object is left for parse_montecarlo to refuse, naming it.)
   if (doc.is_object() && (!doc.contains("montecarlo") || doc["montecarlo"].is_object())) {
@@ -92,7 +92,7 @@ Study new_study(const McArgs& a) {
   s.source = a.config.empty() ? "<embedded default>" : a.config;
   try {
     s.config = io::parse_config(doc, s.source);
-    s.mc = montecarlo::parse_montecarlo(doc, s.config.simulation.divergence);
+    s.mc = io::parse_montecarlo(doc, s.config.simulation.divergence);
     take_exact_seed(doc, s.mc);
   } catch (const io::ConfigError& e) {
     throw e.with_source(s.source);

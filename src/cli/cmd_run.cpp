@@ -8,7 +8,8 @@
 #include "common.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
-#include "quadsim/sim/summary.hpp"
+#include "quadsim/io/run_summary.hpp"
+#include "quadsim/verify/flight_metrics.hpp"
 #include "table.hpp"
 
 namespace quadsim::cli {
@@ -90,15 +91,16 @@ int cmd_run(const RunArgs& a) {
     if (std::filesystem::is_directory(out_dir + "/" + name, ec))
       throw io::ConfigError("--output", out_dir + "/" + name + " is a directory; nothing was written");
   }
-  sim::Simulator simulator(model);
+  verify::CheckedSimulator simulator(model);
   sim::TrajectoryLog log;
   const bool closed_loop = config.controller.type != io::ControllerConfig::Type::OpenLoop;
   verify::FlightMetricsObserver metrics(config.reference, verify::RecoveryCriteria{}, config.vehicle.max_rotor_speed,
                                         1.0 / config.controller.rate_hz);
   const auto t0 = std::chrono::steady_clock::now();
-  const sim::FlightResult r = simulator.fly(config.initial_state, &log, closed_loop ? &metrics : nullptr);
+  const verify::CheckedFlight r =
+      simulator.fly(config.initial_state, &log, closed_loop ? sim::Observers{&metrics} : sim::Observers{});
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  nlohmann::json summary = sim::flight_summary(r, *model);
+  nlohmann::json summary = io::flight_summary(r, *model, config);
   if (closed_loop) {  // controller-independent, against the reference (verify/flight_metrics.hpp)
     verify::FlightMetrics m = metrics.finish();
     m.recovered = m.recovered && r.status == sim::FlightStatus::Ok;

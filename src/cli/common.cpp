@@ -141,16 +141,16 @@ io::Config load(const std::string& path) {
     apply_overrides(doc);
     io::Config config = io::parse_config(doc, path);
     if (doc.is_object() && doc.contains("montecarlo"))
-      montecarlo::parse_montecarlo(doc, config.simulation.divergence);
+      io::parse_montecarlo(doc, config.simulation.divergence);
     return config;
   } catch (const io::ConfigError& e) {
     throw e.with_source(path);
   }
 }
 
-std::shared_ptr<const sim::FlightModel> make_model(const io::Config& config, const std::string& source) {
+std::shared_ptr<const verify::CheckedModel> make_model(const io::Config& config, const std::string& source) {
   try {
-    return std::make_shared<const sim::FlightModel>(config);
+    return std::make_shared<const verify::CheckedModel>(config, config.checks);
   } catch (const io::ConfigError& e) {
     throw e.with_source(source);
   }
@@ -196,7 +196,7 @@ ReportStudy study_of_report(const nlohmann::json& rep, const std::string& report
   ReportStudy s;
   try {
     s.config = io::parse_config(rep.at("config"), report_path);
-    s.mc = montecarlo::parse_montecarlo(rep.at("config"), s.config.simulation.divergence);
+    s.mc = io::parse_montecarlo(rep.at("config"), s.config.simulation.divergence);
     take_exact_seed(rep.at("config"), s.mc);
   } catch (const io::ConfigError& e) {
     throw e.with_source(report_path);

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "quadsim/io/config.hpp"
+#include "quadsim/io/montecarlo_config.hpp"
 #include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/sim/simulation.hpp"
 
@@ -91,7 +92,7 @@ nlohmann::json read_config_document(const std::string& path);
 io::Config load(const std::string& path);
 
 /// The flight model of a config; its own errors (e.g. checks.lyapunov_Q's size) name the file too.
-std::shared_ptr<const sim::FlightModel> make_model(const io::Config& config, const std::string& source);
+std::shared_ptr<const verify::CheckedModel> make_model(const io::Config& config, const std::string& source);
 
 /// A JSON file (report, config); errors name the file.
 nlohmann::json read_json_file(const std::string& path);

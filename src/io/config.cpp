@@ -409,19 +409,6 @@ bool near_integer(double x, double tol) { return std::abs(x - std::round(x)) <= 
 
 }  // namespace
 
-const char* to_string(ControllerConfig::Type type) {
-  switch (type) {
-    case ControllerConfig::Type::OpenLoop: return "open_loop";
-    case ControllerConfig::Type::Kang: return "kang";
-    case ControllerConfig::Type::Lee: return "lee";
-    case ControllerConfig::Type::Px4: return "px4";
-  }
-  return "unknown";
-}
-
-long Config::samples() const { return std::lround(simulation.duration * controller.rate_hz); }
-long Config::output_every() const { return std::lround(controller.rate_hz / simulation.output_rate_hz); }
-
 Config parse_config(const json& document, const std::string& source) {
   Config c;
   c.source = source;

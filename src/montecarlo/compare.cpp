@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "quadsim/io/json_util.hpp"
+#include "quadsim/util/json.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
 #include "quadsim/verify/lee_conditions.hpp"
 
@@ -17,7 +17,7 @@ namespace {
 
 /// Lee's Proposition 1 at the start of a flight (verify/lee_conditions.hpp): the errors of the law at
 /// t = 0, the conditions, and the ideal actuator the theory assumes.
-void judge_lee_start(const sim::FlightModel& m, const io::InitialStateConfig& x0, CompareRecord& rec) {
+void judge_lee_start(const sim::FlightModel& m, const sim::InitialStateConfig& x0, CompareRecord& rec) {
   const auto* lee = std::get_if<control::LeeController>(&m.controller());
   if (!lee) return;
   model::StateVector x = model::make_state(x0.position_W, x0.velocity_W, x0.attitude_WB, x0.body_rate_B);
@@ -66,10 +66,10 @@ CompareResult run_compare(const std::vector<CompareEntry>& entries, const Compar
         const std::size_t i = j / C, c = j % C;
         auto& sim = sims[worker][c];
         if (!sim) sim = std::make_unique<sim::Simulator>(entries[c].model);
-        const io::Config& cfg = entries[c].model->config();
+        const sim::FlightSettings& cfg = entries[c].model->config();
         verify::FlightMetricsObserver obs(cfg.reference, settings.criteria, cfg.vehicle.max_rotor_speed,
                                           1.0 / cfg.controller.rate_hz);
-        const sim::FlightResult r = sim->fly(initial_state_of(settings.sampling, i), nullptr, &obs);
+        const sim::FlightResult r = sim->fly(initial_state_of(settings.sampling, i), nullptr, {&obs});
         CompareRecord& rec = res.records[c][i];
         rec.status = sim::to_string(r.status);
         rec.metrics = obs.finish();

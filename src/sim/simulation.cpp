@@ -1,7 +1,6 @@
 // SPEC.md §2 "Sampling": controller at t_k with zero-order hold, integrator restarted every period.
 #include "quadsim/sim/simulation.hpp"
 
-#include "quadsim/sim/summary.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -20,7 +19,7 @@ const char* to_string(FlightStatus s) {
   return "unknown";
 }
 
-const char* divergence_reason(const model::StateVector& x, const io::DivergenceLimits& lim) {
+const char* divergence_reason(const model::StateVector& x, const DivergenceLimits& lim) {
   // Common case first, in one pass: a finite sum of the four squared norms proves every component
   // finite (a NaN or inf makes it NaN or inf, and s − s is then NaN); with the three norms within
   // their limits the state is admissible. Otherwise the checks below name the reason.
@@ -40,72 +39,23 @@ const char* divergence_reason(const model::StateVector& x, const io::DivergenceL
 
 namespace {
 
-verify::FlightEnd to_flight_end(FlightStatus s) {
-  switch (s) {
-    case FlightStatus::Ok: return verify::FlightEnd::Ok;
-    case FlightStatus::Diverged: return verify::FlightEnd::Diverged;
-    case FlightStatus::SolverFailure: return verify::FlightEnd::SolverFailure;
-    case FlightStatus::ControllerFailure: return verify::FlightEnd::ControllerFailure;
-  }
-  return verify::FlightEnd::SolverFailure;
-}
-
-ControllerVariant make_controller(const io::Config& c, const model::QuadrotorPlant& plant) {
+ControllerVariant make_controller(const FlightSettings& c, const model::QuadrotorPlant& plant) {
   switch (c.controller.type) {
-    case io::ControllerConfig::Type::OpenLoop:
+    case ControllerConfig::Type::OpenLoop:
       return control::OpenLoopController(plant, c.controller.rotor_speeds);
-    case io::ControllerConfig::Type::Kang:
+    case ControllerConfig::Type::Kang:
       return control::KangController(plant, c.controller.kang, c.reference, c.dt_shaping, 1.0 / c.controller.rate_hz);
-    case io::ControllerConfig::Type::Lee:
+    case ControllerConfig::Type::Lee:
       return control::LeeController(c.vehicle, c.controller.lee, c.reference, 1.0 / c.controller.rate_hz);
-    case io::ControllerConfig::Type::Px4:
+    case ControllerConfig::Type::Px4:
       return control::Px4Controller(c.vehicle, c.controller.px4, c.reference, 1.0 / c.controller.rate_hz);
   }
   throw std::invalid_argument("controller.type: unknown");
 }
 
-std::optional<verify::MonitorSetup> make_monitor(const io::Config& c) {
-  if (c.controller.type != io::ControllerConfig::Type::Kang) return std::nullopt;
-  const control::KangParams& k = c.controller.kang;
-  verify::GainSet g;
-  g.K_v = k.K_v;
-  g.K_x = k.K_x;
-  g.K_i = k.K_i;
-  g.k_q = k.k_q;
-  g.lambda_q = k.lambda_q;
-  g.lambda_u = k.lambda_u;
-  g.K_omega = k.K_omega;
-  g.inertia = c.vehicle.inertia;
-  const int dim = g.position_mode() ? 9 : 6;
-  Eigen::MatrixXd Q = c.checks.lyapunov_Q;
-  if (Q.size() == 1) Q = Q(0, 0) * Eigen::MatrixXd::Identity(dim, dim);  // "lyapunov_Q": s ⇒ s I
-  if (Q.size() > 0 && Q.rows() != dim)
-    throw io::ConfigError("checks.lyapunov_Q", "must be " + std::to_string(dim) + "x" + std::to_string(dim) +
-                                                   " for " + (dim == 9 ? "position" : "velocity") + " mode (got " +
-                                                   std::to_string(Q.rows()) + "x" + std::to_string(Q.cols()) + ")");
-  verify::MonitorSetup m;
-  try {
-    m.certificate = verify::certify(g, Q, c.vehicle.gravity);
-  } catch (const std::invalid_argument& e) {
-    throw io::ConfigError("controller", std::string("gains break the theorem's assumptions: ") + e.what());
-  } catch (const std::runtime_error& e) {
-    throw io::ConfigError("checks.lyapunov_Q", e.what());
-  }
-  m.checks = c.checks;
-  m.inertia = c.vehicle.inertia;
-  m.k_q = k.k_q;
-  m.dt_shaping = c.dt_shaping.enabled;
-  m.theory_law = k.attitude_mode != control::AttitudeMode::Paper;
-  m.ideal_actuator = k.actuator == control::Actuator::Ideal;
-  m.P.topLeftCorner(dim, dim) = m.certificate.P;
-  const auto* steps = std::get_if<control::VelocityStepsReference>(&c.reference.position());
-  m.smooth_reference = !(steps && steps->rise_time == 0.0 && steps->levels.size() > 1);
-  return m;
-}
-
 IntegratorVariant make_integrator(const FlightModel& m) {
   const auto& ic = m.config().simulation.integrator;
-  const bool cvode = ic.type == io::IntegratorConfig::Type::Cvode;
+  const bool cvode = ic.type == IntegratorConfig::Type::Cvode;
   if (const model::RotorLagPlant* lag = m.rotor_lag_plant()) {  // 17 states: rotor speeds integrated too
     if (cvode) return IntegratorVariant(std::in_place_index<2>, *lag, ic.cvode);
     return IntegratorVariant(std::in_place_index<3>, *lag, ic.rk4_substeps);
@@ -201,10 +151,8 @@ struct Fallback {
 
 template <class Controller, class Integrator>
 FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& integ,
-                      const io::InitialStateConfig& x0, TrajectoryLog* log, verify::FlightMetricsObserver* metrics) {
-  std::optional<verify::FlightMonitor> monitor;
-  if (m.monitor_setup()) monitor.emplace(*m.monitor_setup());
-  const io::Config& c = m.config();
+                      const InitialStateConfig& x0, TrajectoryLog* log, const Observers& observers) {
+  const FlightSettings& c = m.config();
   const double T = 1.0 / c.controller.rate_hz;
   const long N = c.samples();
   const long every = c.output_every();
@@ -252,14 +200,17 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     const model::StateVector& x_body = rigid_part(x, x_body_buf);
     if (k == N) {
       // Final sample: evaluate the controller for the diagnostics only (nothing is applied).
-      const bool ok = ctrl.update(t, x_body, cs, out, diag);
-      const double V = monitor && ok ? monitor->observe(t, diag) : std::nan("");
-      if (log) log->append(t, x_body, logged_output(plant, x, out, out_logged_buf), diag, V);
-      if (metrics) metrics->observe(t, x_body, logged_output(plant, x, out, out_logged_buf), diag, false);
+      if (ctrl.update(t, x_body, cs, out, diag)) {
+        const Sample s{t, x_body, logged_output(plant, x, out, out_logged_buf), diag, false};
+        for (FlightObserver* o : observers) o->on_sample(s);
+        if (log) log->append(t, x_body, s.out, diag, log->source_value());
+      } else if (log) {
+        log->append(t, x_body, logged_output(plant, x, out, out_logged_buf), diag, std::nan(""));
+      }
       break;
     }
     if (!ctrl.update(t, x_body, cs, out, diag)) {
-      if (monitor) monitor->observe_controller_failure(t, diag.ud_norm);
+      for (FlightObserver* o : observers) o->on_controller_failure(t, diag);
       res.status = FlightStatus::ControllerFailure;
       std::ostringstream msg;
       msg << "controller failed at t = " << t << " s: desired thrust |u_d| = " << diag.ud_norm
@@ -268,9 +219,11 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
       break;
     }
     res.samples = k + 1;
-    const double V = monitor ? monitor->observe(t, diag) : std::nan("");
-    if (log && k % every == 0) log->append(t, x_body, logged_output(plant, x, out, out_logged_buf), diag, V);
-    if (metrics) metrics->observe(t, x_body, logged_output(plant, x, out, out_logged_buf), diag, true);
+    {
+      const Sample s{t, x_body, logged_output(plant, x, out, out_logged_buf), diag, true};
+      for (FlightObserver* o : observers) o->on_sample(s);
+      if (log && k % every == 0) log->append(t, x_body, s.out, diag, log->source_value());
+    }
     const typename Integrator::State x_start = x;
     const typename Integrator::Input& held = held_input(plant, out, held_buf);
     const StepResult step = fallback.active ? StepResult{} : integ.advance(x, held, t, t + T);
@@ -344,31 +297,40 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
   res.final_state = model::rigid_body_state(x);
   res.final_diagnostics = diag;
   res.integrator = integ.stats();
-  if (monitor) {
-    const FinalErrors fe = final_errors(res);
-    res.monitor = monitor->finish(to_flight_end(res.status), fe.position_error, fe.velocity_error,
-                                  fe.attitude_error_deg, fe.body_rate_error);
-  }
+  for (FlightObserver* o : observers) o->on_finish(res);
   return res;
 }
 
 }  // namespace
 
-FlightModel::FlightModel(io::Config config)
+FinalErrors final_errors(const FlightResult& r) {
+  FinalErrors e;
+  const auto& d = r.final_diagnostics;
+  if (!d.has_tracking) {
+    e.position_error = e.velocity_error = e.attitude_error_deg = e.body_rate_error = std::nan("");
+    return e;
+  }
+  e.position_error = (model::position_W(r.final_state) - d.x_d_W).norm();
+  e.velocity_error = (model::velocity_W(r.final_state) - d.v_d_W).norm();
+  e.attitude_error_deg = d.attitude_error_deg();
+  e.body_rate_error = d.rate_error;
+  return e;
+}
+
+FlightModel::FlightModel(FlightSettings config)
     : config_(std::move(config)),
-      plant_(config_.vehicle),
+      plant_(std::make_shared<const model::QuadrotorPlant>(config_.vehicle)),
       rotor_lag_plant_(config_.vehicle.rotor_dynamics.enabled ? std::optional<model::RotorLagPlant>(config_.vehicle)
                                                               : std::nullopt),
-      controller_(make_controller(config_, plant_)),
-      monitor_(make_monitor(config_)) {}
+      controller_(make_controller(config_, *plant_)) {}
 
 Simulator::Simulator(std::shared_ptr<const FlightModel> model)
     : model_(std::move(model)), integrator_(make_integrator(*model_)) {}
 
-FlightResult Simulator::fly(const io::InitialStateConfig& x0, TrajectoryLog* log, verify::FlightMetricsObserver* metrics) {
+FlightResult Simulator::fly(const InitialStateConfig& x0, TrajectoryLog* log, const Observers& observers) {
   return std::visit(
       [&](const auto& ctrl) {
-        return std::visit([&](auto& integ) { return run_loop(*model_, ctrl, integ, x0, log, metrics); }, integrator_);
+        return std::visit([&](auto& integ) { return run_loop(*model_, ctrl, integ, x0, log, observers); }, integrator_);
       },
       model_->controller());
 }

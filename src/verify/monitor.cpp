@@ -1,7 +1,7 @@
 // SPEC §4 "Monitor": V (34), minima of ‖u_d‖ and q̃0, rises of V, decay fit, verdicts.
 #include "quadsim/verify/monitor.hpp"
 
-#include "quadsim/io/json_util.hpp"
+#include "quadsim/util/json.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -23,8 +23,8 @@ const char* to_string(Outcome o) {
 json to_json(const Verdict& v) {
   json j = {{"holds", v.judged() ? json(v.holds()) : json(nullptr)},
             {"verdict", to_string(v.outcome)},
-            {"value", io::finite_or_null(v.value)},
-            {"threshold", io::finite_or_null(v.threshold)}};
+            {"value", util::finite_or_null(v.value)},
+            {"threshold", util::finite_or_null(v.threshold)}};
   if (*v.reason) j["reason"] = v.reason;
   return j;
 }
@@ -297,15 +297,15 @@ const char* assumptions_status(Tristate t) {
 
 void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) {
   const ChecksConfig& c = setup.checks;
-  j["min_ud_norm"] = io::finite_or_null(r.min_ud_norm);
-  j["min_qtilde0"] = io::finite_or_null(r.min_qtilde0);
+  j["min_ud_norm"] = util::finite_or_null(r.min_ud_norm);
+  j["min_qtilde0"] = util::finite_or_null(r.min_qtilde0);
   const bool k_ok = r.envelope_checked && std::isfinite(r.envelope_worst_ratio);
   j["lyapunov"] = {{"V0", r.V0},
                    {"V_final", r.V_final},
                    {"V_peak", r.V_peak},
                    {"t_peak", r.t_peak},
                    {"decay_rate", r.fit.valid ? json(r.fit.rate) : json(nullptr)},
-                   {"decay_rate_uncertainty", io::finite_or_null(r.fit_uncertainty)},
+                   {"decay_rate_uncertainty", util::finite_or_null(r.fit_uncertainty)},
                    {"intercept", r.fit.valid ? json(r.fit.intercept) : json(nullptr)},
                    {"r_squared", r.fit.valid ? json(r.fit.r_squared) : json(nullptr)},
                    {"fit_points", r.fit.points},
@@ -330,10 +330,10 @@ void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) 
                             "for V(0) below the floor (DT start from rest) K is undefined (null)."}};
   j["t_min_ud_norm"] = r.t_min_ud_norm;
   j["t_min_qtilde0"] = r.t_min_qtilde0;
-  j["convergence_time"] = io::finite_or_null(r.convergence_time);
+  j["convergence_time"] = util::finite_or_null(r.convergence_time);
   json claims;
   for (int i = 0; i < kClaimCount; ++i) claims[kClaimNames[i]] = to_json(r.claims[i]);
-  claims["exponential_decay"]["uncertainty"] = io::finite_or_null(r.fit_uncertainty);
+  claims["exponential_decay"]["uncertainty"] = util::finite_or_null(r.fit_uncertainty);
   claims["converged"]["quantity"] = r.converged_quantity;
   json failed = json::array(), unknown = json::array();
   const std::pair<const char*, bool> config_flags[] = {{"dt_shaping", r.assume_dt},
@@ -350,11 +350,11 @@ void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) 
             {"failed", failed},
             {"unknown", unknown},
             {"omega_tilde0_within_bound", tristate_json(r.assume_omega)},
-            {"value", io::finite_or_null(r.omega_tilde0)},
-            {"threshold", io::finite_or_null(r.omega_tilde0_bound)},
+            {"value", util::finite_or_null(r.omega_tilde0)},
+            {"threshold", util::finite_or_null(r.omega_tilde0_bound)},
             {"bound_min_ud_norm", c.bound_ud_norm()},
             {"bound_min_qtilde0", c.bound_qtilde0()},
-            {"ud_min_desired_path", io::finite_or_null(r.ud_min_dt_path)}};
+            {"ud_min_desired_path", util::finite_or_null(r.ud_min_dt_path)}};
   for (const auto& [name, ok] : config_flags) a[name] = ok;
   if (*r.omega_unknown_reason) a["reason"] = r.omega_unknown_reason;
   claims["theorem2_assumptions"] = a;

@@ -12,7 +12,8 @@
 #include <sstream>
 #include <string>
 
-#include "quadsim/montecarlo/batch.hpp"
+#include "quadsim/io/montecarlo_config.hpp"
+#include "quadsim//montecarlo/batch.hpp"
 
 namespace quadsim_test_cli {
 
@@ -46,7 +47,7 @@ class Sandbox {
   Sandbox() {
     char t[] = "/tmp/quadsim_cli_XXXXXX";
     dir_ = mkdtemp(t);
-    json doc = json::parse(quadsim::montecarlo::default_config_text());
+    json doc = json::parse(quadsim::io::default_config_text());
     doc["simulation"]["duration"] = 1.0;
     doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
     doc["montecarlo"]["n"] = 6;

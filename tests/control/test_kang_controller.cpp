@@ -8,9 +8,10 @@
 #include <random>
 
 #include "../support/test_configs.hpp"
+#include "../support/checked_flight.hpp"
 #include "quadsim/control/kang_controller.hpp"
 #include "quadsim/sim/simulation.hpp"
-#include "quadsim/sim/summary.hpp"
+#include "quadsim/sim/simulation.hpp"
 
 using namespace quadsim;
 using Eigen::Vector3d;
@@ -354,16 +355,16 @@ SCENARIO("Mode T at k = 0, thrust commanded exactly against an upright body: R(q
 }
 
 namespace {
-sim::FlightResult fly_doc(const json& doc, sim::TrajectoryLog* log = nullptr) {
+verify::CheckedFlight fly_doc(const json& doc, sim::TrajectoryLog* log = nullptr) {
   const io::Config c = io::parse_config(doc, "test");
-  sim::Simulator s(std::make_shared<const sim::FlightModel>(c));
+  verify::CheckedSimulator s(test::checked_model(c));
   return s.fly(c.initial_state, log);
 }
-sim::FlightResult fly_file(const std::string& name, sim::TrajectoryLog* log = nullptr,
+verify::CheckedFlight fly_file(const std::string& name, sim::TrajectoryLog* log = nullptr,
                            const std::function<void(io::Config&)>& edit = {}) {
   io::Config c = io::load_config(std::string(QUADSIM_SOURCE_DIR) + "/configs/" + name);
   if (edit) edit(c);
-  sim::Simulator s(std::make_shared<const sim::FlightModel>(c));
+  verify::CheckedSimulator s(test::checked_model(c));
   return s.fly(c.initial_state, log);
 }
 }  // namespace
@@ -489,9 +490,9 @@ SCENARIO("Saturated actuator: a 30° recovery with a 10 rad/s roll rate clips th
     REQUIRE(c.vehicle.max_rotor_speed == Approx(wmax).epsilon(1e-12));
     WHEN("it is flown") {
       sim::TrajectoryLog log;
-      const auto model = std::make_shared<const sim::FlightModel>(c);
-      sim::Simulator s(model);
-      const sim::FlightResult r = s.fly(c.initial_state, &log);
+      const auto model = test::checked_model(c);
+      verify::CheckedSimulator s(model);
+      const verify::CheckedFlight r = s.fly(c.initial_state, &log);
       REQUIRE(log.rows().size() == static_cast<std::size_t>(c.samples() + 1));
       // A clipped rotor is stored as sqrt(0) = 0 or sqrt(Ω_max²) = Ω_max; an unclipped command lands on
       // either value exactly with probability zero.
@@ -512,7 +513,7 @@ SCENARIO("Saturated actuator: a 30° recovery with a 10 rad/s roll rate clips th
         // would log Ω = 0 too for a negative Ω² but pass the unclipped wrench, which differs from M Ω².
         if (lo || hi) {
           const Vector4d w(row[14], row[15], row[16], row[17]);
-          const Vector4d mu = model->plant().mixer().wrench(w.cwiseProduct(w));
+          const Vector4d mu = model->flight().plant().mixer().wrench(w.cwiseProduct(w));
           const Vector4d logged(row[30], row[31], row[32], row[29]);
           worst_wrench = std::max(worst_wrench, (mu - logged).cwiseAbs().maxCoeff());  // [N m], [N]
         }
@@ -580,8 +581,8 @@ SCENARIO("The sign rule flips q̃ when q̃0 crosses zero: V jumps there and the 
     REQUIRE(c.controller.kang.attitude_mode == control::AttitudeMode::Transport);
     WHEN("it is flown") {
       sim::TrajectoryLog log;
-      sim::Simulator s(std::make_shared<const sim::FlightModel>(c));
-      const sim::FlightResult r = s.fly(c.initial_state, &log);
+      verify::CheckedSimulator s(test::checked_model(c));
+      const verify::CheckedFlight r = s.fly(c.initial_state, &log);
       const auto& rows = log.rows();
       REQUIRE(rows.size() == static_cast<std::size_t>(c.samples() + 1));
       REQUIRE(r.monitor);
@@ -643,8 +644,8 @@ SCENARIO("From −q(0) the same flip is excluded too: the monitor excludes the i
   // sits where the flag *changes*; excluding those instants makes the verdict sign-invariant.
   const io::Config c = sign_flip_config(-1.0);
   sim::TrajectoryLog log;
-  sim::Simulator s(std::make_shared<const sim::FlightModel>(c));
-  const sim::FlightResult r = s.fly(c.initial_state, &log);
+  verify::CheckedSimulator s(test::checked_model(c));
+  const verify::CheckedFlight r = s.fly(c.initial_state, &log);
   REQUIRE(r.monitor);
   const auto& rows = log.rows();
   std::size_t k = 0;

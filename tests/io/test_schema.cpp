@@ -9,7 +9,8 @@
 
 #include "../support/test_configs.hpp"
 #include "json_schema.hpp"
-#include "quadsim/montecarlo/batch.hpp"
+#include "quadsim/io/montecarlo_config.hpp"
+#include "quadsim//montecarlo/batch.hpp"
 #include "quadsim/io/config.hpp"
 
 namespace fs = std::filesystem;
@@ -63,7 +64,7 @@ json without(json j, const std::string& at) {
 bool parser_accepts(const json& doc, std::string* why = nullptr) {
   try {
     io::parse_config(doc, "doc");
-    montecarlo::parse_montecarlo(doc, io::parse_config(doc, "t").simulation.divergence);  // the `montecarlo` section is validated by the Monte-Carlo layer
+    io::parse_montecarlo(doc, io::parse_config(doc, "t").simulation.divergence);  // the `montecarlo` section is validated by the Monte-Carlo layer
     return true;
   } catch (const io::ConfigError& e) {
     if (why) *why = e.what();

@@ -8,7 +8,9 @@
 #include <unistd.h>
 #include <sys/wait.h>
 
-#include "quadsim/io/json_reader.hpp"
+#include "quadsim/io/config.hpp"
+#include "quadsim/io/montecarlo_config.hpp"
+#include "quadsim//io/json_reader.hpp"
 #include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/verify/statistics.hpp"
 
@@ -35,7 +37,7 @@ int expected_exit(const json& report) { return report["verdict"]["status"] == "f
 int sh(const std::string& cmd) { return WEXITSTATUS(std::system(cmd.c_str())); }
 // A small, fast study: the default config with short flights and RK4 (the claims are not the point).
 std::string small_config(const std::string& dir) {
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   doc["simulation"]["duration"] = 1.0;
   doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
   doc["montecarlo"]["n"] = 24;
@@ -46,7 +48,7 @@ std::string small_config(const std::string& dir) {
 }  // namespace
 
 SCENARIO("The embedded default equals configs/montecarlo_default.json", "[montecarlo][batch]") {
-  CHECK(json::parse(quadsim::montecarlo::default_config_text()) ==
+  CHECK(json::parse(quadsim::io::default_config_text()) ==
         load(std::string(QUADSIM_SOURCE_DIR) + "/configs/montecarlo_default.json"));
 }
 
@@ -102,7 +104,7 @@ int interrupted_study(const std::string& config, const std::string& out) {
 
 SCENARIO("SIGINT during a batch leaves a valid partial report", "[montecarlo][interrupt]") {
   const std::string d = tmpdir();
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   doc["montecarlo"]["n"] = 100000;  // far more than can finish before the signal
   doc["simulation"]["duration"] = 2.0;
   std::ofstream(d + "/big.json") << doc.dump();
@@ -120,7 +122,7 @@ SCENARIO("An interrupted study does not replace an existing report (issue 15)", 
   const std::string d = tmpdir();
   const std::string complete = "{\"schema\": \"quadsim.montecarlo/2\", \"complete\": true}\n";
   std::ofstream(d + "/r.json") << complete;
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   doc["montecarlo"]["n"] = 100000;
   doc["simulation"]["duration"] = 2.0;
   std::ofstream(d + "/big.json") << doc.dump();
@@ -135,7 +137,7 @@ SCENARIO("An interrupted study does not replace an existing report (issue 15)", 
 
 SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[montecarlo][fault]") {
   const std::string d = tmpdir();
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   doc["simulation"]["duration"] = 1.0;
   // Every sampled start is inside the limit (a range reaching outside it is refused), but some
   // flights speed up past it while they recover from a steep tilt.
@@ -154,7 +156,7 @@ SCENARIO("A failing flight inside a batch is recorded and the batch goes on", "[
 
 SCENARIO("The RK4 fast path agrees with CVODE on every claim verdict of the default study", "[montecarlo][rk4]") {
   const std::string d = tmpdir();
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   doc["montecarlo"]["n"] = 200;
   std::ofstream(d + "/cv.json") << doc.dump();
   doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
@@ -184,7 +186,7 @@ SCENARIO("A loop that diverges faster than the step budget allows is reported as
   for (int hz : {10, 15}) {
     INFO(hz << " Hz");
     const std::string d = tmpdir();
-    json doc = json::parse(quadsim::montecarlo::default_config_text());
+    json doc = json::parse(quadsim::io::default_config_text());
     doc["controller"]["rate_hz"] = hz;
     doc["simulation"]["output_rate_hz"] = hz;
     doc["simulation"]["duration"] = 3.0;
@@ -212,7 +214,7 @@ SCENARIO("A loop that diverges faster than the step budget allows is reported as
 
 SCENARIO("A solver failure is counted apart and judges no claim (issue 14)", "[montecarlo][fault]") {
   const std::string d = tmpdir();
-  json doc = json::parse(quadsim::montecarlo::default_config_text());
+  json doc = json::parse(quadsim::io::default_config_text());
   doc["simulation"]["duration"] = 1.0;
   doc["simulation"]["max_total_steps"] = 2000;  // a healthy 1 s flight needs more
   doc["montecarlo"]["n"] = 6;

@@ -13,7 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "quadsim/io/config.hpp"
+#include "quadsim/io/montecarlo_config.hpp"
+#include "quadsim//io/config.hpp"
 #include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/montecarlo/sampler.hpp"
 #include "quadsim/sim/simulation.hpp"
@@ -66,7 +67,7 @@ SCENARIO("The default CVODE configurations stay within 1e-6 of a tight reference
          "[sim][accuracy]") {
   // The embedded default study supplies vehicle, controller and reference; its own integrator is the
   // study's default.
-  const json study = json::parse(montecarlo::default_config_text());
+  const json study = json::parse(io::default_config_text());
   const io::Config general_cfg = with_integrator(study, {{"type", "cvode"}});
   const io::Config study_cfg = with_integrator(study, study["simulation"]["integrator"]);
   const io::Config ref_cfg =

@@ -15,14 +15,14 @@ namespace {
 model::StateVector state(const Vector3d& x, const Vector3d& v, const Vector3d& w) {
   return model::make_state(x, v, math::Quat(Eigen::AngleAxisd(0.4, Vector3d(1, -1, 2).normalized())), w);
 }
-std::string reason(const model::StateVector& s, const io::DivergenceLimits& lim) {
+std::string reason(const model::StateVector& s, const sim::DivergenceLimits& lim) {
   const char* r = sim::divergence_reason(s, lim);
   return r ? r : "";
 }
 }  // namespace
 
 SCENARIO("divergence_reason accepts admissible states and names the first violated bound", "[sim][divergence]") {
-  io::DivergenceLimits lim;
+  sim::DivergenceLimits lim;
   lim.max_position = 10.0;
   lim.max_velocity = 5.0;
   lim.max_body_rate = 20.0;
@@ -51,7 +51,7 @@ SCENARIO("divergence_reason accepts admissible states and names the first violat
     }
   }
   GIVEN("limits so large that their squares overflow") {
-    io::DivergenceLimits huge;
+    sim::DivergenceLimits huge;
     huge.max_position = huge.max_velocity = huge.max_body_rate = 1e200;
     model::StateVector s = state(Vector3d(1e150, 0, 0), Vector3d::Zero(), Vector3d::Zero());
     THEN("a finite state passes and an infinite one is still caught") {

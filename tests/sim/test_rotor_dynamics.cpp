@@ -6,8 +6,9 @@
 #include <sstream>
 
 #include "../support/test_configs.hpp"
+#include "../support/checked_flight.hpp"
 #include "quadsim/sim/simulation.hpp"
-#include "quadsim/sim/summary.hpp"
+#include "quadsim/sim/simulation.hpp"
 
 using namespace quadsim;
 using Eigen::Vector3d;
@@ -31,10 +32,10 @@ json at_rest(const Vector3d& w0 = Vector3d::Zero()) {
           {"attitude", {{"quaternion", {1, 0, 0, 0}}}}};
 }
 
-sim::FlightResult fly(const json& doc, sim::TrajectoryLog* log = nullptr) {
+verify::CheckedFlight fly(const json& doc, sim::TrajectoryLog* log = nullptr) {
   const io::Config c = io::parse_config(doc, "test");
-  auto model = std::make_shared<const sim::FlightModel>(c);
-  sim::Simulator s(model);
+  auto model = test::checked_model(c);
+  verify::CheckedSimulator s(model);
   return s.fly(c.initial_state, log);
 }
 
@@ -197,11 +198,11 @@ SCENARIO("A closed-loop Kang recovery from 30 degrees converges with rotor lag Ï
       if (std::string(integ) == "rk4") doc["simulation"]["integrator"] = testing::rk4_json(1);
       const io::Config cfg = io::parse_config(doc, "tilt30+lag");
       REQUIRE(cfg.vehicle.rotor_dynamics.time_constant_down == 0.02);  // defaults to Ï„_up
-      auto model = std::make_shared<const sim::FlightModel>(cfg);
-      REQUIRE(model->rotor_lag_plant() != nullptr);
-      sim::Simulator s(model);
+      auto model = test::checked_model(cfg);
+      REQUIRE(model->flight().rotor_lag_plant() != nullptr);
+      verify::CheckedSimulator s(model);
       sim::TrajectoryLog log;
-      const sim::FlightResult r = s.fly(cfg.initial_state, &log);
+      const verify::CheckedFlight r = s.fly(cfg.initial_state, &log);
       const sim::FinalErrors e = sim::final_errors(r);
       THEN("the flight ends ok, level and on the reference") {
         INFO(r.message << " position error " << e.position_error << " m, attitude " << e.attitude_error_deg << " deg");
@@ -234,9 +235,9 @@ SCENARIO("With the rotor model off, flights are bit-identical to the ideal-rotor
     CHECK_FALSE(io::to_json(b)["vehicle"].contains("rotor_dynamics"));
   }
   THEN("the trajectories are equal bit for bit, and no rotor-lag plant is built") {
-    auto ma = std::make_shared<const sim::FlightModel>(a), mb = std::make_shared<const sim::FlightModel>(b);
-    CHECK(mb->rotor_lag_plant() == nullptr);
-    sim::Simulator sa(ma), sb(mb);
+    auto ma = test::checked_model(a), mb = test::checked_model(b);  // with the claims monitor: V is logged too
+    CHECK(mb->flight().rotor_lag_plant() == nullptr);
+    verify::CheckedSimulator sa(ma), sb(mb);
     sim::TrajectoryLog la, lb;
     sa.fly(a.initial_state, &la);
     sb.fly(b.initial_state, &lb);

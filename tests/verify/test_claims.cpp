@@ -4,23 +4,24 @@
 #include <fstream>
 #include <random>
 
+#include "../support/checked_flight.hpp"
 #include "quadsim/io/config.hpp"
 #include "quadsim/sim/simulation.hpp"
-#include "quadsim/sim/summary.hpp"
+#include "quadsim/sim/simulation.hpp"
 
 using namespace quadsim;
 using nlohmann::json;
 
 namespace {
 io::Config shipped(const std::string& name) { return io::load_config(std::string(QUADSIM_SOURCE_DIR) + "/configs/" + name); }
-sim::FlightResult fly(const io::Config& c) {
-  sim::Simulator s(std::make_shared<const sim::FlightModel>(c));
+verify::CheckedFlight fly(const io::Config& c) {
+  verify::CheckedSimulator s(test::checked_model(c));
   return s.fly(c.initial_state);
 }
 }  // namespace
 
 SCENARIO("A 30 degree recovery holds every judged claim inside the assumptions", "[verify][claims]") {
-  const sim::FlightResult r = fly(shipped("tilt30_recovery.json"));
+  const verify::CheckedFlight r = fly(shipped("tilt30_recovery.json"));
   REQUIRE(r.monitor);
   const auto& m = *r.monitor;
   CHECK(m.assumptions_hold());
@@ -42,7 +43,7 @@ SCENARIO("A 30 degree recovery holds every judged claim inside the assumptions",
 SCENARIO("An exactly inverted start without DT shaping fails qtilde0_bounded_away_from_zero", "[verify][claims]") {
   io::Config c = shipped("tilt170_no_dt.json");
   c.initial_state.attitude_WB = math::q_axis(Eigen::Vector3d::UnitX(), math::kPi);  // exactly inverted
-  const sim::FlightResult r = fly(c);
+  const verify::CheckedFlight r = fly(c);
   REQUIRE(r.monitor);
   CHECK(r.monitor->qtilde0_bounded_away_from_zero().fails());
   CHECK(r.monitor->min_qtilde0 < 0.05);
@@ -51,8 +52,8 @@ SCENARIO("An exactly inverted start without DT shaping fails qtilde0_bounded_awa
 }
 
 SCENARIO("Implementation gains fail Theorem 2's gain condition", "[verify][claims]") {
-  const sim::FlightModel model(shipped("impl_gains_tilt30.json"));
-  const auto& cert = model.monitor_setup()->certificate;
+  const auto model = test::checked_model(shipped("impl_gains_tilt30.json"));
+  const auto& cert = model->monitor_setup()->certificate;
   CHECK_FALSE(cert.gain_condition);
   CHECK(cert.gain_ratio == Approx(0.097).margin(0.001));
   // and the CLI says so with exit code 3
@@ -74,7 +75,7 @@ SCENARIO("attitude_mode paper from a random attitude fails (SPEC 5)", "[verify][
   c.initial_state.attitude_WB = math::quat(v[0], v[1], v[2], v[3]);
   c.initial_state.body_rate_B = Eigen::Vector3d(0.3, -0.2, 0.4);
   c.initial_state.velocity_W = Eigen::Vector3d(0.5, 0.2, -0.3);
-  const sim::FlightResult r = fly(c);
+  const verify::CheckedFlight r = fly(c);
   // Its q̃ has no yaw, so τ_z latches and the yaw rate ramps (SPEC §5): judged against the full
   // desired attitude, the flight does not converge.
   CHECK(r.status == sim::FlightStatus::Ok);
@@ -108,7 +109,7 @@ SCENARIO("A non-finite command is a controller failure, not a solver failure or 
   for (const char* integrator : {"cvode", "rk4"}) {
     INFO(integrator);
     doc["simulation"]["integrator"] = {{"type", integrator}};
-    const sim::FlightResult r = fly(io::parse_config(doc, "t"));
+    const verify::CheckedFlight r = fly(io::parse_config(doc, "t"));
     CHECK(r.status == sim::FlightStatus::ControllerFailure);
     CHECK(r.message.find("non-finite command") != std::string::npos);
     REQUIRE(r.monitor);

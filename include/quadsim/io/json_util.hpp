@@ -1,20 +1,12 @@
-// Small JSON helpers shared by the writers of summaries, reports and resolved configs.
+// The JSON value helpers under io's names (they live in util/json.hpp so that modules below io can
+// write JSON without depending on io).
 #pragma once
 
-#include <Eigen/Dense>
-#include <cmath>
-#include <nlohmann/json.hpp>
+#include "quadsim/util/json.hpp"
 
 namespace quadsim::io {
 
-/// A numeric vector as a JSON array.
-inline nlohmann::json json_array(const Eigen::VectorXd& v) {
-  nlohmann::json a = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
-  return a;
-}
-
-/// A number, or null when it is not finite (JSON has no NaN/Inf).
-inline nlohmann::json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
+using util::finite_or_null;
+using util::json_array;
 
 }  // namespace quadsim::io

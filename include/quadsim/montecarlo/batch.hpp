@@ -1,4 +1,6 @@
 // `quadsim montecarlo`: many flights from sampled initial conditions, per-run verdicts, one report.
+// Sources: runner.cpp (flights, threads, shards, resume), report.cpp (aggregation and JSON), merge.cpp
+// (shards into one report); the `montecarlo` section is parsed by io/montecarlo_config.hpp.
 //
 // Determinism: run i's initial condition depends only on (config, seed, i) (counter-based RNG); each
 // worker thread owns one Simulator (one CVODE memory); results go into slot i. The report is built
@@ -12,9 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "quadsim/io/config.hpp"
 #include "quadsim/montecarlo/sampler.hpp"
-#include "quadsim/sim/simulation.hpp"
+#include "quadsim/verify/checked_flight.hpp"
 
 namespace quadsim::montecarlo {
 
@@ -38,13 +39,8 @@ struct MonteCarloConfig {
   int worst_runs = 5;  ///< worst runs listed per claim
 };
 
-/// Reads `document["montecarlo"]` (defaults when absent). Every sampled start must lie inside `limits`
-/// (simulation.divergence of the same document): a range reaching outside is a ConfigError naming it.
-MonteCarloConfig parse_montecarlo(const nlohmann::json& document, const io::DivergenceLimits& limits);
+/// The `montecarlo` section of the resolved config (every key), as io::parse_montecarlo reads it.
 nlohmann::json to_json(const MonteCarloConfig& mc);
-
-/// The embedded default study (identical to configs/montecarlo_default.json).
-const char* default_config_text();
 
 /// What one flight contributes to the report (everything the aggregates need, so shards can merge).
 struct RunRecord {
@@ -74,10 +70,10 @@ struct RunRecord {
 };
 
 /// Flies run `index` with `sim` (one per thread). Never throws for a flight failure (it is recorded).
-RunRecord fly_run(sim::Simulator& sim, const MonteCarloConfig& mc, std::uint64_t index);
+RunRecord fly_run(verify::CheckedSimulator& sim, const MonteCarloConfig& mc, std::uint64_t index);
 
 /// The initial state of run `index` as the flight uses it.
-io::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index);
+sim::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index);
 
 struct BatchOptions {
   unsigned threads = 0;           ///< 0: hardware cores
@@ -101,20 +97,26 @@ struct BatchResult {
 /// Indices [begin, end) of shard k of m over n runs (contiguous, disjoint, covering).
 std::pair<std::uint64_t, std::uint64_t> shard_range(std::uint64_t n, std::uint64_t k, std::uint64_t m);
 
-BatchResult run_batch(const std::shared_ptr<const sim::FlightModel>& model, const MonteCarloConfig& mc,
+BatchResult run_batch(const std::shared_ptr<const verify::CheckedModel>& model, const MonteCarloConfig& mc,
                       const BatchOptions& opt);
 
 /// The report (schema "quadsim.montecarlo/2") from records; `timing` is the only non-deterministic part.
-nlohmann::json build_report(const sim::FlightModel& model, const nlohmann::json& resolved_config,
+nlohmann::json build_report(const verify::CheckedModel& model, const nlohmann::json& resolved_config,
                             const MonteCarloConfig& mc, const std::vector<RunRecord>& records, bool complete,
                             std::uint64_t shard_index, std::uint64_t shard_count, const nlohmann::json& timing);
 
 /// Records back from a report's per-run table (for merge).
 std::vector<RunRecord> records_from_report(const nlohmann::json& report);
 
-/// Merges shard reports of one study into the report a single run would have produced.
-/// Throws std::runtime_error for different configs/seeds/n, overlapping or missing shards.
-nlohmann::json merge_reports(const std::vector<nlohmann::json>& shards);
+/// Throws std::runtime_error unless the reports are shards of one study (schema, seed, n, config hash,
+/// shard count); the message names what differs.
+void check_mergeable(const std::vector<nlohmann::json>& shards);
+
+/// Merges shard reports of one study, flown with `model` and `mc` (read from the first report's config
+/// by the caller, io::merge_reports), into the report a single run would have produced. Throws
+/// std::runtime_error as check_mergeable, and for a shard given twice; missing shards are listed.
+nlohmann::json merge_checked_reports(const std::vector<nlohmann::json>& shards, const verify::CheckedModel& model,
+                                     const MonteCarloConfig& mc);
 
 /// Nearest-rank summary of the finite values: {count, min, p1, p5, median, p95, max} ({count: 0} if none).
 nlohmann::json distribution(std::vector<double> values);

@@ -1,36 +1,43 @@
 // The sampled-data loop — SPEC.md §2 "Sampling", §4.
 //
 // At every controller sample t_k = k T: normalise q, check divergence, evaluate the controller,
-// observe (monitor, log), then integrate the plant over [t_k, t_{k+1}] with the command held (ZOH).
+// notify the observers (sim/observer.hpp) and the log, then integrate the plant over [t_k, t_{k+1}]
+// with the command held (ZOH). sim knows a controller, a plant and a list of observers, not which
+// claims they check (verify/ implements them).
 //
-// FlightModel holds everything immutable (config, plant, controller) and is shared by all threads;
+// FlightModel holds everything immutable (settings, plant, controller) and is shared by all threads;
 // a Simulator owns one integrator (one CVODE memory) and must be used by one thread at a time.
 #pragma once
 
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <variant>
 
-#include "quadsim/control/kang_controller.hpp"
-#include "quadsim/control/open_loop.hpp"
-#include "quadsim/io/config.hpp"
-#include "quadsim/sim/integrator.hpp"
-#include "quadsim/sim/trajectory_log.hpp"
-#include "quadsim/verify/flight_metrics.hpp"
-#include "quadsim/verify/monitor.hpp"
+#include <vector>
 
-#include <optional>
+#include "quadsim/control/kang_controller.hpp"
+#include "quadsim/control/lee/lee_controller.hpp"
+#include "quadsim/control/open_loop.hpp"
+#include "quadsim/control/px4/px4_controller.hpp"
+#include "quadsim/model/rotor_lag_plant.hpp"
+#include "quadsim/sim/integrator.hpp"
+#include "quadsim/sim/observer.hpp"
+#include "quadsim/sim/settings.hpp"
+#include "quadsim/sim/trajectory_log.hpp"
 
 namespace quadsim::sim {
 
+/// How a flight ended.
 enum class FlightStatus { Ok, Diverged, SolverFailure, ControllerFailure };
 const char* to_string(FlightStatus s);
 
 /// Why state x is not admissible at a sample — "state is not finite" or the divergence limit it
 /// exceeds (|x|, |v|, |ω| against simulation.divergence, each bound inclusive) — or nullptr if it is.
-const char* divergence_reason(const model::StateVector& x, const io::DivergenceLimits& lim);
+const char* divergence_reason(const model::StateVector& x, const DivergenceLimits& lim);
 
+/// What the sampled loop reports about one flight (the observers report the rest).
 struct FlightResult {
   FlightStatus status = FlightStatus::Ok;
   std::string message;              ///< empty when ok
@@ -44,8 +51,17 @@ struct FlightResult {
   model::StateVector final_state = model::StateVector::Zero();
   control::Diagnostics final_diagnostics;  ///< controller internals at the last sample
   IntegratorStats integrator;
-  std::optional<verify::MonitorResult> monitor;  ///< claims and Lyapunov trace (controllers with the paper's law)
 };
+
+/// Final tracking errors; NaN when the controller has no reference (open loop).
+struct FinalErrors {
+  double position_error = 0.0;     ///< |x − x_d| [m]
+  double velocity_error = 0.0;     ///< |v − v_d| [m/s]
+  double attitude_error_deg = 0.0; ///< rotation angle of the full attitude error [deg]
+  double body_rate_error = 0.0;    ///< |ω − ω_d| [rad/s]
+};
+/// The final errors of a flight from its final state and diagnostics.
+FinalErrors final_errors(const FlightResult& r);
 
 /// The controllers a flight can fly (closed set: the sampled loop is compiled once per controller, with
 /// no virtual call per sample). Adding one: its header here and a case in make_controller.
@@ -56,37 +72,39 @@ using ControllerVariant = std::variant<control::OpenLoopController, control::Kan
 /// plant (vehicle.rotor_dynamics on). Chosen once per Simulator; the sampled loop is compiled for each.
 using IntegratorVariant = std::variant<CvodeIntegrator, Rk4Integrator, RotorLagCvodeIntegrator, RotorLagRk4Integrator>;
 
-/// Immutable description of a flight: built once per configuration, shared between threads.
+/// Immutable description of a flight: built once per configuration, shared between threads. Safe to
+/// copy: the rigid-body plant, which the Kang and open-loop controllers point to, is shared and never
+/// moves, so a copy's controller points to a live plant.
 class FlightModel {
  public:
-  explicit FlightModel(io::Config config);
+  /// Throws std::invalid_argument if the settings cannot describe a flight (io validates them first).
+  explicit FlightModel(FlightSettings settings);
 
-  const io::Config& config() const { return config_; }
-  const model::QuadrotorPlant& plant() const { return plant_; }
+  const FlightSettings& config() const { return config_; }
+  const model::QuadrotorPlant& plant() const { return *plant_; }
   const ControllerVariant& controller() const { return controller_; }
   /// The plant with rotor lag when vehicle.rotor_dynamics is on (then the flights integrate its 17-element
   /// state), nullptr with ideal rotors.
   const model::RotorLagPlant* rotor_lag_plant() const { return rotor_lag_plant_ ? &*rotor_lag_plant_ : nullptr; }
-  /// The certificate and thresholds of the monitors (kang controller only).
-  const std::optional<verify::MonitorSetup>& monitor_setup() const { return monitor_; }
 
  private:
-  io::Config config_;
-  model::QuadrotorPlant plant_;
+  FlightSettings config_;
+  std::shared_ptr<const model::QuadrotorPlant> plant_;  ///< shared: the controllers keep a pointer to it
   std::optional<model::RotorLagPlant> rotor_lag_plant_;  ///< vehicle.rotor_dynamics on
   ControllerVariant controller_;
-  std::optional<verify::MonitorSetup> monitor_;
 };
+
+/// The observers of one flight, notified in order (no ownership; may be empty).
+using Observers = std::vector<FlightObserver*>;
 
 class Simulator {
  public:
   explicit Simulator(std::shared_ptr<const FlightModel> model);
 
-  /// Flies from `x0` for config.simulation.duration. `log` (optional) receives a row every
-  /// output period and at the end.
-  /// `metrics` (optional) observes every sample (controller-independent metrics, quadsim compare).
-  FlightResult fly(const io::InitialStateConfig& x0, TrajectoryLog* log = nullptr,
-                   verify::FlightMetricsObserver* metrics = nullptr);
+  /// Flies from `x0` for config.simulation.duration. `log` (optional) receives a row every output
+  /// period and at the end (its V column from the log's value source, TrajectoryLog::set_value_source);
+  /// every observer sees every sample (sim/observer.hpp), in the order given.
+  FlightResult fly(const InitialStateConfig& x0, TrajectoryLog* log = nullptr, const Observers& observers = {});
 
   const FlightModel& model() const { return *model_; }
 

@@ -8,9 +8,11 @@
 
 #include "quadsim/control/controller_io.hpp"
 #include "quadsim/model/state.hpp"
+#include "quadsim/sim/observer.hpp"
 
 namespace quadsim::sim {
 
+/// The rows of trajectory.csv for one flight (one row per output period and one at the end).
 class TrajectoryLog {
  public:
   static constexpr int kColumns = 40;
@@ -28,6 +30,12 @@ class TrajectoryLog {
   void reserve(std::size_t rows) { rows_.reserve(rows); }
   void clear() { rows_.clear(); }
 
+  /// The observer whose logged_value() fills the V column (e.g. Kang's claims monitor, which computes
+  /// V (34) at every sample); nullptr: V is NaN. Must outlive the flights logged.
+  void set_value_source(const FlightObserver* source) { source_ = source; }
+  /// The V column's value at the current sample: the source's logged_value(), NaN without a source.
+  double source_value() const { return source_ ? source_->logged_value() : std::numeric_limits<double>::quiet_NaN(); }
+
   /// Appends one row. `V` is the Lyapunov function value (NaN when not monitored).
   void append(double t, const model::StateVector& x, const control::ControlOutput& out,
               const control::Diagnostics& diag, double V);
@@ -37,6 +45,7 @@ class TrajectoryLog {
 
  private:
   std::vector<Row> rows_;
+  const FlightObserver* source_ = nullptr;
 };
 
 }  // namespace quadsim::sim

@@ -17,6 +17,7 @@
 #include "quadsim/control/reference.hpp"
 #include "quadsim/math/quaternion.hpp"
 #include "quadsim/model/state.hpp"
+#include "quadsim/sim/observer.hpp"
 
 namespace quadsim::verify {
 
@@ -44,8 +45,9 @@ struct FlightMetrics {
   double tilt0_deg = 0.0;               ///< initial tilt [deg]
 };
 
-/// Accumulates FlightMetrics over the samples of one flight.
-class FlightMetricsObserver {
+/// Accumulates FlightMetrics over the samples of one flight (an observer of the sampled loop; a new
+/// one per flight).
+class FlightMetricsObserver final : public sim::FlightObserver {
  public:
   /// `reference` must outlive the observer; `max_rotor_speed` Ω_max [rad/s] (0: no limit counted);
   /// `period` T [s].
@@ -79,6 +81,8 @@ class FlightMetricsObserver {
     m_.torque_effort += out.plant.tau_B.norm() * T_;
     m_.thrust_impulse += out.plant.f_t * T_;
   }
+
+  void on_sample(const sim::Sample& s) override { observe(s.t, s.x, s.out, s.diag, s.applied); }
 
   /// The metrics; recovered iff the last sample observed is within every bound.
   FlightMetrics finish() const {

@@ -1,0 +1,97 @@
+// A flight with its claims monitor attached: the verify-level counterpart of sim::FlightModel and
+// sim::Simulator, and what `quadsim run`, `certify`, `montecarlo` and `compare` fly.
+//
+// sim flies a controller on a plant and notifies observers; which claims are checked is decided here:
+// for the Kang controller the Theorem 1/2 monitor (verify/monitor.hpp) with the certificate of its
+// gains; for the other controllers no claims monitor (Lee's conditions are judged per start by
+// verify/lee_conditions.hpp). Both types are immutable after construction except the simulator, which
+// like sim::Simulator serves one thread at a time.
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include "quadsim/sim/simulation.hpp"
+#include "quadsim/verify/checks.hpp"
+#include "quadsim/verify/monitor.hpp"
+
+namespace quadsim::verify {
+
+/// The claims-monitor set-up of a flight: Kang's certificate and thresholds, or nullopt for a
+/// controller without the paper's claims. Throws util::ConfigError naming `checks.lyapunov_Q` (wrong
+/// size, or no certificate for that Q) or `controller` (gains outside the theorem's assumptions).
+std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& flight, const ChecksConfig& checks);
+
+/// An immutable flight model with the claims monitor set-up of its controller; shared between threads.
+class CheckedModel {
+ public:
+  /// Builds the flight model and the monitor set-up (see make_monitor_setup for what it throws).
+  CheckedModel(const sim::FlightSettings& flight, const ChecksConfig& checks);
+
+  const sim::FlightModel& flight() const { return *flight_; }
+  const std::shared_ptr<const sim::FlightModel>& flight_ptr() const { return flight_; }
+  const sim::FlightSettings& config() const { return flight_->config(); }
+  const ChecksConfig& checks() const { return checks_; }
+  /// The certificate and thresholds of the claims monitor (kang controller only).
+  const std::optional<MonitorSetup>& monitor_setup() const { return monitor_; }
+
+ private:
+  std::shared_ptr<const sim::FlightModel> flight_;
+  ChecksConfig checks_;
+  std::optional<MonitorSetup> monitor_;
+};
+
+/// A flight's result with the claims monitor's verdicts (monitor empty without a claims monitor).
+struct CheckedFlight : sim::FlightResult {
+  std::optional<MonitorResult> monitor;
+};
+
+/// The Theorem 1/2 monitor as an observer of the sampled loop: FlightMonitor fed by the loop, its
+/// verdicts taken at the flight's end, V (34) offered to trajectory.csv's V column.
+class ClaimsObserver final : public sim::FlightObserver {
+ public:
+  /// `setup` must outlive the observer. Starts a flight: any previous flight's state is dropped.
+  explicit ClaimsObserver(const MonitorSetup& setup) : setup_(&setup), monitor_(setup) {}
+
+  void on_sample(const sim::Sample& s) override { V_ = monitor_.observe(s.t, s.diag); }
+  void on_controller_failure(double t, const control::Diagnostics& diag) override {
+    V_ = std::numeric_limits<double>::quiet_NaN();
+    monitor_.observe_controller_failure(t, diag.ud_norm);
+  }
+  void on_finish(const sim::FlightResult& result) override;
+  double logged_value() const override { return V_; }
+
+  /// The verdicts, after on_finish.
+  const MonitorResult& result() const { return result_; }
+  const MonitorSetup& setup() const { return *setup_; }
+
+ private:
+  const MonitorSetup* setup_;
+  FlightMonitor monitor_;
+  MonitorResult result_;
+  double V_ = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// How a flight ended, in verify's terms.
+FlightEnd to_flight_end(sim::FlightStatus s);
+
+/// One simulator with the model's claims monitor attached to every flight. One thread at a time.
+class CheckedSimulator {
+ public:
+  explicit CheckedSimulator(std::shared_ptr<const CheckedModel> model)
+      : model_(std::move(model)), sim_(model_->flight_ptr()) {}
+
+  /// Flies from x0 with the claims monitor (if any) as the first observer, then `extra` in order; the
+  /// log's V column is the monitor's V.
+  CheckedFlight fly(const sim::InitialStateConfig& x0, sim::TrajectoryLog* log = nullptr,
+                    const sim::Observers& extra = {});
+
+  const CheckedModel& model() const { return *model_; }
+  sim::Simulator& simulator() { return sim_; }
+
+ private:
+  std::shared_ptr<const CheckedModel> model_;
+  sim::Simulator sim_;
+};
+
+}  // namespace quadsim::verify
