@@ -1,6 +1,9 @@
-// Configuration parsing and validation (the key names are the contract of issues 2–5).
+// Configuration parsing and validation (the key names are the contract of issues 2–5): the vehicle,
+// initial_state, simulation and checks sections and the document; the controller section is in
+// config_controller.cpp, the resolved config (to_json) in config_json.cpp.
 #include "quadsim/io/json_util.hpp"
 #include "quadsim/io/config.hpp"
+#include "config_sections.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -18,7 +21,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string fmt(double x) { return format_number(x); }
+using detail::fmt;
 
 // vehicle.rotor_dynamics (SPEC §2 "Rotor dynamics"): {"enabled": true (default when the section is
 // given), "time_constant_up": τ_up [s], "time_constant_down": τ_dn [s] (default τ_up)}. Disabled, the
@@ -146,144 +149,6 @@ SimulationConfig parse_simulation(const JsonObject& o) {
   s.max_total_steps = o.integer("max_total_steps", s.max_total_steps, 1, 1'000'000'000'000L);
   o.finish();
   return s;
-}
-
-control::KangParams parse_kang(const JsonObject& o) {
-  control::KangParams k;
-  const std::string mode = o.choice("attitude_mode", {"transport", "explicit", "paper"}, std::string("transport"));
-  k.attitude_mode = mode == "transport" ? control::AttitudeMode::Transport
-                    : mode == "explicit" ? control::AttitudeMode::Explicit
-                                         : control::AttitudeMode::Paper;
-  k.K_v = o.vec3("K_v", k.K_v);
-  k.K_x = o.vec3("K_x", k.K_x);
-  k.K_i = o.vec3("K_i", k.K_i);
-  k.k_q = o.number("k_q", k.k_q);
-  k.K_omega = o.vec3("K_omega", k.K_omega);
-  k.lambda_q = o.number("lambda_q", k.lambda_q);
-  k.lambda_u = o.number("lambda_u", k.lambda_u);
-  k.k_psi = o.nonnegative("k_psi", k.k_psi);
-  const std::string act = o.choice("actuator", {"ideal", "saturated"}, std::string("ideal"));
-  k.actuator = act == "ideal" ? control::Actuator::Ideal : control::Actuator::Saturated;
-  return k;
-}
-
-void check_kang_gains(const JsonObject& o, const control::KangParams& k) {
-  auto positive3 = [&](const char* key, const Eigen::Vector3d& v) {
-    for (int i = 0; i < 3; ++i)
-      if (!(v[i] > 0))
-        throw ConfigError(o.child_path(key) + "[" + std::to_string(i) + "]", "must be > 0 (got " + fmt(v[i]) + ")");
-  };
-  positive3("K_v", k.K_v);
-  positive3("K_x", k.K_x);
-  positive3("K_omega", k.K_omega);
-  if (!(k.k_q > 0)) o.fail("k_q", "must be > 0 (got " + fmt(k.k_q) + ")");
-  if (!(k.lambda_q > 0)) o.fail("lambda_q", "must be > 0 (got " + fmt(k.lambda_q) + ")");
-  if (!(k.lambda_u >= 0)) o.fail("lambda_u", "must be >= 0 (got " + fmt(k.lambda_u) + ")");
-  if (k.position_mode()) {
-    // Hurwitz per axis of s³ + k_v s² + k_x s + k_i: 0 < k_i < k_v k_x; a partly zero K_i is no mode.
-    for (int i = 0; i < 3; ++i) {
-      const double lim = k.K_v[i] * k.K_x[i];
-      if (!(k.K_i[i] > 0 && k.K_i[i] < lim))
-        throw ConfigError(o.child_path("K_i") + "[" + std::to_string(i) + "]",
-                          "must satisfy 0 < k_i < k_v*k_x = " + fmt(lim) + " for a Hurwitz position loop (got " +
-                              fmt(k.K_i[i]) + "; all zero selects velocity mode)");
-    }
-  }
-}
-
-/// The PX4 parameters a config may set (PX4's names and units; MPC_TILTMAX_AIR in degrees as in PX4),
-/// each bound to its field of Px4Params. Absent ones keep PX4's defaults (Px4Params::defaults_for).
-struct Px4Key {
-  const char* name;
-  double* (*field)(control::Px4Params&);
-};
-const Px4Key kPx4Keys[] = {
-    {"MPC_XY_P", [](control::Px4Params& p) { return &p.position.pos_p.x(); }},
-    {"MPC_Z_P", [](control::Px4Params& p) { return &p.position.pos_p.z(); }},
-    {"MPC_XY_VEL_P_ACC", [](control::Px4Params& p) { return &p.position.vel_p.x(); }},
-    {"MPC_XY_VEL_I_ACC", [](control::Px4Params& p) { return &p.position.vel_i.x(); }},
-    {"MPC_XY_VEL_D_ACC", [](control::Px4Params& p) { return &p.position.vel_d.x(); }},
-    {"MPC_Z_VEL_P_ACC", [](control::Px4Params& p) { return &p.position.vel_p.z(); }},
-    {"MPC_Z_VEL_I_ACC", [](control::Px4Params& p) { return &p.position.vel_i.z(); }},
-    {"MPC_Z_VEL_D_ACC", [](control::Px4Params& p) { return &p.position.vel_d.z(); }},
-    {"MPC_XY_VEL_MAX", [](control::Px4Params& p) { return &p.position.vel_max_xy; }},
-    {"MPC_Z_VEL_MAX_UP", [](control::Px4Params& p) { return &p.position.vel_max_up; }},
-    {"MPC_Z_VEL_MAX_DN", [](control::Px4Params& p) { return &p.position.vel_max_down; }},
-    {"MC_ROLL_P", [](control::Px4Params& p) { return &p.attitude.p.x(); }},
-    {"MC_PITCH_P", [](control::Px4Params& p) { return &p.attitude.p.y(); }},
-    {"MC_YAW_P", [](control::Px4Params& p) { return &p.attitude.p.z(); }},
-    {"MC_YAW_WEIGHT", [](control::Px4Params& p) { return &p.attitude.yaw_weight; }},
-    {"MC_ROLLRATE_P", [](control::Px4Params& p) { return &p.rate.p.x(); }},
-    {"MC_ROLLRATE_I", [](control::Px4Params& p) { return &p.rate.i.x(); }},
-    {"MC_ROLLRATE_D", [](control::Px4Params& p) { return &p.rate.d.x(); }},
-    {"MC_PITCHRATE_P", [](control::Px4Params& p) { return &p.rate.p.y(); }},
-    {"MC_PITCHRATE_I", [](control::Px4Params& p) { return &p.rate.i.y(); }},
-    {"MC_PITCHRATE_D", [](control::Px4Params& p) { return &p.rate.d.y(); }},
-    {"MC_YAWRATE_P", [](control::Px4Params& p) { return &p.rate.p.z(); }},
-    {"MC_YAWRATE_I", [](control::Px4Params& p) { return &p.rate.i.z(); }},
-    {"MC_YAWRATE_D", [](control::Px4Params& p) { return &p.rate.d.z(); }},
-};
-constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
-
-control::Actuator parse_actuator(const JsonObject& o, const model::VehicleParams& vehicle) {
-  const std::string act = o.choice("actuator", {"ideal", "saturated"}, std::string("ideal"));
-  if (act == "saturated" && !(vehicle.max_rotor_speed > 0))
-    o.fail("actuator", "\"saturated\" needs vehicle.max_rotor_speed > 0");
-  return act == "ideal" ? control::Actuator::Ideal : control::Actuator::Saturated;
-}
-
-ControllerConfig parse_controller(const JsonObject& o, const model::VehicleParams& vehicle) {
-  ControllerConfig c;
-  const std::string type = o.choice("type", {"open_loop", "kang", "lee", "px4"});
-  c.rate_hz = o.positive("rate_hz", c.rate_hz);
-  if (c.rate_hz > 1e5) o.fail("rate_hz", "must be <= 1e5 Hz (got " + fmt(c.rate_hz) + ")");
-  if (type == "open_loop") {
-    c.type = ControllerConfig::Type::OpenLoop;
-    c.rotor_speeds = o.vector("rotor_speeds", 4);
-    for (int i = 0; i < 4; ++i)
-      if (c.rotor_speeds[i] < 0)
-        throw ConfigError(o.child_path("rotor_speeds") + "[" + std::to_string(i) + "]",
-                          "must be >= 0 rad/s (got " + fmt(c.rotor_speeds[i]) + ")");
-  } else if (type == "lee") {
-    c.type = ControllerConfig::Type::Lee;
-    c.lee = control::LeeParams::scaled_from_paper(vehicle);
-    c.lee.k_x = o.positive("k_x", c.lee.k_x);
-    c.lee.k_v = o.positive("k_v", c.lee.k_v);
-    c.lee.k_R = o.positive("k_R", c.lee.k_R);
-    c.lee.k_Omega = o.positive("k_Omega", c.lee.k_Omega);
-    c.lee.actuator = parse_actuator(o, vehicle);
-  } else if (type == "px4") {
-    c.type = ControllerConfig::Type::Px4;
-    c.px4 = control::Px4Params::defaults_for(vehicle);
-    for (const Px4Key& k : kPx4Keys) {
-      double* f = k.field(c.px4);
-      *f = o.nonnegative(k.name, *f);
-    }
-    // PX4 sets x and y together (MPC_XY_*): mirror them.
-    c.px4.position.pos_p.y() = c.px4.position.pos_p.x();
-    c.px4.position.vel_p.y() = c.px4.position.vel_p.x();
-    c.px4.position.vel_i.y() = c.px4.position.vel_i.x();
-    c.px4.position.vel_d.y() = c.px4.position.vel_d.x();
-    const double tilt_deg = o.positive("MPC_TILTMAX_AIR", c.px4.position.tilt_max / kRadPerDeg);
-    if (tilt_deg > 180.0) o.fail("MPC_TILTMAX_AIR", "must be in (0, 180] degrees (got " + fmt(tilt_deg) + ")");
-    c.px4.position.tilt_max = tilt_deg * kRadPerDeg;
-    if (c.px4.attitude.yaw_weight > 1.0)
-      o.fail("MC_YAW_WEIGHT", "must be in [0, 1] (got " + fmt(c.px4.attitude.yaw_weight) + ")");
-    c.px4.actuator = parse_actuator(o, vehicle);
-    try {
-      c.px4.validate();
-    } catch (const std::invalid_argument& e) {
-      o.fail("", e.what());
-    }
-  } else {
-    c.type = ControllerConfig::Type::Kang;
-    c.kang = parse_kang(o);
-    check_kang_gains(o, c.kang);
-    if (c.kang.actuator == control::Actuator::Saturated && !(vehicle.max_rotor_speed > 0))
-      o.fail("actuator", "\"saturated\" needs vehicle.max_rotor_speed > 0");
-  }
-  o.finish();
-  return c;
 }
 
 /// reference: {type, ...generator keys..., heading: {psi0, rate}, dt_shaping: {...}}.
@@ -418,7 +283,7 @@ Config parse_config(const json& document, const std::string& source) {
   c.vehicle = parse_vehicle(root.object("vehicle"));
   if (auto s = root.optional_object("initial_state")) c.initial_state = parse_initial_state(*s, c.notes);
   if (auto s = root.optional_object("simulation")) c.simulation = parse_simulation(*s);
-  c.controller = parse_controller(root.object("controller"), c.vehicle);
+  c.controller = detail::parse_controller(root.object("controller"), c.vehicle);
   const bool kang = c.controller.type == ControllerConfig::Type::Kang;
   if (auto r = root.optional_object("reference")) {
     if (c.controller.type == ControllerConfig::Type::OpenLoop)
@@ -493,143 +358,6 @@ json load_config_document(const std::string& path) {
     doc["vehicle"] = std::move(included);
   }
   return doc;
-}
-
-namespace {
-}  // namespace
-
-json to_json(const IntegratorConfig& ic) {
-  if (ic.type != IntegratorConfig::Type::Cvode) return {{"type", "rk4"}, {"substeps", ic.rk4_substeps}};
-  const auto& cv = ic.cvode;
-  json integ = {{"type", "cvode"},
-                {"method", cv.method == sim::CvodeSettings::Method::Adams ? "adams" : "bdf"},
-                {"rtol", cv.rtol},
-                {"atol", cv.atol},
-                {"max_steps_per_period", cv.max_steps_per_period},
-                {"initial_step", cv.initial_step},
-                {"max_order", cv.max_order},
-                {"vector", cv.fixed_length_vector ? "fixed" : "serial"},
-                {"nonlinear_conv_coef", cv.nonlinear_conv_coef},
-                {"eta_max_early_step", cv.eta_max_early_step}};
-  if (cv.method == sim::CvodeSettings::Method::Bdf)
-    integ["jacobian"] = cv.analytic_jacobian ? "analytic" : "difference_quotient";
-  return integ;
-}
-
-json to_json(const Config& c) {
-  json j;
-  const auto& v = c.vehicle;
-  j["vehicle"] = {{"mass", v.mass},
-                  {"inertia", json_array(v.inertia)},
-                  {"gravity", v.gravity},
-                  {"arm_length", v.arm_length},
-                  {"thrust_coefficient", v.thrust_coefficient},
-                  {"torque_coefficient", v.torque_coefficient},
-                  {"rotor_inertia", v.rotor_inertia}};
-  if (v.max_rotor_speed > 0) j["vehicle"]["max_rotor_speed"] = v.max_rotor_speed;
-  // Written only when on: with ideal rotors the resolved config (and every report) is as before.
-  if (v.rotor_dynamics.enabled)
-    j["vehicle"]["rotor_dynamics"] = {{"enabled", true},
-                                      {"time_constant_up", v.rotor_dynamics.time_constant_up},
-                                      {"time_constant_down", v.rotor_dynamics.time_constant_down}};
-  const auto& s = c.initial_state;
-  j["initial_state"] = {{"position", json_array(s.position_W)},
-                        {"velocity", json_array(s.velocity_W)},
-                        {"body_rate", json_array(s.body_rate_B)},
-                        {"attitude", {{"quaternion", json_array(math::to_wxyz(s.attitude_WB))}}}};
-  const auto& sim = c.simulation;
-  j["simulation"] = {{"duration", sim.duration},
-                     {"output_rate_hz", sim.output_rate_hz},
-                     {"integrator", to_json(sim.integrator)},
-                     {"divergence",
-                      {{"max_position", sim.divergence.max_position},
-                       {"max_velocity", sim.divergence.max_velocity},
-                       {"max_body_rate", sim.divergence.max_body_rate}}},
-                     {"max_total_steps", sim.max_total_steps}};
-  const auto& ctl = c.controller;
-  const auto actuator_name = [](control::Actuator a) { return a == control::Actuator::Ideal ? "ideal" : "saturated"; };
-  if (ctl.type == ControllerConfig::Type::OpenLoop) {
-    j["controller"] = {{"type", "open_loop"}, {"rate_hz", ctl.rate_hz}, {"rotor_speeds", json_array(ctl.rotor_speeds)}};
-  }
-  if (ctl.type == ControllerConfig::Type::Lee)
-    j["controller"] = {{"type", "lee"},       {"rate_hz", ctl.rate_hz}, {"k_x", ctl.lee.k_x},
-                       {"k_v", ctl.lee.k_v},  {"k_R", ctl.lee.k_R},     {"k_Omega", ctl.lee.k_Omega},
-                       {"actuator", actuator_name(ctl.lee.actuator)}};
-  if (ctl.type == ControllerConfig::Type::Px4) {
-    control::Px4Params p = ctl.px4;
-    json k = {{"type", "px4"}, {"rate_hz", ctl.rate_hz}, {"actuator", actuator_name(p.actuator)},
-              {"MPC_TILTMAX_AIR", p.position.tilt_max / kRadPerDeg}};
-    for (const Px4Key& key : kPx4Keys) k[key.name] = *key.field(p);
-    j["controller"] = k;
-  }
-  if (ctl.type == ControllerConfig::Type::Kang) {
-    const auto& k = ctl.kang;
-    const char* mode = k.attitude_mode == control::AttitudeMode::Transport ? "transport"
-                       : k.attitude_mode == control::AttitudeMode::Explicit ? "explicit"
-                                                                            : "paper";
-    j["controller"] = {{"type", "kang"},
-                       {"rate_hz", ctl.rate_hz},
-                       {"attitude_mode", mode},
-                       {"K_v", json_array(k.K_v)},
-                       {"K_x", json_array(k.K_x)},
-                       {"K_i", json_array(k.K_i)},
-                       {"k_q", k.k_q},
-                       {"K_omega", json_array(k.K_omega)},
-                       {"lambda_q", k.lambda_q},
-                       {"lambda_u", k.lambda_u},
-                       {"k_psi", k.k_psi},
-                       {"actuator", k.actuator == control::Actuator::Ideal ? "ideal" : "saturated"}};
-  }
-  if (ctl.type != ControllerConfig::Type::OpenLoop) {
-    json r;
-    std::visit(
-        [&](const auto& g) {
-          using G = std::decay_t<decltype(g)>;
-          if constexpr (std::is_same_v<G, control::HoverReference>) {
-            r = {{"type", "hover"}, {"position", json_array(g.position)}};
-          } else if constexpr (std::is_same_v<G, control::VelocityStepsReference>) {
-            json levels = json::array();
-            for (const auto& l : g.levels) levels.push_back(json_array(l));
-            r = {{"type", "velocity_steps"}, {"start_position", json_array(g.x0)}, {"levels", levels},
-                 {"switch_times", g.switch_times}, {"rise_time", g.rise_time}};
-          } else if constexpr (std::is_same_v<G, control::SineVelocityReference>) {
-            r = {{"type", "sine_velocity"}, {"start_position", json_array(g.x0)}, {"amplitude", json_array(g.amplitude)},
-                 {"frequency_hz", g.frequency_hz}, {"phase_rad", g.phase_rad}};
-          } else {
-            r = {{"type", "circle"}, {"start_position", json_array(g.x0)}, {"radius", g.radius},
-                 {"angular_rate", g.angular_rate}};
-          }
-        },
-        c.reference.position());
-    r["heading"] = {{"psi0", c.reference.heading().psi0}, {"rate", c.reference.heading().rate}};
-    r["dt_shaping"] = {{"enabled", c.dt_shaping.enabled}, {"a", c.dt_shaping.a}, {"s0", c.dt_shaping.s0},
-                       {"rate_matched", c.dt_shaping.rate_matched}};
-    j["reference"] = r;
-  }
-  const auto& ck = c.checks;
-  json q = json::array();
-  for (int i = 0; i < ck.lyapunov_Q.rows(); ++i) {
-    json row = json::array();
-    for (int k = 0; k < ck.lyapunov_Q.cols(); ++k) row.push_back(ck.lyapunov_Q(i, k));
-    q.push_back(row);
-  }
-  j["checks"] = {{"min_ud_norm", ck.min_ud_norm},
-                 {"min_qtilde0", ck.min_qtilde0},
-                 {"min_decay_rate", ck.min_decay_rate},
-                 {"min_fit_r_squared", ck.min_fit_r_squared},
-                 {"lyapunov_floor", ck.lyapunov_floor},
-                 {"decay_envelope_factor", ck.decay_envelope_factor},
-                 {"lyapunov_rise_tolerance", ck.lyapunov_rise_tolerance},
-                 {"envelope_tolerance", ck.envelope_tolerance},
-                 {"converged_position", ck.converged_position},
-                 {"converged_velocity", ck.converged_velocity},
-                 {"converged_attitude_deg", ck.converged_attitude_deg},
-                 {"converged_body_rate", ck.converged_body_rate}};
-  if (ck.lyapunov_Q.size() > 0) j["checks"]["lyapunov_Q"] = q;
-  // Recorded only when set, so configs that do not use them resolve (and hash) as before.
-  if (!std::isnan(ck.omega_bound_min_ud_norm)) j["checks"]["omega_bound_min_ud_norm"] = ck.omega_bound_min_ud_norm;
-  if (!std::isnan(ck.omega_bound_min_qtilde0)) j["checks"]["omega_bound_min_qtilde0"] = ck.omega_bound_min_qtilde0;
-  return j;
 }
 
 }  // namespace quadsim::io
