@@ -41,6 +41,9 @@ find_package(Threads REQUIRED)
 # Boost.Math (header-only, Debian libboost-math-dev): the beta quantile (ibeta_inv) behind the exact
 # Clopper-Pearson intervals of the Monte-Carlo report (src/verify/statistics.cpp).
 find_package(Boost REQUIRED)
+# NLopt (Debian libnlopt-cxx-dev): the box-constrained optimisers of `quadsim falsify`
+# (src/montecarlo/falsify.cpp).
+find_package(NLopt REQUIRED)
 
 # The simulator core: every module under src/ except the CLI.
 file(GLOB_RECURSE QUADSIM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
@@ -50,7 +53,7 @@ target_include_directories(quadsim_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_options(quadsim_core PRIVATE -Wall -Wextra -Wpedantic)
 target_compile_definitions(quadsim_core PUBLIC QUADSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(quadsim_core PUBLIC
-  Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads Boost::headers
+  Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads Boost::headers NLopt::nlopt
   SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
   SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared)

@@ -8,6 +8,18 @@ target_compile_definitions(quadsim_bench PRIVATE QUADSIM_SOURCE_DIR="${PROJECT_S
 # bind to the counting versions too (alloc_counter.cpp).
 set_target_properties(quadsim_bench PROPERTIES ENABLE_EXPORTS ON)
 
+# Falsification benchmark (issue 17): flights to the first violation per search method, ARCH-COMP style.
+# Counts flights, not time; run by hand (docs/performance.md "Falsification"), never as a test.
+add_executable(quadsim_falsify_bench falsify_bench.cpp)
+target_link_libraries(quadsim_falsify_bench PRIVATE quadsim_core CLI11::CLI11)
+target_compile_options(quadsim_falsify_bench PRIVATE -Wall -Wextra)
+
+# Rare-event estimates (issue 17): cross-entropy importance sampling against brute-force Monte-Carlo on
+# RK4 flights. Counts flights; run by hand (docs/performance.md "Rare-event estimates"), never as a test.
+add_executable(quadsim_importance_bench importance_bench.cpp)
+target_link_libraries(quadsim_importance_bench PRIVATE quadsim_core CLI11::CLI11)
+target_compile_options(quadsim_importance_bench PRIVATE -Wall -Wextra)
+
 # The top level adds this directory before its enable_testing(); tests are only generated for
 # directories where testing is enabled, so enable it here too (same condition as the top level).
 if(QUADSIM_BUILD_TESTS)

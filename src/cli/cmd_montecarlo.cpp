@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "common.hpp"
+#include "importance_cli.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
 #include "quadsim/verify/statistics.hpp"
@@ -25,6 +26,7 @@ struct McArgs {
   bool n_given = false, seed_given = false, threads_given = false, shard_given = false, output_given = false,
        resume_given = false, until_bound_given = false, confidence_given = false, max_n_given = false;
   bool quiet = false, progress = false, json = false;
+  ImportanceArgs imp;  ///< --importance ce and its options (cmd_importance.cpp)
 };
 
 /// What a study flies: the model, its sampling, the resolved config to record, and (resume) what is done.
@@ -164,6 +166,18 @@ int cmd_montecarlo(const McArgs& a) {
                                                "so it is neither split into shards nor resumed");
   if (a.until_bound_given && a.n_given && a.max_n_given)
     throw io::ConfigError("--until-bound", "-n/--n and --max-n both set the cap on the runs: give one");
+  if (a.imp.enabled()) {  // cross-entropy importance sampling: its own report (cmd_importance.cpp)
+    const char* clash = a.n_given ? "-n/--n" : a.shard_given ? "--shard" : a.resume_given ? "--resume"
+                        : a.until_bound_given ? "--until-bound" : nullptr;
+    if (clash)
+      throw io::ConfigError("--importance", std::string("not with ") + clash + ": an importance estimate sizes itself "
+                                            "with --is-level-size and --is-budget and is neither sharded nor resumed");
+    McArgs b = a;
+    b.output = a.output_given ? a.output : "importance.json";
+    const Study s = new_study(b);
+    return run_importance(a.imp, {s.source, s.config, s.mc, s.resolved, s.notes, s.overrides, threads, b.output,
+                                  a.quiet, a.progress, a.json});
+  }
   struct Bound {
     double target, confidence;
     std::uint64_t cap;
@@ -333,7 +347,8 @@ Command add_montecarlo(CLI::App& app) {
                                                    "Examples: quadsim montecarlo -n 200 -o out/mc.json\n"
                                                    "          quadsim montecarlo -c configs/tilt30_recovery.json -n 4 -o out/t30.json\n"
                                                    "          quadsim montecarlo --resume out/mc.json.partial.json\n"
-                                                   "          quadsim montecarlo --until-bound 1e-3 --max-n 100000 -o out/b.json");
+                                                   "          quadsim montecarlo --until-bound 1e-3 --max-n 100000 -o out/b.json\n"
+                                                   "          quadsim montecarlo --importance ce --claim ud_bounded_away_from_zero -o out/is.json");
   mcc->add_option("-c,--config", a->config, "Configuration with a `montecarlo` section (default: the embedded study,\n"
                                             "= configs/montecarlo_default.json; a missing section or key means the\n"
                                             "default study's value)");
@@ -380,6 +395,7 @@ Command add_montecarlo(CLI::App& app) {
       mcc->add_option("--max-n", a->max_n, "Cap on the runs of --until-bound, in [1, 100000000] (default: -n or\n"
                                            "montecarlo.n; not with -n)")
           ->type_name("N");
+  add_importance_options(*mcc, a->imp);
   add_set_option(*mcc);
   mcc->add_flag("-q,--quiet", a->quiet, "No progress, no table and no summary line (not with --progress)");
   mcc->add_flag("--progress", a->progress, "Progress on stderr even when it is not a terminal (not with --quiet)");

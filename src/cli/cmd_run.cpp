@@ -56,8 +56,7 @@ int cmd_run(const RunArgs& a) {
   if (a.replay_given && a.config_given)
     throw io::ConfigError("", "--replay and a CONFIG are mutually exclusive: a replay flies the config stored in the "
                               "report (give either CONFIG or --replay REPORT --index I)");
-  if (a.replay_given && !a.index_given)
-    throw io::ConfigError("", "--replay needs --index I, the run of the report to replay (0 <= I < the report's n)");
+  // (--replay of a montecarlo report needs --index; of a falsify report it must not have one: below.)
   if (a.index_given && !a.replay_given) throw io::ConfigError("", "--index needs --replay REPORT");
   if (!a.replay_given && !a.config_given)
     throw io::ConfigError("", "run needs a CONFIG file, or --replay REPORT --index I (see quadsim run --help)");
@@ -66,12 +65,36 @@ int cmd_run(const RunArgs& a) {
   const std::string& out_dir = a.output;
   std::uint64_t index = 0;
   io::Config config;
-  if (a.replay_given) {
+  nlohmann::json replayed;
+  if (a.replay_given) replayed = read_json_file(a.replay);
+  const bool falsify_report = a.replay_given && replayed.is_object() && replayed.value("schema", "") == "quadsim.falsify/1";
+  if (falsify_report) {
+    // The best flight of a `quadsim falsify` report: its resolved config and the initial state stored
+    // with every digit (JSON doubles round-trip), read as they are (no renormalisation), so bit for bit.
+    if (a.index_given)
+      throw io::ConfigError("--index", "does not apply to a falsify report (" + a.replay + "): it replays the report's best flight");
+    try {
+      config = io::parse_config(replayed.at("config"), a.replay);
+      const nlohmann::json& s = replayed.at("best").at("initial_state");
+      const auto v3 = [](const nlohmann::json& j) { return Eigen::Vector3d(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()); };
+      config.initial_state.position_W = v3(s.at("position"));
+      config.initial_state.velocity_W = v3(s.at("velocity"));
+      config.initial_state.body_rate_B = v3(s.at("body_rate"));
+      const nlohmann::json& q = s.at("attitude").at("quaternion");
+      config.initial_state.attitude_WB = math::quat(q.at(0).get<double>(), q.at(1).get<double>(), q.at(2).get<double>(), q.at(3).get<double>());
+    } catch (const io::ConfigError& e) {
+      throw e.with_source(a.replay);
+    } catch (const nlohmann::json::exception& e) {
+      throw io::ConfigError("--replay", a.replay + ": no best flight to replay (" + e.what() + ")");
+    }
+  } else if (a.replay_given) {
+    if (!a.index_given)
+      throw io::ConfigError("", "--replay needs --index I, the run of the report to replay (0 <= I < the report's n)");
     const std::optional<std::uint64_t> i = decimal(a.index);
     if (!i) throw io::ConfigError("--index", "must be a decimal integer in [0, n), n = the report's number of runs (got \"" + a.index + "\")");
     index = *i;
     // A replay flies run `index` of a Monte-Carlo report alone: its resolved config and its sampled start.
-    ReportStudy st = study_of_report(read_json_file(a.replay), a.replay);
+    ReportStudy st = study_of_report(replayed, a.replay);
     if (index >= st.mc.n)
       throw io::ConfigError("--index", "must be in [0, " + std::to_string(st.mc.n) + ") for " + a.replay + " (got \"" +
                                            a.index + "\")");
@@ -80,7 +103,8 @@ int cmd_run(const RunArgs& a) {
   } else {
     config = load(a.config);
   }
-  const std::string source = a.replay_given ? a.replay + " run " + std::to_string(index) : a.config;
+  const std::string source = falsify_report ? a.replay + " best flight"
+                             : a.replay_given ? a.replay + " run " + std::to_string(index) : a.config;
   for (const auto& n : config.notes) std::cerr << config.source << ": note: " << n << '\n';
   auto model = make_model(config, a.replay_given ? a.replay : a.config);
   // The output directory and both files must be usable before flying: a folder in the way would lose
@@ -119,7 +143,8 @@ int cmd_run(const RunArgs& a) {
   }
   if (!overrides().empty()) summary["overrides"] = overrides();
   summary["provenance"] = provenance();  // left out of determinism comparisons
-  if (a.replay_given) summary["replay"] = {{"report", a.replay}, {"index", index}};
+  if (falsify_report) summary["replay"] = {{"report", a.replay}, {"best_flight", true}};
+  else if (a.replay_given) summary["replay"] = {{"report", a.replay}, {"index", index}};
   io::write_file_atomic(out_dir + "/trajectory.csv", [&](std::ostream& os) { log.write_csv(os); });
   {  // sidecar: each column's unit, for readers of the CSV
     nlohmann::json units = nlohmann::json::object();
@@ -152,7 +177,8 @@ Command add_run(CLI::App& app) {
   add_set_option(*run);
   CLI::Option* replay_opt =
       run->add_option("--replay", a->replay, "Replay one run of a Monte-Carlo report instead of a CONFIG: its resolved\n"
-                                             "config and that run's sampled start, bit for bit. Needs --index.")
+                                             "config and that run's sampled start, bit for bit. Needs --index.\n"
+                                             "A `quadsim falsify` report: its best flight (no --index).")
           ->type_name("REPORT");
   CLI::Option* index_opt =
       run->add_option("--index", a->index, "Run to replay from --replay REPORT: decimal integer in [0, n), n = the\n"

@@ -9,6 +9,7 @@
 #include <memory>
 #include <unistd.h>
 
+#include "quadsim/montecarlo/fly_state.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
 
 namespace quadsim::montecarlo {
@@ -36,8 +37,7 @@ bool RunRecord::theorem2_fails() const {
   return false;
 }
 
-sim::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index) {
-  const InitialCondition ic = sample_initial_condition(mc.sampler, mc.seed, index);
+sim::InitialStateConfig to_initial_state(const InitialCondition& ic) {
   sim::InitialStateConfig s;
   s.position_W = ic.position_W;
   s.velocity_W = ic.velocity_W;
@@ -46,10 +46,13 @@ sim::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64
   return s;
 }
 
-RunRecord fly_run(verify::CheckedSimulator& simulator, const MonteCarloConfig& mc, std::uint64_t index) {
+sim::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index) {
+  return to_initial_state(sample_initial_condition(mc.sampler, mc.seed, index));
+}
+
+RunRecord fly_state(verify::CheckedSimulator& simulator, const sim::InitialStateConfig& x0, std::uint64_t index) {
   RunRecord r;
   r.index = index;
-  const sim::InitialStateConfig x0 = initial_state_of(mc, index);
   r.tilt0_deg = math::tilt_angle(x0.attitude_WB) * 180.0 / math::kPi;
   r.body_rate0 = x0.body_rate_B.norm();
   r.speed0 = x0.velocity_W.norm();
@@ -92,6 +95,11 @@ RunRecord fly_run(verify::CheckedSimulator& simulator, const MonteCarloConfig& m
   r.done = true;
   return r;
 }
+
+RunRecord fly_run(verify::CheckedSimulator& simulator, const MonteCarloConfig& mc, std::uint64_t index) {
+  return fly_state(simulator, initial_state_of(mc, index), index);
+}
+
 
 std::pair<std::uint64_t, std::uint64_t> shard_range(std::uint64_t n, std::uint64_t k, std::uint64_t m) {
   return {n * k / m, n * (k + 1) / m};

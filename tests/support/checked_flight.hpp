@@ -9,10 +9,7 @@
 
 namespace quadsim::test {
 
-/// The configuration's model with its claims monitor (ConfigError as `quadsim run` reports it).
-inline std::shared_ptr<const verify::CheckedModel> checked_model(const io::Config& c) {
-  return std::make_shared<const verify::CheckedModel>(c, c.checks);
-}
+using io::checked_model;  ///< the configuration's model with its claims monitor (io/config.hpp)
 
 /// Flies c.initial_state with the claims monitor attached; `log` (optional) receives trajectory.csv's rows.
 inline verify::CheckedFlight fly_checked(const io::Config& c, sim::TrajectoryLog* log = nullptr) {

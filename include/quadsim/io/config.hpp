@@ -10,6 +10,7 @@
 
 #include "quadsim/io/json_reader.hpp"
 #include "quadsim/sim/settings.hpp"
+#include "quadsim/verify/checked_flight.hpp"
 #include "quadsim/verify/checks.hpp"
 
 namespace quadsim::io {
@@ -45,6 +46,12 @@ nlohmann::json to_json(const Config& config);
 
 /// The `simulation.integrator` section of to_json(Config), every key resolved.
 nlohmann::json to_json(const IntegratorConfig& integrator);
+
+/// The flight model of `config` with its claims monitor (verify::CheckedModel of its flight settings and
+/// checks); throws ConfigError as verify::make_monitor_setup.
+inline std::shared_ptr<const verify::CheckedModel> checked_model(const Config& config) {
+  return std::make_shared<const verify::CheckedModel>(config, config.checks);
+}
 
 /// Reads a text file; throws ConfigError(path, "cannot read ...") on failure.
 std::string read_text_file(const std::string& path);

@@ -1,0 +1,121 @@
+// `quadsim falsify` end to end: a real search that finds a ‖u_d‖ violation on the default study, its
+// report, the replay of its best flight by `quadsim run --replay`, determinism across thread counts,
+// --inside-only, and the usage errors (exit 2, option named, nothing written).
+#include <catch2/catch.hpp>
+
+#include "quadsim/montecarlo/batch.hpp"
+#include "sandbox.hpp"
+
+using namespace quadsim_test_cli;
+
+SCENARIO("falsify finds a |u_d| violation on the default study and run --replay reproduces it", "[cli][falsify]") {
+  Sandbox box;
+  // The embedded default study (10 s CVODE flights), the default method, seed 1: docs/performance.md
+  // "Falsification" has it among the 10 seeds of the benchmark.
+  const Result r = box.quadsim("falsify --claim ud_bounded_away_from_zero --budget 500 -s 1 -j 2 -o out/f.json");
+  INFO(r.out << r.err);
+  REQUIRE(r.code == 3);  // a violation found
+  const json rep = box.load("out/f.json");
+  CHECK(rep["schema"] == "quadsim.falsify/1");
+  CHECK(rep["complete"] == true);
+  CHECK(rep["violation_found"] == true);
+  const std::uint64_t first = rep["flights_to_first_violation"].get<std::uint64_t>();
+  CHECK(first <= 500);
+  CHECK(rep["flights_used"] == first);  // it stops at the first violation
+  CHECK(rep["stopped"] == "violation");
+  CHECK(rep["history"]["best_margin"].size() == first);
+  CHECK(rep["search_space"]["dim"] == 12);
+  const json& best = rep["best"];
+  CHECK(best["evaluation"] == first);
+  CHECK(best["verdict"] == "fails");  // the monitor's verdict, not the margin's sign alone
+  CHECK(best["status"] == "ok");
+  CHECK(best["margin"].get<double>() < 0);
+  CHECK(best["margin"].get<double>() ==
+        Approx((best["value"].get<double>() - best["threshold"].get<double>()) / best["threshold"].get<double>()));
+  CHECK(best["u"].size() == 12);
+  CHECK(contains(best["replay"].get<std::string>(), "quadsim run --replay out/f.json"));
+  CHECK(contains(r.out, "violation (ud_bounded_away_from_zero) at flight " + std::to_string(first)));
+
+  WHEN("the best flight is replayed with the report's command") {
+    const Result p = box.quadsim("run --replay out/f.json -o out/falsify_best");
+    INFO(p.out << p.err);
+    REQUIRE(p.code == 0);  // the flight ends ok
+    const json s = box.load("out/falsify_best/summary.json");
+    THEN("it is the same flight: the same claim value to the bit, and the verdict fails") {
+      CHECK(s["claims"]["ud_bounded_away_from_zero"]["verdict"] == "fails");
+      CHECK(s["claims"]["ud_bounded_away_from_zero"]["value"].get<double>() == best["value"].get<double>());
+      CHECK(s["claims"]["theorem2_assumptions"]["status"] == best["assumptions"]);
+      CHECK(s["replay"]["best_flight"] == true);
+    }
+  }
+  WHEN("--index is given for a falsify report") {
+    const Result p = box.quadsim("run --replay out/f.json --index 0 -o out/x");
+    THEN("it is refused, naming --index") {
+      CHECK(p.code == 2);
+      CHECK(contains(p.err, "--index"));
+      CHECK_FALSE(box.exists("out/x/summary.json"));
+    }
+  }
+}
+
+SCENARIO("A falsify report depends on the seed and options, not on the threads", "[cli][falsify][determinism]") {
+  Sandbox box;  // small.json: 1 s RK4 flights
+  for (const char* j : {"1", "3"})
+    REQUIRE(box.quadsim(std::string("falsify small.json --claim qtilde0_bounded_away_from_zero --continue --budget 60 -s 4 -j ") +
+                        j + " -q -o r" + j + ".json").code <= 3);
+  json a = box.load("r1.json"), b = box.load("r3.json");
+  CHECK(a["flights_used"] == 60);
+  CHECK(a["flights_flown"] == 60);
+  for (json* r : {&a, &b}) {
+    r->erase("timing");
+    r->erase("provenance");
+    (*r)["best"].erase("replay");
+  }
+  CHECK(a == b);
+}
+
+SCENARIO("falsify --inside-only spends its budget and reports a flight inside the assumptions", "[cli][falsify]") {
+  Sandbox box;
+  const Result r = box.quadsim("falsify small.json --claim ud_bounded_away_from_zero --inside-only --budget 40 -q -o in.json");
+  REQUIRE((r.code == 0 || r.code == 3));
+  const json rep = box.load("in.json");
+  CHECK(rep["inside_only"] == true);
+  CHECK(rep["flights_used"] == 40);
+  CHECK(rep["stopped"] == "budget");
+  REQUIRE(rep["best"].is_object());
+  CHECK(rep["best"]["assumptions"] == "inside");
+  const json& in = rep["by_assumptions"]["inside"];
+  CHECK(in["flights"].get<int>() + rep["by_assumptions"]["outside"]["flights"].get<int>() +
+            rep["by_assumptions"]["unknown"]["flights"].get<int>() == 40);
+  CHECK(rep["best"]["margin"] == in["lowest_margin"]);
+  CHECK((r.code == 3) == rep["counterexample_to_theorem2"].get<bool>());
+}
+
+SCENARIO("falsify refuses bad options before flying, naming them", "[cli][falsify]") {
+  Sandbox box;
+  const struct {
+    const char* args;
+    const char* named;
+  } cases[] = {
+      {"falsify small.json --claim nope -o f.json", "--claim"},
+      {"falsify small.json --claim converged --method annealing -o f.json", "--method"},
+      {"falsify small.json --claim converged --budget 0 -o f.json", "--budget"},
+      {"falsify small.json --claim converged --seed -3 -o f.json", "--seed"},
+      {"falsify small.json --claim converged -j 0 -o f.json", "--threads"},
+      {"falsify small.json --claim converged -o .", "--output"},
+      {"falsify small.json -o f.json", "--claim"},
+  };
+  for (const auto& c : cases) {
+    const Result r = box.quadsim(c.args);
+    INFO(c.args << "\n" << r.err);
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, c.named));
+    CHECK_FALSE(box.exists("f.json"));
+  }
+  THEN("--help teaches the claims, the methods and the margin") {
+    const Result h = box.quadsim("falsify --help");
+    CHECK(h.code == 0);
+    for (const char* word : {"ud_bounded_away_from_zero", "nelder-mead", "cross-entropy", "margin", "--inside-only", "Exit codes"})
+      CHECK(contains(h.out, word));
+  }
+}

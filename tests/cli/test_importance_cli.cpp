@@ -1,0 +1,89 @@
+// `montecarlo --importance ce` (issue 17): the report "quadsim.importance/1" and its keys, thread-count
+// independence through the binary, the option errors (each named, exit 2, nothing written), and the
+// counterexample tool's refusal of a start that violates nothing.
+#include <catch2/catch.hpp>
+
+#include <fstream>
+
+#include "sandbox.hpp"
+
+using namespace quadsim_test_cli;
+using nlohmann::json;
+
+namespace {
+const std::string kSmallIs = "montecarlo -c small.json --importance ce --is-level-size 40 --is-budget 30 --is-max-levels 2 ";
+}
+
+SCENARIO("montecarlo --importance ce writes the importance report, the same for 1 and 2 threads", "[cli][importance]") {
+  const Sandbox box;
+  const Result r1 = box.quadsim(kSmallIs + "-j 1 -o is1.json");
+  INFO(r1.err);
+  REQUIRE(r1.code == 0);
+  REQUIRE(box.quadsim(kSmallIs + "-j 2 -q -o is2.json").code == 0);
+  const json a = box.load("is1.json"), b = box.load("is2.json");
+  CHECK(comparable(a) == comparable(b));
+  CHECK(a["schema"] == "quadsim.importance/1");
+  CHECK(a["seed"] == 1);
+  CHECK(a.contains("provenance"));
+  CHECK(a["search_space"]["dim"] == 12);
+  for (const char* claim : {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero"}) {
+    const json& c = a["claims"][claim];
+    INFO(claim);
+    for (const char* k : {"p", "se", "cv", "interval_95", "upper_95_exact", "hits", "n", "ess"})
+      CHECK(c["failure_probability"].contains(k));
+    CHECK(c["flights"]["total"] == c["flights"]["adaptive"].get<int>() + 30);
+    CHECK(c["flights"]["adaptive"].get<int>() == 40 * static_cast<int>(c["levels"].size()));
+    CHECK(c["proposal"]["coordinates"].size() == 12);
+    CHECK(c["worst"]["initial_state"].contains("attitude"));
+  }
+  CHECK(contains(r1.out, "ud_bounded_away_from_zero"));  // the table
+  CHECK(contains(r1.out, "flights for CV 10 %"));
+  // -s changes the estimate's draws.
+  REQUIRE(box.quadsim(kSmallIs + "-s 2 -q -o is3.json").code == 0);
+  CHECK(box.load("is3.json")["claims"]["ud_bounded_away_from_zero"]["worst"]["u"] !=
+        a["claims"]["ud_bounded_away_from_zero"]["worst"]["u"]);
+  // --claim selects one.
+  REQUIRE(box.quadsim(kSmallIs + "--claim qtilde0_bounded_away_from_zero -q -o is4.json").code == 0);
+  CHECK(box.load("is4.json")["claims"].size() == 1);
+}
+
+SCENARIO("montecarlo --importance: bad options are refused, named, before any flight", "[cli][importance]") {
+  const Sandbox box;
+  struct Bad {
+    std::string args, names;
+  };
+  for (const Bad& b : {Bad{"--importance is", "--importance"}, Bad{"--importance ce --claim converged", "--claim"},
+                       Bad{"--importance ce --claim nope", "--claim"}, Bad{"--is-budget 10", "--is-budget"},
+                       Bad{"--importance none --claim ud_bounded_away_from_zero", "--claim"},
+                       Bad{"--importance ce --is-budget 1", "--is-budget"}, Bad{"--importance ce --is-rho 0.9", "--is-rho"},
+                       Bad{"--importance ce --is-defensive 0", "--is-defensive"},
+                       Bad{"--importance ce --is-max-levels 99", "--is-max-levels"},
+                       Bad{"--importance ce -n 10", "--importance"}, Bad{"--importance ce --shard 1/2", "--importance"}}) {
+    INFO(b.args);
+    const Result r = box.quadsim("montecarlo -c small.json " + b.args + " -o bad.json");
+    CHECK(r.code == 2);
+    CHECK(contains(r.err, b.names));
+    CHECK_FALSE(box.exists("bad.json"));
+  }
+  const Result h = box.quadsim("montecarlo --help");
+  CHECK(contains(h.out, "--importance"));
+  CHECK(contains(h.out, "cross-entropy"));
+  CHECK(contains(h.out, "--is-budget"));
+}
+
+SCENARIO("tools/add_counterexample.py refuses a start that violates no claim and writes nothing", "[cli][counterexamples]") {
+  const Sandbox box;
+  json doc = box.load("small.json");
+  doc["simulation"]["duration"] = 10.0;  // long enough to converge: run 0 holds every claim
+  std::ofstream(box.path("ten.json")) << doc.dump();
+  REQUIRE(box.quadsim("montecarlo -c ten.json -n 2 -q -o mc.json").code == 0);
+  const std::string tool = "QUADSIM=" + quote(kBin) + " /usr/bin/python3 " +
+                           quote(std::string(QUADSIM_SOURCE_DIR) + "/tools/add_counterexample.py");
+  const json rep = box.load("mc.json");
+  REQUIRE(rep["runs"]["theorem2_claims_hold"][0] == true);  // run 0 holds every claim (the branch tested)
+  const Result r = box.shell(tool + " --montecarlo mc.json --index 0 --out cases");
+  CHECK(r.code == 1);
+  CHECK(contains(r.err, "not a violation"));
+  CHECK_FALSE(box.exists("cases/mc_" + rep["config_hash"].get<std::string>().substr(0, 8) + "_seed1_run0.json"));
+  CHECK(box.shell(tool + " --montecarlo mc.json --out cases").code == 2);  // --index missing
+}
