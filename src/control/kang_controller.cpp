@@ -11,6 +11,18 @@ using math::Quat;
 
 namespace {
 constexpr double kMinThrust = 1e-9;  // step 3: abort below this ‖u_d‖ [m/s²]
+
+kang::ThrustDirection thrust_direction(const LawTerms& o) {
+  kang::ThrustDirection d;
+  d.n = o.n;
+  d.n_dot = o.n_dot;
+  d.n_ddot = o.n_ddot;
+  d.h = o.h;
+  d.h_dot = o.h_dot;
+  return d;
+}
+
+kang::DesiredHeading desired_heading(const DesiredSignals& d) { return {d.psi, d.psi_dot, d.psi_ddot}; }
 }  // namespace
 
 KangController::KangController(const model::QuadrotorPlant& plant, const KangParams& params, Reference reference,
@@ -23,7 +35,8 @@ KangController::KangController(const model::QuadrotorPlant& plant, const KangPar
       mass_(plant.vehicle().mass),
       gravity_(plant.vehicle().gravity),
       hover_speed_(plant.vehicle().hover_rotor_speed()),
-      inertia_(plant.vehicle().inertia) {}
+      torque_law_(kang::TorqueLawParams::from(params, plant.vehicle().inertia, period)),
+      transport_(kang::TransportParams{params.k_psi, period}) {}
 
 KangController::State KangController::initial_state(const model::StateVector& x0, double t0) const {
   const DesiredSignals r0 = reference_.evaluate(t0);
@@ -96,43 +109,6 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
   return true;
 }
 
-void KangController::attitude_terms(const model::StateVector& x, const Vector4d& rotor_prev, LawTerms& o) const {
-  const KangParams& p = params_;
-  const Quat& q = o.q_WB;
-  const Eigen::Matrix3d& R = o.R_WB;
-  const Vector3d w = model::body_rate_B(x);
-  const Vector3d& n = o.n;
-
-  // Step 6 (both modes): Ω_d = n × ṅ + s n, Ω̇_d = n × n̈ + ṡ n + s ṅ (inertial).
-  o.Omega_d = n.cross(o.n_dot) + o.s * n;
-  o.Omega_d_dot = n.cross(o.n_ddot) + o.s_dot * n + o.s * o.n_dot;
-
-  // Step 7: q̃ = q_d* ⊗ q (12), shortest rotation: keep q̃0 ≥ 0.
-  o.q_tilde = o.q_d.conjugate() * q;
-  o.flipped = o.q_tilde.w() < 0.0;
-  if (o.flipped) o.q_tilde.coeffs() = -o.q_tilde.coeffs();
-
-  // Step 8: ω_d = Rᵀ Ω_d, ω̇_d = Rᵀ Ω̇_d − ω × ω_d (13).
-  o.w_d_B = R.transpose() * o.Omega_d;
-  o.w_d_dot_B = R.transpose() * o.Omega_d_dot - w.cross(o.w_d_B);
-  o.w_tilde_B = w - o.w_d_B;
-
-  // Step 9: λ (30) and the reference rate (14),(15) with its analytic derivative [D5][D12].
-  const Vector3d qv = o.q_tilde.vec();
-  o.lambda = p.lambda_q + p.lambda_u * o.nu * o.nu;
-  o.lambda_dot = 2.0 * p.lambda_u * o.u_d.dot(o.u_d_dot);
-  const Vector3d qv_dot = 0.5 * (o.q_tilde.w() * o.w_tilde_B + qv.cross(o.w_tilde_B));
-  o.w_r_B = o.w_d_B - o.lambda * qv;
-  o.w_r_dot_B = o.w_d_dot_B - o.lambda_dot * qv - o.lambda * qv_dot;
-  o.w_tilde_r_B = w - o.w_r_B;
-
-  // Step 10: τ = I_f ω̇_r + ω_r × (I_f ω) + G_a − K_ω ω̃_r − k_q q̃_v (17), G_a at Ω⁻ [D18].
-  const double h_r = model::rotor_momentum(plant_->vehicle(), rotor_prev);
-  const Vector3d G_a = w.cross(Vector3d(0.0, 0.0, h_r));
-  o.tau_B = inertia_.cwiseProduct(o.w_r_dot_B) + o.w_r_B.cross(inertia_.cwiseProduct(w)) + G_a -
-            p.K_omega.cwiseProduct(o.w_tilde_r_B) - p.k_q * qv;
-}
-
 bool KangController::law(double t, const model::StateVector& x, const DtShaping& dt, const Vector3d& w_int,
                          const Quat& q_d, const Vector4d& rotor_prev, LawTerms& o) const {
   if (!thrust_terms(t, x, dt, w_int, o)) return false;
@@ -140,88 +116,113 @@ bool KangController::law(double t, const model::StateVector& x, const DtShaping&
   return true;
 }
 
+Quat KangController::transported_attitude(const State& st, const LawTerms& o) const {
+  if (params_.attitude_mode != AttitudeMode::Transport) return st.q_d_prev;  // unused by modes E and P
+  if (st.k == 0) return transport_.initial(o.n, o.desired.psi, o.q_WB).q_d;
+  return transport_.transport(o.n, st.n_prev, st.s_prev, st.q_d_prev);
+}
+
 void KangController::attitude_law(const model::StateVector& x, const Quat& q_d, const Vector4d& rotor_prev,
                                   LawTerms& o) const {
-  const DesiredSignals& d = o.desired;
-  const Vector3d& n = o.n;
-  const double one_nz = 1.0 + n.z();
-  if (params_.attitude_mode == AttitudeMode::Explicit) {
-    // Mode E: algebraic q_d; singular at n = −e_z.
-    o.q_d = math::p_min(n) * math::q_z(d.psi);
-    o.s = d.psi_dot - o.h / one_nz;
-    o.s_dot = d.psi_ddot - o.h_dot / one_nz + o.h * o.n_dot.z() / (one_nz * one_nz);
-  } else {
-    // Mode T: q_d given (transported); heading feedback with sin e_ψ [D10].
-    o.q_d = q_d;
-    // e_ψ = ψ_d − heading(q_d) enters only through its sine and cosine: no atan2 needed.
-    double sin_e, cos_e;
-    math::heading_error_sin_cos(q_d, d.psi, sin_e, cos_e);
-    const double w_psi = 0.5 * one_nz;
-    const double k = params_.k_psi;
-    o.s = d.psi_dot + k * w_psi * sin_e;
-    o.s_dot = d.psi_ddot + k * (0.5 * o.n_dot.z() * sin_e + cos_e * (w_psi * (d.psi_dot - o.s) - 0.5 * o.h));
+  const kang::ThrustDirection dir = thrust_direction(o);
+  const kang::DesiredHeading heading = desired_heading(o.desired);
+  // Step 6: q_d with its twist rate s (mode E algebraic; mode T's q_d given, with heading feedback [D10]).
+  const kang::DesiredAttitude a = params_.attitude_mode == AttitudeMode::Explicit
+                                      ? kang::explicit_attitude(dir, heading)
+                                      : transport_.twist(q_d, dir, heading);
+  o.q_d = a.q_d;
+  o.s = a.s;
+  o.s_dot = a.s_dot;
+  // Steps 6–8: Ω_d, Ω̇_d, q̃ (12) with the sign rule, ω_d, ω̇_d, ω̃ (13).
+  const Vector3d w = model::body_rate_B(x);
+  const kang::AttitudeError e = kang::attitude_error(a, dir, o.q_WB, o.R_WB, w);
+  o.Omega_d = e.Omega_d_W;
+  o.Omega_d_dot = e.Omega_d_dot_W;
+  o.q_tilde = e.q_tilde;
+  o.flipped = e.flipped;
+  o.w_d_B = e.w_d_B;
+  o.w_d_dot_B = e.w_d_dot_B;
+  o.w_tilde_B = e.w_tilde_B;
+  // Steps 9–10 with the analytic ω̇_r [D12]; G_a at Ω⁻ [D18].
+  kang::TorqueLawInput in;
+  in.w_B = w;
+  in.q_tilde = e.q_tilde;
+  in.w_d_B = e.w_d_B;
+  in.nu = o.nu;
+  in.h_r = model::rotor_momentum(plant_->vehicle(), rotor_prev);
+  in.rate_derivative = kang::RateDerivative::Analytic;
+  in.w_d_dot_B = e.w_d_dot_B;
+  in.ud_ud_dot = o.u_d.dot(o.u_d_dot);
+  torque(in, o);
+}
+
+void KangController::paper_law(const model::StateVector& x, const State& st, LawTerms& o) const {
+  // SPEC §5: steps 6–8 replaced by (31)–(33) [D9]; ω̇_r by a backward difference. s, Ω_d, ω̇_d unused.
+  const Vector3d w = model::body_rate_B(x);
+  const kang::PaperAttitudeError e = kang::paper_attitude_error(o.n, o.n_dot, o.q_WB, o.R_WB, w);
+  o.q_tilde = e.q_tilde;
+  o.q_d = e.q_d;
+  o.w_tilde_B = e.w_tilde_B;
+  o.w_d_B = e.w_d_B;
+  kang::TorqueLawInput in;
+  in.w_B = w;
+  in.q_tilde = e.q_tilde;
+  in.w_d_B = e.w_d_B;
+  in.nu = o.nu;
+  in.h_r = model::rotor_momentum(plant_->vehicle(), st.rotor_prev);
+  in.rate_derivative = kang::RateDerivative::BackwardDifference;
+  in.w_r_prev_B = st.w_r_prev_B;
+  in.first_sample = st.k == 0;
+  torque(in, o);
+}
+
+void KangController::torque(const kang::TorqueLawInput& in, LawTerms& o) const {
+  const kang::TorqueTerms r = torque_law_.update(in);
+  o.lambda = r.lambda;
+  o.lambda_dot = r.lambda_dot;
+  o.w_r_B = r.w_r_B;
+  o.w_r_dot_B = r.w_r_dot_B;
+  o.w_tilde_r_B = r.w_tilde_r_B;
+  o.tau_B = r.tau_B;
+}
+
+void KangController::law_diagnostics(const model::StateVector& x, const LawTerms& o, Diagnostics& diag) const {
+  diag.q_tilde = o.q_tilde;
+  diag.w_tilde_B = o.w_tilde_B;
+  diag.w_tilde_r_B = o.w_tilde_r_B;
+  diag.sign_flipped = o.flipped;
+  if (params_.attitude_mode != AttitudeMode::Paper) {
+    diag.attitude_error = o.q_tilde;
+    diag.rate_error = o.w_tilde_B.norm();
+    return;
   }
-  attitude_terms(x, rotor_prev, o);
+  // Judge mode P against the full desired attitude of mode E (SPEC §5: its own q̃ has no yaw).
+  if (1.0 + o.n.z() > 1e-9) {
+    const kang::DesiredAttitude E = kang::explicit_attitude(thrust_direction(o), desired_heading(o.desired));
+    const Vector3d OmegaE = o.n.cross(o.n_dot) + E.s * o.n;
+    diag.attitude_error = E.q_d.conjugate() * o.q_WB;
+    diag.rate_error = (model::body_rate_B(x) - o.R_WB.transpose() * OmegaE).norm();
+  } else {
+    diag.attitude_error.coeffs().setConstant(std::nan(""));
+    diag.rate_error = std::nan("");
+  }
 }
 
 void KangController::actuate(const LawTerms& o, ControlOutput& out) const {
   control::actuate(plant_->vehicle(), plant_->mixer(), params_.actuator, o.f_t, o.tau_B, out);  // step 11
 }
 
-// flatten: every callee (steps 1–5, the reference, the DT blend, Eigen's quaternion products) is
-// inlined into the per-sample call, which the compiler then schedules as one block. Same results
-// (no FMA on the x86-64 baseline, so inlining cannot change rounding); RK4 study CPU −8.5 %.
+// flatten: every callee (steps 1–5, the reference, the DT blend, the attitude references, the torque law,
+// Eigen's quaternion products) is inlined into the per-sample call, which the compiler then schedules as
+// one block. Same results (no FMA on the x86-64 baseline, so inlining cannot change rounding); RK4 study
+// CPU −8.5 %.
 __attribute__((flatten)) bool KangController::update(double t, const model::StateVector& x, State& st, ControlOutput& out,
                             Diagnostics& diag) const {
   LawTerms o;
-  const KangParams& p = params_;
   const bool ok = thrust_terms(t, x, st.dt, st.w_int, o);  // steps 1–5, common to every mode
-  if (p.attitude_mode == AttitudeMode::Paper) {
-    // SPEC §5: steps 6–9 replaced by (31)–(33) [D9]; ω̇_r by a backward difference.
-    if (ok) {
-      const Quat& q = o.q_WB;
-      const Eigen::Matrix3d& R = o.R_WB;
-      const Vector3d w = model::body_rate_B(x);
-      const Vector3d u_hat = R.transpose() * o.n;                        // (31)
-      const Vector3d u_hat_dot = R.transpose() * o.n_dot - w.cross(u_hat);  // (33) corrected
-      o.q_tilde = math::p_min(u_hat).conjugate();                       // conjugate of (32) [D9]
-      o.q_d = q * o.q_tilde.conjugate();
-      const Vector3d c = u_hat.cross(u_hat_dot);
-      o.w_tilde_B = -c + (c.z() / (1.0 + u_hat.z())) * u_hat;
-      o.w_d_B = w - o.w_tilde_B;
-      o.lambda = p.lambda_q + p.lambda_u * o.nu * o.nu;
-      o.w_r_B = o.w_d_B - o.lambda * o.q_tilde.vec();
-      o.w_r_dot_B = st.k == 0 ? Vector3d::Zero() : Vector3d((o.w_r_B - st.w_r_prev_B) / T_);
-      o.w_tilde_r_B = w - o.w_r_B;
-      const double h_r = model::rotor_momentum(plant_->vehicle(), st.rotor_prev);
-      const Vector3d G_a = w.cross(Vector3d(0.0, 0.0, h_r));
-      o.tau_B = inertia_.cwiseProduct(o.w_r_dot_B) + o.w_r_B.cross(inertia_.cwiseProduct(w)) + G_a -
-                p.K_omega.cwiseProduct(o.w_tilde_r_B) - p.k_q * o.q_tilde.vec();
-    }
-  } else {
-    // Step 6, mode T: q_d at k = 0 from (n, ψ_d); afterwards transported along n with s⁻.
-    if (ok) {
-      Quat q_d = st.q_d_prev;
-      if (p.attitude_mode == AttitudeMode::Transport) {
-        if (st.k == 0) {
-          if (1.0 + o.n.z() > 1e-12) {
-            q_d = math::p_min(o.n) * math::q_z(o.desired.psi);
-          } else {
-            // n = −e_z exactly: p_min is singular; take the measured attitude turned minimally onto n.
-            // If the body z axis is antiparallel to n too (upright, thrust commanded straight down),
-            // any half turn about a horizontal body axis does it: q ⊗ q_x(π) has R e_z = −b3 = n
-            // (step 6 requires R(q_d) e_z = n; q_d = q would leave q̃ = 1 and no torque).
-            const Quat& q = o.q_WB;
-            const Vector3d b3 = o.R_WB.col(2);
-            q_d = b3.dot(o.n) > -1.0 + 1e-12 ? Quat(math::p_between(b3, o.n) * q)
-                                             : Quat(q * math::q_axis(Vector3d::UnitX(), math::kPi));
-          }
-        } else {
-          q_d = math::normalized(math::q_axis(o.n, T_ * st.s_prev) * math::p_between(st.n_prev, o.n) * st.q_d_prev);
-        }
-      }
-      attitude_law(x, q_d, st.rotor_prev, o);
-    }
+  if (ok) {
+    if (params_.attitude_mode == AttitudeMode::Paper) paper_law(x, st, o);  // SPEC §5
+    else attitude_law(x, transported_attitude(st, o), st.rotor_prev, o);    // steps 6–10
   }
 
   diag.has_law = true;
@@ -235,34 +236,12 @@ __attribute__((flatten)) bool KangController::update(double t, const model::Stat
   diag.e = o.e;
   diag.e_dim = o.e_dim;
   if (!ok) return false;
-  diag.q_tilde = o.q_tilde;
-  diag.w_tilde_B = o.w_tilde_B;
-  diag.w_tilde_r_B = o.w_tilde_r_B;
-  diag.sign_flipped = o.flipped;
-  if (p.attitude_mode == AttitudeMode::Paper) {
-    // Judge mode P against the full desired attitude of mode E (SPEC §5: its own q̃ has no yaw).
-    const Vector3d& n = o.n;
-    const double one_nz = 1.0 + n.z();
-    if (one_nz > 1e-9) {
-      const Quat& q = o.q_WB;
-      const Quat qdE = math::p_min(n) * math::q_z(o.desired.psi);
-      const double sE = o.desired.psi_dot - o.h / one_nz;
-      const Vector3d OmegaE = n.cross(o.n_dot) + sE * n;
-      diag.attitude_error = qdE.conjugate() * q;
-      diag.rate_error = (model::body_rate_B(x) - o.R_WB.transpose() * OmegaE).norm();
-    } else {
-      diag.attitude_error.coeffs().setConstant(std::nan(""));
-      diag.rate_error = std::nan("");
-    }
-  } else {
-    diag.attitude_error = o.q_tilde;
-    diag.rate_error = o.w_tilde_B.norm();
-  }
+  law_diagnostics(x, o, diag);
 
   actuate(o, out);
 
   // Step 12: memory. The integral used at sample k excludes x̃_k (SPEC §9).
-  if (p.position_mode()) st.w_int += T_ * o.e.segment<3>(3);
+  if (params_.position_mode()) st.w_int += T_ * o.e.segment<3>(3);
   st.q_d_prev = o.q_d;
   st.n_prev = o.n;
   st.s_prev = o.s;

@@ -47,13 +47,13 @@ double corner_margin(const double* u) { return std::max(u[0] / kE0 - 1.0, u[1] /
 // Diagonal event F = {u0 + u1 > 1.98} in 3 dimensions (not a product region): p = 0.02²/2 = 2e-4.
 double diagonal_margin(const double* u) { return 1.98 - u[0] - u[1]; }
 
-// The acceptance test of unbiasedness over repeated seeds: |mean − p| within 4 standard errors of
-// the mean (from the spread of the estimates) or within 5 % of p, and at least 70 % of the 95 %
-// intervals cover p. The 5 % and 70 % are there for the diagonal event: its mean over seeds comes out
-// 3-5 % low (z ≈ −2.2 to −2.5 at 16-24 seeds, for 800 to 2000 final points) and its normal intervals
-// cover about 75-80 %, the signature of weights heavier-tailed than the sample shows (the product Betas
-// cover the triangle's tips thinly). Not resolved; the corner and 1-d events show no such deficit.
-// The forgotten-weights control is off by orders of magnitude and fails both.
+// The acceptance test of unbiasedness over repeated seeds: |mean − p| within 4 standard errors of the
+// mean, the standard error from the spread of the estimates (an unbiased estimator fails this with
+// probability ~6e-5). The normal intervals' coverage is printed, not asserted: the estimator claims no
+// exact coverage (the report's exact bound is upper_95_exact). Known and not resolved: the diagonal
+// event's mean comes out 3-5 % low (z ≈ −2.2 to −2.5 at 16-24 seeds) and its intervals cover about
+// 75-80 %: the product Betas cover the triangle's tips thinly, so the weights are heavier-tailed than
+// the sample shows. The forgotten-weights control is off by orders of magnitude.
 struct Replicates {
   std::vector<double> p, lo, hi;
 };
@@ -66,7 +66,7 @@ bool accepts(const Replicates& r, double p_true) {
   std::size_t covered = 0;
   for (std::size_t i = 0; i < r.p.size(); ++i) covered += r.lo[i] <= p_true && p_true <= r.hi[i];
   INFO("mean " << mean << " +- " << se_mean << ", true " << p_true << ", covered " << covered << " of " << n);
-  return (std::abs(mean - p_true) <= 4.0 * se_mean || std::abs(mean - p_true) <= 0.05 * p_true) && covered >= 0.7 * n;
+  return std::abs(mean - p_true) <= 4.0 * se_mean;
 }
 
 json load(const std::string& p) { return json::parse(io::read_text_file(p)); }

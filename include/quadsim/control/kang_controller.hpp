@@ -6,6 +6,8 @@
 // attitude error q̃ (12) with the shortest-rotation sign rule, rates (13)–(15), (30), torque (17)
 // (D18), the inverse mixer and the actuator, then the memory update. Mode P replaces steps 6–9 by
 // the paper-literal (31)–(33) with a backward difference (SPEC §5) — kept to show the paper's flaw.
+// The attitude references (modes T, E, P; steps 6–8) are in control/kang/attitude_reference.hpp, the one
+// torque law all modes share (steps 9–10) in control/kang/torque_law.hpp; this class composes them.
 //
 // The controller object holds parameters only and is immutable; everything that changes during a
 // flight (DT blend, integral w, q_d⁻, n⁻, s⁻, Ω⁻, ω_r⁻) lives in State, so one object serves every
@@ -14,6 +16,8 @@
 
 #include "quadsim/control/controller_io.hpp"
 #include "quadsim/control/dt_shaping.hpp"
+#include "quadsim/control/kang/attitude_reference.hpp"
+#include "quadsim/control/kang/torque_law.hpp"
 #include "quadsim/control/kang_params.hpp"
 #include "quadsim/control/reference.hpp"
 #include "quadsim/model/plant.hpp"
@@ -58,7 +62,9 @@ class KangController {
     long k = 0;                                        ///< samples taken
   };
 
-  /// `plant` must outlive the controller. `period` T = 1/rate [s]. Preconditions: gains validated.
+  /// `plant` must outlive the controller. `period` T = 1/rate [s]. Preconditions: gains validated (as
+  /// the config does); throws std::invalid_argument if the attitude gains or T are out of range
+  /// (kang::TorqueLawParams::validate, kang::TransportParams::validate).
   KangController(const model::QuadrotorPlant& plant, const KangParams& params, Reference reference,
                  DtShapingParams dt_shaping, double period);
 
@@ -91,11 +97,20 @@ class KangController {
   DtShapingParams dt_params_;
   double T_;
   double mass_, gravity_, hover_speed_;
-  Eigen::Vector3d inertia_;
+  kang::TorqueLaw torque_law_;          ///< steps 9–10, every mode
+  kang::TransportReference transport_;  ///< step 6, mode T
 
+  /// Step 6 of mode T: q_d at this sample (k = 0: from n and ψ_d; then transported). Other modes: q_d⁻.
+  math::Quat transported_attitude(const State& state, const LawTerms& terms) const;
+  /// Steps 6–10 of modes T and E for a given q_d (mode E computes its own); after thrust_terms.
   void attitude_law(const model::StateVector& x, const math::Quat& q_d, const Eigen::Vector4d& rotor_prev,
                     LawTerms& out) const;
-  void attitude_terms(const model::StateVector& x, const Eigen::Vector4d& rotor_prev, LawTerms& out) const;
+  /// SPEC §5: mode P's attitude error and torque; after thrust_terms.
+  void paper_law(const model::StateVector& x, const State& state, LawTerms& out) const;
+  /// Steps 9–10: the torque law on `in`, its terms stored in `out`.
+  void torque(const kang::TorqueLawInput& in, LawTerms& out) const;
+  /// The diagnostics of a sample whose law succeeded (q̃, rates, the full attitude and rate errors).
+  void law_diagnostics(const model::StateVector& x, const LawTerms& terms, Diagnostics& diag) const;
   void actuate(const LawTerms& terms, ControlOutput& out) const;
 };
 
