@@ -64,6 +64,8 @@ SKIP = {
 # Commands whose README text documents an exit code other than 0 -> (code, the README's reason).
 EXPECTED_EXIT = {
     # 'build/quadsim run configs/open_loop_tumble.json': (3, '"3 | a flight ended with a status ..."'),
+    'build/quadsim falsify --claim ud_bounded_away_from_zero -o out/falsify_ud.json':
+        (3, '"It stops at the first violation ... and exits 3 when it found one."'),
 }
 
 MIN_QUADSIM_COMMANDS = 8   # the README showed 9 commands calling quadsim when this test was written
@@ -200,6 +202,10 @@ def reduce_runs(text, reduced):
         end = end_m.start() if end_m else len(text)
         seg = text[m.end():end]
         if re.search(r"(?<!\S)(--help|-h)(?!\S)", seg):
+            continue
+        # --importance ce flies its own budget (--is-level-size, --is-budget) and refuses -n: left as it is.
+        if re.search(r"(?<!\S)--importance(=|\s+)(?!none\b)\S", seg):
+            notes.append("montecarlo --importance: its budget is its own (not reduced)")
             continue
         counts = list(RUN_COUNT.finditer(seg))
         if counts:
