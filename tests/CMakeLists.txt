@@ -50,3 +50,10 @@ set_tests_properties("cli: GNU parallel shards merge to the single run"
 add_test(NAME "cli: every command shown in the README runs"
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/readme_commands.py $<TARGET_FILE:quadsim> ${PROJECT_SOURCE_DIR})
 set_tests_properties("cli: every command shown in the README runs" PROPERTIES LABELS cli TIMEOUT 600)
+
+# Module dependencies point one way (../shared/LAYOUT.md; util <- math <- model <- control <- sim <- verify <-
+# montecarlo <- io <- cli): tools/check_module_deps.py reads every #include "quadsim/<module>/..." and fails
+# on a cycle or an edge against the order.
+add_test(NAME "tools: module dependencies point one way, no cycles"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_module_deps.py --strict)
+set_tests_properties("tools: module dependencies point one way, no cycles" PROPERTIES LABELS tools TIMEOUT 60)
