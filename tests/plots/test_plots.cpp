@@ -349,3 +349,39 @@ TEST_CASE("plot tools reject missing or invalid input with exit code 2 and write
   INFO(slurp(log));
   CHECK_FALSE(fs::exists(out));
 }
+
+TEST_CASE("plot_counterexamples.py renders the corpus over a study's map, and refuses bad input with exit 2",
+          "[plots]") {
+  if (!matplotlib_available()) {
+    WARN("/usr/bin/python3 cannot import matplotlib and numpy: plot rendering not tested (tools/setup.sh installs them)");
+    return;
+  }
+  TempDir tmp("cx");
+  const fs::path log = tmp.path / "log.txt";
+  const fs::path report = tmp.path / "mc.json";
+  REQUIRE(run(quote(kQuadsim) + " montecarlo -n 30 -q -o " + quote(report.string()), log) == 0);
+  const fs::path out = tmp.path / "img" / "cx.png";  // a missing folder is created
+  const std::string corpus = quote(kSource + "/tests/counterexamples");
+  int rc = run(script("plot_counterexamples.py") + " " + quote(report.string()) + " --corpus " + corpus +
+                   " --dpi 50 --output " + quote(out.string()),
+               log);
+  INFO(slurp(log));
+  CHECK(rc == 0);
+  CHECK(is_png(out));
+  int cases = 0;
+  for (const auto& e : fs::directory_iterator(kSource + "/tests/counterexamples")) cases += e.path().extension() == ".json";
+  REQUIRE(cases > 0);
+  CHECK(slurp(log).find(std::to_string(cases) + " corpus cases over 30 runs") != std::string::npos);
+
+  const fs::path bad_out = tmp.path / "bad.png";
+  CHECK(run(script("plot_counterexamples.py") + " " + quote((tmp.path / "missing.json").string()) + " --output " +
+                quote(bad_out.string()),
+            log) == 2);
+  const fs::path bad_corpus = tmp.path / "corpus";
+  fs::create_directories(bad_corpus);
+  std::ofstream(bad_corpus / "x.json") << R"({"schema": "quadsim.run/2"})";
+  CHECK(run(script("plot_counterexamples.py") + " " + quote(report.string()) + " --corpus " +
+                quote(bad_corpus.string()) + " --output " + quote(bad_out.string()),
+            log) == 2);
+  CHECK_FALSE(fs::exists(bad_out));
+}
