@@ -40,6 +40,7 @@
 #include <string>
 #include <thread>
 #include <utility>
+#include <type_traits>
 #include <vector>
 
 #include "alloc_counter.hpp"
@@ -569,7 +570,7 @@ double replay_once(const C& ctrl, const std::vector<quadsim::model::StateVector>
   if (monitor && *monitor) mon.emplace(**monitor);
   typename C::State cs = ctrl.initial_state(xs.front(), 0.0);
   quadsim::control::ControlOutput out;
-  quadsim::control::Diagnostics diag;
+  typename C::DiagnosticsType diag;
   double acc = 0;
   const auto a0 = quadsim::bench::alloc_counts();
   const double c0 = thread_cpu_s();
@@ -577,7 +578,8 @@ double replay_once(const C& ctrl, const std::vector<quadsim::model::StateVector>
   for (std::size_t k = 0; k < n; ++k) {
     const double t = static_cast<double>(k) * T;
     if (!ctrl.update(t, xs[k], cs, out, diag)) break;
-    if (mon) acc += mon->observe(t, diag);
+    if constexpr (std::is_same_v<typename C::DiagnosticsType, quadsim::control::KangDiagnostics>)
+      if (mon) acc += mon->observe(t, diag);  // the claims monitor watches Kang's law only
     acc += out.rotor_speed_sq[0];
   }
   const double dt = thread_cpu_s() - c0;

@@ -186,7 +186,7 @@ void KangController::torque(const kang::TorqueLawInput& in, LawTerms& o) const {
   o.tau_B = r.tau_B;
 }
 
-void KangController::law_diagnostics(const model::StateVector& x, const LawTerms& o, Diagnostics& diag) const {
+void KangController::law_diagnostics(const model::StateVector& x, const LawTerms& o, KangDiagnostics& diag) const {
   diag.q_tilde = o.q_tilde;
   diag.w_tilde_B = o.w_tilde_B;
   diag.w_tilde_r_B = o.w_tilde_r_B;
@@ -217,7 +217,7 @@ void KangController::actuate(const LawTerms& o, ControlOutput& out) const {
 // one block. Same results (no FMA on the x86-64 baseline, so inlining cannot change rounding); RK4 study
 // CPU −8.5 %.
 __attribute__((flatten)) bool KangController::update(double t, const model::StateVector& x, State& st, ControlOutput& out,
-                            Diagnostics& diag) const {
+                            KangDiagnostics& diag) const {
   LawTerms o;
   const bool ok = thrust_terms(t, x, st.dt, st.w_int, o);  // steps 1–5, common to every mode
   if (ok) {
@@ -249,6 +249,15 @@ __attribute__((flatten)) bool KangController::update(double t, const model::Stat
   st.w_r_prev_B = o.w_r_B;
   ++st.k;
   return true;
+}
+
+LawColumns law_columns(const KangDiagnostics& d) {
+  LawColumns c;
+  if (!d.has_law) return c;
+  c.attitude_error_wxyz = Eigen::Vector4d(d.q_tilde.w(), d.q_tilde.x(), d.q_tilde.y(), d.q_tilde.z());
+  c.rate_error_B = d.w_tilde_r_B;
+  c.sign_flipped = d.sign_flipped ? 1.0 : 0.0;
+  return c;
 }
 
 }  // namespace quadsim::control

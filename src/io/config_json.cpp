@@ -9,9 +9,6 @@ namespace quadsim::io {
 
 using nlohmann::json;
 using detail::fmt;
-using detail::kPx4Keys;
-using detail::kRadPerDeg;
-using detail::Px4Key;
 
 json to_json(const IntegratorConfig& ic) {
   if (ic.type != IntegratorConfig::Type::Cvode) return {{"type", "rk4"}, {"substeps", ic.rk4_substeps}};
@@ -62,39 +59,7 @@ json to_json(const Config& c) {
                        {"max_body_rate", sim.divergence.max_body_rate}}},
                      {"max_total_steps", sim.max_total_steps}};
   const auto& ctl = c.controller;
-  const auto actuator_name = [](control::Actuator a) { return a == control::Actuator::Ideal ? "ideal" : "saturated"; };
-  if (ctl.type == ControllerConfig::Type::OpenLoop) {
-    j["controller"] = {{"type", "open_loop"}, {"rate_hz", ctl.rate_hz}, {"rotor_speeds", json_array(ctl.rotor_speeds)}};
-  }
-  if (ctl.type == ControllerConfig::Type::Lee)
-    j["controller"] = {{"type", "lee"},       {"rate_hz", ctl.rate_hz}, {"k_x", ctl.lee.k_x},
-                       {"k_v", ctl.lee.k_v},  {"k_R", ctl.lee.k_R},     {"k_Omega", ctl.lee.k_Omega},
-                       {"actuator", actuator_name(ctl.lee.actuator)}};
-  if (ctl.type == ControllerConfig::Type::Px4) {
-    control::Px4Params p = ctl.px4;
-    json k = {{"type", "px4"}, {"rate_hz", ctl.rate_hz}, {"actuator", actuator_name(p.actuator)},
-              {"MPC_TILTMAX_AIR", p.position.tilt_max / kRadPerDeg}};
-    for (const Px4Key& key : kPx4Keys) k[key.name] = *key.field(p);
-    j["controller"] = k;
-  }
-  if (ctl.type == ControllerConfig::Type::Kang) {
-    const auto& k = ctl.kang;
-    const char* mode = k.attitude_mode == control::AttitudeMode::Transport ? "transport"
-                       : k.attitude_mode == control::AttitudeMode::Explicit ? "explicit"
-                                                                            : "paper";
-    j["controller"] = {{"type", "kang"},
-                       {"rate_hz", ctl.rate_hz},
-                       {"attitude_mode", mode},
-                       {"K_v", json_array(k.K_v)},
-                       {"K_x", json_array(k.K_x)},
-                       {"K_i", json_array(k.K_i)},
-                       {"k_q", k.k_q},
-                       {"K_omega", json_array(k.K_omega)},
-                       {"lambda_q", k.lambda_q},
-                       {"lambda_u", k.lambda_u},
-                       {"k_psi", k.k_psi},
-                       {"actuator", k.actuator == control::Actuator::Ideal ? "ideal" : "saturated"}};
-  }
+  j["controller"] = detail::controller_json(ctl);
   if (ctl.type != ControllerConfig::Type::OpenLoop) {
     json r;
     std::visit(

@@ -6,10 +6,10 @@ namespace quadsim::sim {
 
 const char* to_string(ControllerConfig::Type type) {
   switch (type) {
-    case ControllerConfig::Type::OpenLoop: return "open_loop";
-    case ControllerConfig::Type::Kang: return "kang";
-    case ControllerConfig::Type::Lee: return "lee";
-    case ControllerConfig::Type::Px4: return "px4";
+#define QUADSIM_CONTROLLER_NAME_(E, name, C) \
+  case ControllerConfig::Type::E: return #name;
+    QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_NAME_)
+#undef QUADSIM_CONTROLLER_NAME_
   }
   return "unknown";
 }

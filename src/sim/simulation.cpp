@@ -39,16 +39,15 @@ const char* divergence_reason(const model::StateVector& x, const DivergenceLimit
 
 namespace {
 
+/// The configured controller, built from its Params member and the flight's context (sim/controllers.hpp).
 ControllerVariant make_controller(const FlightSettings& c, const model::QuadrotorPlant& plant) {
+  const control::ControllerContext ctx{plant, c.reference, c.dt_shaping, 1.0 / c.controller.rate_hz};
   switch (c.controller.type) {
-    case ControllerConfig::Type::OpenLoop:
-      return control::OpenLoopController(plant, c.controller.rotor_speeds);
-    case ControllerConfig::Type::Kang:
-      return control::KangController(plant, c.controller.kang, c.reference, c.dt_shaping, 1.0 / c.controller.rate_hz);
-    case ControllerConfig::Type::Lee:
-      return control::LeeController(c.vehicle, c.controller.lee, c.reference, 1.0 / c.controller.rate_hz);
-    case ControllerConfig::Type::Px4:
-      return control::Px4Controller(c.vehicle, c.controller.px4, c.reference, 1.0 / c.controller.rate_hz);
+#define QUADSIM_MAKE_CONTROLLER_(E, name, C) \
+  case ControllerConfig::Type::E:            \
+    return ControllerVariant(std::in_place_type<C>, ctx, c.controller.name);
+    QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_MAKE_CONTROLLER_)
+#undef QUADSIM_MAKE_CONTROLLER_
   }
   throw std::invalid_argument("controller.type: unknown");
 }
@@ -173,7 +172,7 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
   control::ControlOutput out;
   control::ControlOutput out_logged_buf;  // logged_output's row with rotor lag
   typename Integrator::Input held_buf;    // held_input's command with rotor lag
-  control::Diagnostics diag;
+  typename Controller::DiagnosticsType diag;  // the controller's own type: its law columns, its observers
   if (log) {
     log->clear();
     log->reserve(static_cast<std::size_t>(N / every + 2));
@@ -201,11 +200,12 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     if (k == N) {
       // Final sample: evaluate the controller for the diagnostics only (nothing is applied).
       if (ctrl.update(t, x_body, cs, out, diag)) {
-        const Sample s{t, x_body, logged_output(plant, x, out, out_logged_buf), diag, false};
+        const Sample s{t, x_body, logged_output(plant, x, out, out_logged_buf), diag, false, control::DetailRef(diag)};
         for (FlightObserver* o : observers) o->on_sample(s);
-        if (log) log->append(t, x_body, s.out, diag, log->source_value());
+        if (log) log->append(t, x_body, s.out, diag, control::law_columns(diag), log->source_value());
       } else if (log) {
-        log->append(t, x_body, logged_output(plant, x, out, out_logged_buf), diag, std::nan(""));
+        log->append(t, x_body, logged_output(plant, x, out, out_logged_buf), diag, control::law_columns(diag),
+                    std::nan(""));
       }
       break;
     }
@@ -220,9 +220,9 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     }
     res.samples = k + 1;
     {
-      const Sample s{t, x_body, logged_output(plant, x, out, out_logged_buf), diag, true};
+      const Sample s{t, x_body, logged_output(plant, x, out, out_logged_buf), diag, true, control::DetailRef(diag)};
       for (FlightObserver* o : observers) o->on_sample(s);
-      if (log && k % every == 0) log->append(t, x_body, s.out, diag, log->source_value());
+      if (log && k % every == 0) log->append(t, x_body, s.out, diag, control::law_columns(diag), log->source_value());
     }
     const typename Integrator::State x_start = x;
     const typename Integrator::Input& held = held_input(plant, out, held_buf);

@@ -46,11 +46,12 @@ const std::array<const char*, TrajectoryLog::kColumns>& TrajectoryLog::units() {
 }
 
 void TrajectoryLog::append(double t, const model::StateVector& x, const control::ControlOutput& out,
-                           const control::Diagnostics& d, double V) {
-  // A controller without the paper's law (open loop) has no reference, no u_d, no q̃ and no ω̃_r: those
-  // columns are NaN ("nan" in the CSV), never a made-up 0 or identity that a plot would draw as a reference.
+                           const control::Diagnostics& d, const control::LawColumns& law, double V) {
+  // A controller without tracking (open loop) has no reference and no u_d, one without its own law
+  // columns no q̃ and no ω̃_r: those columns are NaN ("nan" in the CSV), never a made-up 0 or identity
+  // that a plot would draw as a reference.
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const bool law = d.has_law, track = d.has_tracking;  // Kang's q̃, ω̃_r; every closed loop's x_d, v_d, u_d
+  const bool track = d.has_tracking;  // every closed loop's x_d, v_d, u_d
   Row r;
   r[0] = t;
   for (int i = 0; i < model::kStateSize; ++i) r[1 + i] = x[i];
@@ -60,17 +61,14 @@ void TrajectoryLog::append(double t, const model::StateVector& x, const control:
     r[21 + i] = track ? d.v_d_W[i] : nan;
   }
   r[24] = track ? d.ud_norm : nan;
-  r[25] = law ? d.q_tilde.w() : nan;
-  r[26] = law ? d.q_tilde.x() : nan;
-  r[27] = law ? d.q_tilde.y() : nan;
-  r[28] = law ? d.q_tilde.z() : nan;
+  for (int i = 0; i < 4; ++i) r[25 + i] = law.attitude_error_wxyz[i];
   r[29] = out.plant.f_t;
   for (int i = 0; i < 3; ++i) r[30 + i] = out.plant.tau_B[i];
   r[33] = track ? d.psi_d : nan;
-  for (int i = 0; i < 3; ++i) r[34 + i] = law ? d.w_tilde_r_B[i] : nan;
+  for (int i = 0; i < 3; ++i) r[34 + i] = law.rate_error_B[i];
   r[37] = math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi;
   r[38] = V;
-  r[39] = law ? (d.sign_flipped ? 1.0 : 0.0) : nan;
+  r[39] = law.sign_flipped;
   rows_.push_back(r);
 }
 

@@ -57,7 +57,7 @@ bool MonitorResult::any_theorem2_claim_fails() const {
   return false;
 }
 
-double lyapunov_value(const MonitorSetup& s, const control::Diagnostics& d) {
+double lyapunov_value(const MonitorSetup& s, const control::KangDiagnostics& d) {
   const Eigen::Vector3d& w = d.w_tilde_r_B;
   // eᵀ P e over the first e_dim entries (the rest of e and of the padded P are zero). Fixed-size lazy
   // products: Eigen would send the 9×9 product to its generic gemv (4× the instructions).
@@ -75,7 +75,7 @@ FlightMonitor::FlightMonitor(const MonitorSetup& setup)
     : setup_(&setup), attitude_bound_(setup.checks.converged_attitude_deg * math::kPi / 180.0),
       fit_(setup.checks.lyapunov_floor) {}
 
-double FlightMonitor::observe(double t, const control::Diagnostics& d) {
+double FlightMonitor::observe(double t, const control::KangDiagnostics& d) {
   const Eigen::Vector3d& a_d = d.a_d_W;
   const ChecksConfig& c = setup_->checks;
   const double V = lyapunov_value(*setup_, d);

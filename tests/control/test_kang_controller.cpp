@@ -67,7 +67,7 @@ struct ContinuousLoop {
     // q_d(0) as the sampled controller builds it at k = 0.
     control::KangController::State tmp = st;
     control::ControlOutput out;
-    control::Diagnostics diag;
+    control::KangDiagnostics diag;
     REQUIRE(ctrl->update(0.0, x, tmp, out, diag));
     Aug a = Aug::Zero();
     a.head<13>() = x;
@@ -216,7 +216,7 @@ SCENARIO("DT shaping makes the first sample error-free", "[control][dt]") {
         const model::StateVector x = model::make_state(x0, v0, q0, w0);
         auto state = ctrl.initial_state(x, 0.0);
         control::ControlOutput out;
-        control::Diagnostics diag;
+        control::KangDiagnostics diag;
         REQUIRE(ctrl.update(0.0, x, state, out, diag));
         CHECK(diag.e.head<6>().norm() < 1e-12);
         CHECK(diag.q_tilde.w() == Approx(1.0).margin(1e-12));
@@ -234,7 +234,7 @@ struct FirstSample {
   bool ok = false;
   control::KangController::State st;  ///< after update(): st.q_d_prev is the q_d of step 6
   control::ControlOutput out;
-  control::Diagnostics diag;
+  control::KangDiagnostics diag;
 };
 FirstSample first_sample(const control::KangController& ctrl, const Vector3d& p, const math::Quat& q) {
   const model::StateVector x = model::make_state(p, Vector3d::Zero(), q, Vector3d::Zero());

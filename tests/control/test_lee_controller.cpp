@@ -6,6 +6,7 @@
 
 #include "../support/test_configs.hpp"
 #include <cmath>
+#include <type_traits>
 
 #include "quadsim/control/lee/lee_controller.hpp"
 #include "quadsim/model/plant.hpp"
@@ -126,7 +127,9 @@ SCENARIO("Lee: the hover equilibrium is a fixed point of the law", "[lee]") {
         CHECK(diag.ud_norm == Approx(v.gravity).epsilon(1e-15));
         CHECK(diag.attitude_error_deg() == Approx(0.0).margin(1e-6));
         CHECK(diag.rate_error == 0.0);
-        CHECK_FALSE(diag.has_law);
+        // Only the generic diagnostics: no quaternion-law columns (q̃, ω̃_r, the flip) in trajectory.csv.
+        CHECK(std::is_same_v<LeeController::DiagnosticsType, control::Diagnostics>);
+        CHECK(std::isnan(control::law_columns(diag).attitude_error_wxyz[0]));
         CHECK(st.k == 1);
       }
     }

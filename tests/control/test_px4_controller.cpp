@@ -5,6 +5,7 @@
 
 #include "../support/test_configs.hpp"
 #include <cmath>
+#include <type_traits>
 
 #include "quadsim/control/px4/px4_controller.hpp"
 #include "quadsim/model/plant.hpp"
@@ -65,7 +66,8 @@ SCENARIO("PX4 cascade: hover equilibrium", "[px4][controller]") {
         CHECK((d.u_d_W - Vector3d(0, 0, kG)).norm() < 1e-12);
         CHECK(math::rotation_angle(d.attitude_error) < 1e-12);
         CHECK(d.rate_error == 0.0);
-        CHECK_FALSE(d.has_law);
+        CHECK(std::is_same_v<Px4Controller::DiagnosticsType, control::Diagnostics>);  // the generic ones only
+        CHECK(std::isnan(control::law_columns(d).attitude_error_wxyz[0]));
         CHECK(s.k == 1);
       }
       AND_THEN("a copy of the controller gives the same command (it owns its vehicle and mixer)") {

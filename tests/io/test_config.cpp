@@ -94,7 +94,7 @@ void check_same(const io::Config& a, const io::Config& b) {
   SAME(controller.type);
   SAME(controller.rate_hz);
   if (a.controller.type == io::ControllerConfig::Type::OpenLoop) {
-    SAME_VEC(controller.rotor_speeds);
+    SAME_VEC(controller.open_loop.rotor_speeds);
   } else {
     SAME(controller.kang.attitude_mode);
     SAME_VEC(controller.kang.K_v);

@@ -33,8 +33,8 @@ verify::MonitorSetup setup_for_tests() {
 }
 
 /// A hover sample whose V is exactly `V` (all of it in the ω̃_r term: ½ I_xx w², e = 0, q̃ = 1).
-control::Diagnostics sample_with_V(const verify::MonitorSetup& s, double V, double ud_norm = 9.806, double qtilde0 = 1.0) {
-  control::Diagnostics d;
+control::KangDiagnostics sample_with_V(const verify::MonitorSetup& s, double V, double ud_norm = 9.806, double qtilde0 = 1.0) {
+  control::KangDiagnostics d;
   d.has_law = true;
   d.e_dim = 6;
   d.ud_norm = ud_norm;
@@ -76,7 +76,7 @@ SCENARIO("lyapunov_value is V of (34) for hand-computed diagnostics", "[verify][
   s.k_q = 2.0;
   GIVEN("velocity mode (e of dimension 6) with P = diag(1..6)") {
     for (int i = 0; i < 6; ++i) s.P(i, i) = i + 1;
-    control::Diagnostics d;
+    control::KangDiagnostics d;
     d.e_dim = 6;
     d.w_tilde_r_B = Eigen::Vector3d(1, 2, 3);
     d.q_tilde = math::quat(0.8, 0.6, 0, 0);
@@ -94,7 +94,7 @@ SCENARIO("lyapunov_value is V of (34) for hand-computed diagnostics", "[verify][
   GIVEN("position mode (dimension 9) with an off-diagonal P entry") {
     s.P.setIdentity();
     s.P(0, 8) = s.P(8, 0) = 0.5;
-    control::Diagnostics d;
+    control::KangDiagnostics d;
     d.e_dim = 9;
     d.e(0) = 1;
     d.e(8) = 2;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <limits>
 
 #include "quadsim/math/quaternion.hpp"
 #include "quadsim/model/plant.hpp"
@@ -15,11 +16,13 @@ struct ControlOutput {
   Eigen::Vector4d rotor_speed_sq = Eigen::Vector4d::Zero();   ///< commanded Ω_i² [rad²/s²] (may be < 0, ideal actuator)
 };
 
-/// Controller internals at a sample, for monitors and logs (not used by the plant).
+/// The generic diagnostics of a sample, which every controller fills and the controller-independent
+/// monitors and logs read (not used by the plant). A controller's own quantities (Kang's q̃, ω̃_r, e)
+/// live in a type derived from this one beside that controller (its `DiagnosticsType`), reached through
+/// a DetailRef by the observer that knows the controller.
 struct Diagnostics {
-  bool has_law = false;                 ///< Kang's law: q_tilde, w_tilde_r and the error state e are set
-  /// The generic tracking fields are set (x_d_W .. psi_d, u_d_W, ud_norm, attitude_error, rate_error):
-  /// every closed-loop controller (Kang, Lee, PX4); false for the open loop.
+  /// The tracking fields are set (x_d_W .. psi_d, u_d_W, ud_norm, w_tilde_B, attitude_error,
+  /// rate_error): every closed-loop controller (Kang, Lee, PX4); false for the open loop.
   bool has_tracking = false;
   Eigen::Vector3d x_d_W = Eigen::Vector3d::Zero();   ///< desired position [m]
   Eigen::Vector3d v_d_W = Eigen::Vector3d::Zero();   ///< desired velocity [m/s]
@@ -27,20 +30,47 @@ struct Diagnostics {
   double psi_d = 0.0;                                ///< desired heading [rad]
   Eigen::Vector3d u_d_W = Eigen::Vector3d::Zero();   ///< desired thrust vector per unit mass (24)/(38) [m/s²]
   double ud_norm = 0.0;                              ///< ν = ‖u_d‖ [m/s²]
-  math::Quat q_tilde = math::Quat::Identity();       ///< attitude error after the sign rule (12), q̃0 ≥ 0
   Eigen::Vector3d w_tilde_B = Eigen::Vector3d::Zero();    ///< ω̃ = ω − ω_d [rad/s]
-  Eigen::Vector3d w_tilde_r_B = Eigen::Vector3d::Zero();  ///< ω̃_r = ω − ω_r [rad/s]
-  Eigen::Matrix<double, 9, 1> e = Eigen::Matrix<double, 9, 1>::Zero();  ///< error state (first e_dim entries)
-  int e_dim = 0;                                     ///< 6 (velocity mode) or 9 (position mode)
-  bool sign_flipped = false;                         ///< step 7 flipped q̃ at this sample
-  /// Full attitude and rate errors against (n, ψ_d): q̃ and |ω̃| in modes T/E; in mode P, whose q̃
-  /// ignores yaw (SPEC §5), against mode E's q_d = p_min(n) ⊗ q_z(ψ_d) and its Ω_d, so a drifting
-  /// heading or a ramping yaw rate is seen. The error is kept as a rotation (NaN where undefined) and
-  /// its angle computed on demand: the per-sample monitor compares it without an atan2.
+  /// The full attitude error against the desired attitude (n, ψ_d) as a rotation (NaN where undefined),
+  /// its angle computed on demand: the per-sample monitor compares it without an atan2. Each controller's
+  /// header says which desired attitude it is measured against.
   math::Quat attitude_error = math::Quat::Identity();
   /// Rotation angle of attitude_error [deg], NaN where undefined.
   double attitude_error_deg() const { return math::rotation_angle(attitude_error) * 180.0 / math::kPi; }
-  double rate_error = 0.0;
+  double rate_error = 0.0;  ///< |ω − ω_d| against the same desired attitude [rad/s]
+};
+
+/// The controller-specific columns of trajectory.csv (qtilde0..3, wtr_x..z, qtilde_flip): an attitude
+/// error quaternion in the law's own sign convention, the body-rate error against the law's reference
+/// rate, and whether the law's sign rule flipped at the sample. NaN for a controller without such a law;
+/// a controller's diagnostics type provides its own `law_columns()` (Kang: q̃ (12), ω̃_r, the flip).
+struct LawColumns {
+  Eigen::Vector4d attitude_error_wxyz = Eigen::Vector4d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d rate_error_B = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());  ///< [rad/s]
+  double sign_flipped = std::numeric_limits<double>::quiet_NaN();  ///< 1 flipped, 0 not, NaN no sign rule
+};
+/// The law columns of a controller without its own: all NaN. (Found by overload resolution on the
+/// static type, so the sampled loop, compiled per controller, calls the controller's own overload.)
+inline LawColumns law_columns(const Diagnostics&) { return {}; }
+
+/// A typed, non-owning reference to a sample's diagnostics object, so that sim and the generic observers
+/// pass a controller's own diagnostics along without knowing their type: get<T>() is the object if it is
+/// a T (its static type where the reference was made), else nullptr. One pointer comparison, no RTTI.
+class DetailRef {
+ public:
+  DetailRef() = default;
+  template <class T>
+  explicit DetailRef(const T& d) : ptr_(&d), tag_(&kTag<T>) {}
+  template <class T>
+  const T* get() const {
+    return tag_ == &kTag<T> ? static_cast<const T*>(ptr_) : nullptr;
+  }
+
+ private:
+  template <class T>
+  static constexpr char kTag = 0;  // one object, so one address, per type
+  const void* ptr_ = nullptr;
+  const char* tag_ = nullptr;
 };
 
 }  // namespace quadsim::control

@@ -14,7 +14,7 @@
 // thread. update() allocates nothing.
 #pragma once
 
-#include "quadsim/control/controller_io.hpp"
+#include "quadsim/control/controller.hpp"
 #include "quadsim/control/dt_shaping.hpp"
 #include "quadsim/control/kang/attitude_reference.hpp"
 #include "quadsim/control/kang/torque_law.hpp"
@@ -48,8 +48,26 @@ struct LawTerms {
   double f_t = 0.0;                           ///< m ν [N]
 };
 
+/// Kang's own diagnostics at a sample, beside the generic ones: the quantities of Theorem 1/2 that the
+/// claims monitor (verify/monitor.hpp: q̃0, V (34)) and trajectory.csv's law columns read. attitude_error
+/// (generic) is q̃ in modes T and E; in mode P, whose q̃ ignores yaw (SPEC §5), it is measured against
+/// mode E's q_d = p_min(n) ⊗ q_z(ψ_d) and its Ω_d, so a drifting heading or a ramping yaw rate is seen.
+struct KangDiagnostics : Diagnostics {
+  math::Quat q_tilde = math::Quat::Identity();            ///< attitude error after the sign rule (12), q̃0 ≥ 0
+  Eigen::Vector3d w_tilde_r_B = Eigen::Vector3d::Zero();  ///< ω̃_r = ω − ω_r (14) [rad/s]
+  Eigen::Matrix<double, 9, 1> e = Eigen::Matrix<double, 9, 1>::Zero();  ///< error state (first e_dim entries)
+  int e_dim = 0;                                          ///< 6 (velocity mode) or 9 (position mode)
+  bool sign_flipped = false;                              ///< step 7 flipped q̃ at this sample
+  bool has_law = false;                                   ///< the fields above are set (a sample succeeded)
+};
+/// trajectory.csv's law columns of a Kang sample: q̃, ω̃_r and the flip (NaN before the first success).
+LawColumns law_columns(const KangDiagnostics& d);
+
 class KangController {
  public:
+  using Params = KangParams;                ///< section `controller` with type "kang"
+  using DiagnosticsType = KangDiagnostics;  ///< what update() fills (sim/simulation.cpp: one per flight)
+
   /// Per-flight memory (SPEC §4 "memory").
   struct State {
     DtShaping dt;                                      ///< built from the initial state
@@ -67,13 +85,16 @@ class KangController {
   /// (kang::TorqueLawParams::validate, kang::TransportParams::validate).
   KangController(const model::QuadrotorPlant& plant, const KangParams& params, Reference reference,
                  DtShapingParams dt_shaping, double period);
+  /// The same from a flight's context (control/controller.hpp): its plant, reference, DT blend and period.
+  KangController(const ControllerContext& ctx, const KangParams& params)
+      : KangController(ctx.plant, params, ctx.reference, ctx.dt_shaping, ctx.period) {}
 
   /// Memory at the first sample: builds the DT blend from x0 (SPEC §3), Ω⁻ = Ω_h.
   State initial_state(const model::StateVector& x0, double t0) const;
 
   /// One sample at t_k = t: computes the held command and updates the memory. Returns false (and
   /// leaves `state` unchanged) when ‖u_d‖ < 1e-9 (SPEC step 3 abort).
-  bool update(double t, const model::StateVector& x, State& state, ControlOutput& out, Diagnostics& diag) const;
+  bool update(double t, const model::StateVector& x, State& state, ControlOutput& out, KangDiagnostics& diag) const;
 
   /// The continuous-time law (steps 1–10) at (t, x) for a given q_d (mode T; ignored in mode E, which
   /// computes q_d itself), integral w, and rotor speeds Ω⁻ for G_a. Not valid for mode P. Used by
@@ -110,7 +131,7 @@ class KangController {
   /// Steps 9–10: the torque law on `in`, its terms stored in `out`.
   void torque(const kang::TorqueLawInput& in, LawTerms& out) const;
   /// The diagnostics of a sample whose law succeeded (q̃, rates, the full attitude and rate errors).
-  void law_diagnostics(const model::StateVector& x, const LawTerms& terms, Diagnostics& diag) const;
+  void law_diagnostics(const model::StateVector& x, const LawTerms& terms, KangDiagnostics& diag) const;
   void actuate(const LawTerms& terms, ControlOutput& out) const;
 };
 

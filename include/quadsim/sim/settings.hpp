@@ -8,12 +8,10 @@
 #include <string>
 
 #include "quadsim/control/dt_shaping.hpp"
-#include "quadsim/control/kang_params.hpp"
-#include "quadsim/control/lee/lee_controller.hpp"
-#include "quadsim/control/px4/px4_controller.hpp"
 #include "quadsim/control/reference.hpp"
 #include "quadsim/math/quaternion.hpp"
 #include "quadsim/model/vehicle.hpp"
+#include "quadsim/sim/controllers.hpp"
 #include "quadsim/sim/integrator.hpp"
 
 namespace quadsim::sim {
@@ -50,22 +48,21 @@ struct SimulationConfig {
   long max_total_steps = 20'000'000;  ///< integrator step budget for one flight
 };
 
-/// Section `controller`: which law flies, at what rate, with which parameters (only the chosen
-/// type's block is meaningful).
+#define QUADSIM_CONTROLLER_ENUM_(E, name, C) E,
+#define QUADSIM_CONTROLLER_PARAMS_(E, name, C) C::Params name;
+/// Section `controller`: which law flies, at what rate, with which parameters. One member per registered
+/// controller (sim/controllers.hpp), named as its `type`: open_loop (held rotor speeds, plant checks),
+/// kang (the paper's law, docs/spec.md §3–§5), lee (Lee, Leok & McClamroch 2010; io's default
+/// LeeParams::scaled_from_paper(vehicle)), px4 (the PX4-style cascade; io's default
+/// Px4Params::defaults_for(vehicle)). Only the chosen type's member is meaningful.
 struct ControllerConfig {
-  enum class Type {
-    OpenLoop,  ///< "open_loop": held rotor speeds (plant checks)
-    Kang,      ///< "kang": the paper's dual-loop quaternion law (docs/spec.md §3–§5)
-    Lee,       ///< "lee": Lee, Leok & McClamroch 2010, geometric tracking on SE(3)
-    Px4        ///< "px4": the PX4-style cascade (position P, velocity PID, attitude P, rate PID)
-  };
+  enum class Type { QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_ENUM_) };
   Type type = Type::Kang;
-  double rate_hz = 400.0;                                 ///< controller sample rate [Hz]
-  Eigen::Vector4d rotor_speeds = Eigen::Vector4d::Zero(); ///< open loop: held Ω_i [rad/s]
-  control::KangParams kang;
-  control::LeeParams lee;  ///< default: LeeParams::scaled_from_paper(vehicle)
-  control::Px4Params px4;  ///< default: Px4Params::defaults_for(vehicle)
+  double rate_hz = 400.0;  ///< controller sample rate [Hz]
+  QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_PARAMS_)
 };
+#undef QUADSIM_CONTROLLER_ENUM_
+#undef QUADSIM_CONTROLLER_PARAMS_
 
 /// The config spelling of a controller type ("open_loop", "kang", "lee", "px4").
 const char* to_string(ControllerConfig::Type type);

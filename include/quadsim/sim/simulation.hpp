@@ -17,12 +17,9 @@
 
 #include <vector>
 
-#include "quadsim/control/kang_controller.hpp"
-#include "quadsim/control/lee/lee_controller.hpp"
-#include "quadsim/control/open_loop.hpp"
-#include "quadsim/control/px4/px4_controller.hpp"
 #include "quadsim/model/rotor_lag_plant.hpp"
 #include "quadsim/sim/integrator.hpp"
+#include "quadsim/sim/controllers.hpp"
 #include "quadsim/sim/observer.hpp"
 #include "quadsim/sim/settings.hpp"
 #include "quadsim/sim/trajectory_log.hpp"
@@ -62,11 +59,6 @@ struct FinalErrors {
 };
 /// The final errors of a flight from its final state and diagnostics.
 FinalErrors final_errors(const FlightResult& r);
-
-/// The controllers a flight can fly (closed set: the sampled loop is compiled once per controller, with
-/// no virtual call per sample). Adding one: its header here and a case in make_controller.
-using ControllerVariant = std::variant<control::OpenLoopController, control::KangController, control::LeeController,
-                                       control::Px4Controller>;
 
 /// The integrator of a flight: CVODE or RK4, on the rigid-body plant (ideal rotors) or on the rotor-lag
 /// plant (vehicle.rotor_dynamics on). Chosen once per Simulator; the sampled loop is compiled for each.

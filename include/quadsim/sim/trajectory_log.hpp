@@ -20,9 +20,10 @@ class TrajectoryLog {
 
   /// Column names, in order (the CSV header). Contract: t,x,y,z,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz,
   /// rotor1..rotor4, xd,yd,zd,vxd,vyd,vzd, ud_norm, qtilde0..qtilde3, f_t, tau_x,tau_y,tau_z, ...
-  /// For a controller without the paper's law (Diagnostics::has_law false, e.g. open loop) the
-  /// reference and controller-internal columns (xd..vzd, ud_norm, qtilde0..3, psid, wtr_*, qtilde_flip)
-  /// are NaN, written "nan" by write_csv; V is NaN when not monitored.
+  /// Without tracking (Diagnostics::has_tracking false, the open loop) the reference columns (xd..vzd,
+  /// ud_norm, psid) are NaN; qtilde0..3, wtr_* and qtilde_flip are the controller's control::LawColumns
+  /// (Kang's q̃, ω̃_r and sign flip), NaN for a controller without them; "nan" in the CSV. V is NaN when
+  /// not monitored.
   static const std::array<const char*, kColumns>& columns();
   /// The unit of each column, in the order of columns() (SI; "1" for dimensionless).
   static const std::array<const char*, kColumns>& units();
@@ -36,9 +37,10 @@ class TrajectoryLog {
   /// The V column's value at the current sample: the source's logged_value(), NaN without a source.
   double source_value() const { return source_ ? source_->logged_value() : std::numeric_limits<double>::quiet_NaN(); }
 
-  /// Appends one row. `V` is the Lyapunov function value (NaN when not monitored).
+  /// Appends one row. `law` is the controller's own columns (control::law_columns of its diagnostics),
+  /// `V` the Lyapunov function value (NaN when not monitored).
   void append(double t, const model::StateVector& x, const control::ControlOutput& out,
-              const control::Diagnostics& diag, double V);
+              const control::Diagnostics& diag, const control::LawColumns& law, double V);
 
   const std::vector<Row>& rows() const { return rows_; }
   void write_csv(std::ostream& os) const;

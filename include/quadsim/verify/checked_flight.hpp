@@ -10,6 +10,7 @@
 
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
 #include "quadsim/sim/simulation.hpp"
 #include "quadsim/verify/checks.hpp"
@@ -53,7 +54,13 @@ class ClaimsObserver final : public sim::FlightObserver {
   /// `setup` must outlive the observer. Starts a flight: any previous flight's state is dropped.
   explicit ClaimsObserver(const MonitorSetup& setup) : setup_(&setup), monitor_(setup) {}
 
-  void on_sample(const sim::Sample& s) override { V_ = monitor_.observe(s.t, s.diag); }
+  /// Throws std::logic_error if the flight's controller is not Kang's (make_monitor_setup gives no set-up
+  /// for another controller, so this is a wiring error).
+  void on_sample(const sim::Sample& s) override {
+    const control::KangDiagnostics* kang = s.detail.get<control::KangDiagnostics>();
+    if (!kang) throw std::logic_error("ClaimsObserver: the flight's controller is not the Kang controller");
+    V_ = monitor_.observe(s.t, *kang);
+  }
   void on_controller_failure(double t, const control::Diagnostics& diag) override {
     V_ = std::numeric_limits<double>::quiet_NaN();
     monitor_.observe_controller_failure(t, diag.ud_norm);

@@ -14,7 +14,7 @@
 #include <cstddef>
 #include <optional>
 
-#include "quadsim/control/controller_io.hpp"
+#include "quadsim/control/kang_controller.hpp"
 #include "quadsim/verify/certificate.hpp"
 #include "quadsim/verify/checks.hpp"
 #include "quadsim/verify/decay_fit.hpp"
@@ -130,8 +130,8 @@ class FlightMonitor {
  public:
   explicit FlightMonitor(const MonitorSetup& setup);
 
-  /// Call once per controller sample, in order. Returns V at this sample.
-  double observe(double t, const control::Diagnostics& diag);
+  /// Call once per controller sample, in order, with the Kang controller's diagnostics. Returns V at this sample.
+  double observe(double t, const control::KangDiagnostics& diag);
 
   /// Records the sample at which the controller failed (‖u_d‖ below its 1e-9 floor): the flight ends
   /// there, and ‖u_d‖'s claim has demonstrably failed.
@@ -161,7 +161,7 @@ class FlightMonitor {
 };
 
 /// V (34) of one sample.
-double lyapunov_value(const MonitorSetup& setup, const control::Diagnostics& diag);
+double lyapunov_value(const MonitorSetup& setup, const control::KangDiagnostics& diag);
 
 /// `claims`, `lyapunov` and the top-level keys of summary.json for this result.
 void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, nlohmann::json& summary);

@@ -166,7 +166,6 @@ bool LeeController::update(double t, const model::StateVector& x, State& state, 
   LeeTerms o;
   const bool ok = law(t, x, state, o);
 
-  diag.has_law = false;  // flags the quaternion law's q̃, ω̃_r, V; this controller fills the generic fields
   diag.has_tracking = true;
   diag.x_d_W = o.desired.x;
   diag.v_d_W = o.desired.v;
@@ -174,10 +173,6 @@ bool LeeController::update(double t, const model::StateVector& x, State& state, 
   diag.psi_d = o.desired.psi;
   diag.u_d_W = o.A_W / vehicle_.mass;  // desired thrust vector per unit mass, direction b3_d [m/s²]
   diag.ud_norm = o.A_norm / vehicle_.mass;
-  diag.e.setZero();
-  diag.e.head<3>() = o.e_x_W;
-  diag.e.segment<3>(3) = o.e_v_W;
-  diag.e_dim = 6;
   if (!ok) return false;
 
   control::actuate(vehicle_, mixer_, params_.actuator, o.f, o.M_B, out);

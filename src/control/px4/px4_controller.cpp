@@ -131,7 +131,6 @@ bool Px4Controller::update(double t, const model::StateVector& x, State& state, 
 
   const math::Quat q_WB = math::normalized(model::attitude_WB(x));
   diag = Diagnostics{};
-  diag.has_law = false;  // not Kang's law: its fields (q_tilde, e, ...) stay at their defaults
   diag.has_tracking = true;
   diag.x_d_W = terms.desired.x;
   diag.v_d_W = terms.desired.v;

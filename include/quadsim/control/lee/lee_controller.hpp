@@ -51,7 +51,7 @@
 #include <Eigen/Dense>
 
 #include "quadsim/control/actuation.hpp"
-#include "quadsim/control/controller_io.hpp"
+#include "quadsim/control/controller.hpp"
 #include "quadsim/control/reference.hpp"
 #include "quadsim/math/quaternion.hpp"
 #include "quadsim/model/state.hpp"
@@ -126,6 +126,9 @@ Eigen::Vector3d attitude_error_vector(const Eigen::Matrix3d& R_d, const Eigen::M
 
 class LeeController {
  public:
+  using Params = LeeParams;             ///< section `controller` with type "lee"
+  using DiagnosticsType = Diagnostics;  ///< the generic diagnostics only
+
   /// Per-flight memory. The analytic Ω_d needs none; only the sample counter.
   struct State {
     long k = 0;  ///< samples taken
@@ -135,6 +138,9 @@ class LeeController {
   /// Throws std::invalid_argument if a gain is negative or not finite, T ≤ 0, or the vehicle has m ≤ 0 or
   /// a non-positive inertia (the stability conditions are verify/lee_conditions.hpp's business).
   LeeController(const model::VehicleParams& vehicle, const LeeParams& params, Reference reference, double period);
+  /// The same from a flight's context (control/controller.hpp); the DT blend is Kang's and not used.
+  LeeController(const ControllerContext& ctx, const LeeParams& params)
+      : LeeController(ctx.plant.vehicle(), params, ctx.reference, ctx.period) {}
 
   /// Memory at the first sample (nothing depends on x0: the law has no integrator and no shaping).
   State initial_state(const model::StateVector& x0, double t0) const;
@@ -142,9 +148,8 @@ class LeeController {
   /// One sample at t: computes the held command and the generic diagnostics, increments k. Returns false
   /// and leaves `state` and `out` unchanged when ‖A‖/m < 1e-9 m/s² (b3_d undefined) or ‖b3_d × b1c‖ < 1e-9
   /// (the heading direction is parallel to the thrust direction: b2_d undefined); `diag` then still
-  /// carries the desired signals and u_d. diag.has_law stays false (it flags the quaternion law's
-  /// fields q̃, ω̃_r and its Lyapunov state, which this controller does not have); the generic fields and
-  /// e = [e_x; e_v] (e_dim = 6, read by the monitor's convergence test) are filled.
+  /// carries the desired signals and u_d. Only the generic diagnostics are filled (attitude_error is
+  /// R_dᵀR as a rotation, rate_error ‖e_Ω‖); Lee's conditions are judged per start (verify/lee_conditions).
   bool update(double t, const model::StateVector& x, State& state, ControlOutput& out, Diagnostics& diag) const;
 
   /// The continuous-time law at (t, x): fills every term. Same failure cases as update(); the terms

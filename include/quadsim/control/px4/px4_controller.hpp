@@ -41,7 +41,7 @@
 #pragma once
 
 #include "quadsim/control/actuation.hpp"
-#include "quadsim/control/controller_io.hpp"
+#include "quadsim/control/controller.hpp"
 #include "quadsim/control/px4/attitude_control.hpp"
 #include "quadsim/control/px4/position_control.hpp"
 #include "quadsim/control/px4/rate_control.hpp"
@@ -81,6 +81,9 @@ struct Px4Terms {
 
 class Px4Controller {
  public:
+  using Params = Px4Params;             ///< section `controller` with type "px4"
+  using DiagnosticsType = Diagnostics;  ///< the generic diagnostics only
+
   /// Per-flight memory.
   struct State {
     px4::PositionControlState position;  ///< velocity integral, derivative filter
@@ -90,6 +93,9 @@ class Px4Controller {
 
   /// `period` T [s] > 0. Throws std::invalid_argument if the parameters are invalid.
   Px4Controller(const model::VehicleParams& vehicle, const Px4Params& params, Reference reference, double period);
+  /// The same from a flight's context (control/controller.hpp); the DT blend is Kang's and not used.
+  Px4Controller(const ControllerContext& ctx, const Px4Params& params)
+      : Px4Controller(ctx.plant.vehicle(), params, ctx.reference, ctx.period) {}
 
   /// Memory at the first sample: zero integrals, derivative filters at rest at x0's v and ω.
   State initial_state(const model::StateVector& x0, double t0) const;
