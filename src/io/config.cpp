@@ -126,6 +126,10 @@ IntegratorConfig parse_integrator(const JsonObject& o) {
       o.fail("eta_max_early_step", "must be in (1, 1e4] (got " + fmt(c.cvode.eta_max_early_step) + ")");
     if (c.cvode.nonlinear_conv_coef > 1.0)
       o.fail("nonlinear_conv_coef", "must be in (0, 1] (got " + fmt(c.cvode.nonlinear_conv_coef) + ")");
+    // With vehicle.rotor_dynamics only: the rotor speeds' rtol as a multiple of rtol (docs/performance.md "Rotor lag").
+    c.cvode.rotor_speed_tolerance_factor = o.number("rotor_speed_tolerance_factor", c.cvode.rotor_speed_tolerance_factor);
+    if (!(c.cvode.rotor_speed_tolerance_factor >= 1.0 && c.cvode.rotor_speed_tolerance_factor <= 1000.0))
+      o.fail("rotor_speed_tolerance_factor", "must be in [1, 1000] (got " + fmt(c.cvode.rotor_speed_tolerance_factor) + ")");
   } else {
     c.type = IntegratorConfig::Type::Rk4;
     c.rk4_substeps = static_cast<int>(o.integer("substeps", 1, 1, 100000));

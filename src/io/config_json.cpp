@@ -61,6 +61,9 @@ json to_json(const Config& c) {
                        {"max_velocity", sim.divergence.max_velocity},
                        {"max_body_rate", sim.divergence.max_body_rate}}},
                      {"max_total_steps", sim.max_total_steps}};
+  // Used with rotor lag only, so written only then: with ideal rotors the resolved config and config_hash are as before.
+  if (v.rotor_dynamics.enabled && sim.integrator.type == IntegratorConfig::Type::Cvode)
+    j["simulation"]["integrator"]["rotor_speed_tolerance_factor"] = sim.integrator.cvode.rotor_speed_tolerance_factor;
   const auto& ctl = c.controller;
   const auto actuator_name = [](control::Actuator a) { return a == control::Actuator::Ideal ? "ideal" : "saturated"; };
   if (ctl.type == ControllerConfig::Type::OpenLoop) {

@@ -60,7 +60,14 @@ struct RhsData {
   const Plant* plant = nullptr;
   const typename Plant::Input* input = nullptr;
   double rtol = 0.0, atol = 0.0;  ///< for error_weights
+  /// The rotor speeds' relative tolerance (rtol · CvodeSettings::rotor_speed_tolerance_factor); used for
+  /// the components past the rigid body's 13, so only by a plant with rotor states.
+  double rotor_rtol = 0.0;
 };
+
+// Whether the plant's state carries rotor speeds after the rigid body's 13 (model/rotor_lag_plant.hpp).
+template <class Plant>
+constexpr bool kHasRotorStates = Plant::kSize > model::kStateSize;
 
 // flatten: the plant's right-hand side is inlined into CVODE's callback (one call fewer per evaluation).
 template <class Plant>
@@ -76,16 +83,22 @@ __attribute__((flatten)) int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void*
 // every step, 4.6 % of a flight's instructions; this pass saves 1.5 %. Same operations, so bit-identical results
 // (tests/sim/test_fixed_nvector.cpp compares whole flights against the serial path, which keeps
 // CVodeSStolerances). A non-positive weight denominator is reported as CVODE expects (−1).
+// With rotor states (components 13..16), those use rotor_rtol = factor · rtol instead of rtol
+// (CvodeSettings::rotor_speed_tolerance_factor); factor 1 gives the same bits as rtol.
 template <class Plant>
 int error_weights(N_Vector y, N_Vector ewt, void* user_data) {
-  constexpr int n = Plant::kSize;
+  constexpr int n = Plant::kSize, nb = model::kStateSize;
   const auto* d = static_cast<const RhsData<Plant>*>(user_data);
   const double* yd = NV_DATA_S(y);
   double* w = NV_DATA_S(ewt);
   double t[n];
   double t_min = 1.0;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < nb; ++i) {
     t[i] = std::fabs(yd[i]) * d->rtol + d->atol;
+    t_min = std::min(t_min, t[i]);
+  }
+  for (int i = nb; i < n; ++i) {  // the rotor speeds (none for the rigid body)
+    t[i] = std::fabs(yd[i]) * d->rotor_rtol + d->atol;
     t_min = std::min(t_min, t[i]);
   }
   if (!(t_min > 0.0)) return -1;
@@ -145,8 +158,20 @@ struct BasicCvodeIntegrator<Plant>::Impl {
       check(CVodeSetUserData(mem, &data), "CVodeSetUserData");
       data.rtol = s.rtol;
       data.atol = s.atol;
-      if (s.fixed_length_vector) check(CVodeWFtolerances(mem, error_weights<Plant>), "CVodeWFtolerances");
-      else check(CVodeSStolerances(mem, s.rtol, s.atol), "CVodeSStolerances");
+      if constexpr (kHasRotorStates<Plant>) {
+        if (!(s.rotor_speed_tolerance_factor >= 1.0 && s.rotor_speed_tolerance_factor <= 1000.0))
+          throw std::invalid_argument("CVODE set-up: rotor_speed_tolerance_factor must be in [1, 1000]");
+      }
+      data.rotor_rtol = s.rtol * s.rotor_speed_tolerance_factor;
+      // The serial path keeps CVODE's own cvEwtSetSS where scalar tolerances describe the weights (the
+      // rigid body, and the rotor-lag plant at factor 1: tests/sim/test_rotor_dynamics.cpp checks that
+      // the one-pass weights then give the same flight bit for bit); a rotor factor ≠ 1 needs the
+      // one-pass weights on either vector.
+      const bool scalar_tolerances = !kHasRotorStates<Plant> || s.rotor_speed_tolerance_factor == 1.0;
+      if (s.fixed_length_vector || !scalar_tolerances)
+        check(CVodeWFtolerances(mem, error_weights<Plant>), "CVodeWFtolerances");
+      else
+        check(CVodeSStolerances(mem, s.rtol, s.atol), "CVodeSStolerances");
       check(CVodeSetMaxNumSteps(mem, s.max_steps_per_period), "CVodeSetMaxNumSteps");
       if (s.initial_step > 0) check(CVodeSetInitStep(mem, s.initial_step), "CVodeSetInitStep");
       if (s.max_order > 0) check(CVodeSetMaxOrd(mem, s.max_order), "CVodeSetMaxOrd");

@@ -90,7 +90,7 @@ std::vector<json> every_key_docs() {
                         {"output_rate_hz", 100},
                         {"integrator",
                          {{"type", "cvode"}, {"method", "adams"}, {"rtol", 1e-8}, {"atol", 1e-10},
-                          {"max_steps_per_period", 1000}, {"initial_step", 1e-4}, {"max_order", 10}, {"vector", "serial"}, {"nonlinear_conv_coef", 0.3}, {"eta_max_early_step", 5}}},
+                          {"max_steps_per_period", 1000}, {"initial_step", 1e-4}, {"max_order", 10}, {"vector", "serial"}, {"nonlinear_conv_coef", 0.3}, {"eta_max_early_step", 5}, {"rotor_speed_tolerance_factor", 3}}},
                         {"divergence", {{"max_position", 1e3}, {"max_velocity", 1e2}, {"max_body_rate", 1e3}}},
                         {"max_total_steps", 100000}};
   full["controller"] = {{"type", "kang"},         {"rate_hz", 400},          {"attitude_mode", "paper"},
@@ -121,7 +121,7 @@ std::vector<json> every_key_docs() {
                        {"heading", heading}, {"dt_shaping", dt}}));
   docs.push_back(with(full, "/simulation/integrator",
                       {{"type", "cvode"}, {"method", "bdf"}, {"rtol", 1e-6}, {"atol", 1e-8},
-                       {"max_steps_per_period", 500}, {"initial_step", 0}, {"max_order", 5}, {"vector", "fixed"}, {"nonlinear_conv_coef", 0.1}, {"eta_max_early_step", 10}, {"jacobian", "difference_quotient"}}));
+                       {"max_steps_per_period", 500}, {"initial_step", 0}, {"max_order", 5}, {"vector", "fixed"}, {"nonlinear_conv_coef", 0.1}, {"eta_max_early_step", 10}, {"rotor_speed_tolerance_factor", 1}, {"jacobian", "difference_quotient"}}));
   docs.push_back(with(full, "/simulation/integrator", {{"type", "rk4"}, {"substeps", 4}}));
   json open = without(full, "/reference");
   open["controller"] = {{"type", "open_loop"}, {"rate_hz", 400}, {"rotor_speeds", {500, 500, 500, 500}}};

@@ -305,3 +305,94 @@ SCENARIO("With rotor lag, CVODE flights are bit-identical with the fixed-length 
     }
   }
 }
+
+namespace {
+/// Max over the logged rows of |x − x_ref| (position, columns 1..3) and of max_i |Ω_i − Ω_ref,i| (14..17).
+std::pair<double, double> max_errors(const sim::TrajectoryLog& a, const sim::TrajectoryLog& ref) {
+  REQUIRE(a.rows().size() == ref.rows().size());
+  double dp = 0, dw = 0;
+  for (std::size_t k = 0; k < a.rows().size(); ++k) {
+    const auto &x = a.rows()[k], &y = ref.rows()[k];
+    dp = std::max(dp, std::sqrt((x[1] - y[1]) * (x[1] - y[1]) + (x[2] - y[2]) * (x[2] - y[2]) + (x[3] - y[3]) * (x[3] - y[3])));
+    for (int i = 14; i < 18; ++i) dw = std::max(dw, std::abs(x[i] - y[i]));
+  }
+  return {dp, dw};
+}
+json with_factor(json d, double f) {
+  d["simulation"]["integrator"]["rotor_speed_tolerance_factor"] = f;
+  return d;
+}
+}  // namespace
+
+SCENARIO("simulation.integrator.rotor_speed_tolerance_factor loosens the rotor speeds' error test only",
+         "[sim][rotor][tolerance]") {
+  json doc = io::load_config_document(std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json");
+  doc["simulation"]["duration"] = 2.0;
+  doc["simulation"]["output_rate_hz"] = 400;  // every controller sample
+  json lag = doc;
+  lag["vehicle"]["rotor_dynamics"] = {{"time_constant_up", 0.02}, {"time_constant_down", 0.02}};
+
+  THEN("with ideal rotors it changes nothing: factors 1, 10 and 1000 fly bit for bit alike, no key is resolved") {
+    sim::TrajectoryLog a, b, c;
+    const sim::FlightResult ra = fly(with_factor(doc, 1), &a), rb = fly(with_factor(doc, 1000), &b), rc = fly(doc, &c);
+    CHECK(a.rows() == b.rows());
+    CHECK(a.rows() == c.rows());
+    CHECK(ra.integrator.steps == rb.integrator.steps);
+    CHECK(ra.integrator.steps == rc.integrator.steps);
+    CHECK_FALSE(io::to_json(io::parse_config(with_factor(doc, 1000), "d"))["simulation"]["integrator"].contains(
+        "rotor_speed_tolerance_factor"));
+  }
+  THEN("with rotor lag, factor 1 is the error test of the other 13 components: the one-pass weights (fixed-length "
+       "vector) give the flight of CVODE's scalar tolerances (serial vector, CVodeSStolerances) bit for bit") {
+    for (const char* method : {"adams", "bdf"}) {
+      INFO(method);
+      json d = with_factor(lag, 1);
+      d["simulation"]["integrator"]["method"] = method;
+      json serial = d;
+      serial["simulation"]["integrator"]["vector"] = "serial";
+      sim::TrajectoryLog a, b;
+      const sim::FlightResult ra = fly(d, &a), rb = fly(serial, &b);
+      REQUIRE(ra.status == sim::FlightStatus::Ok);
+      CHECK(a.rows() == b.rows());
+      CHECK(ra.integrator.steps == rb.integrator.steps);
+      CHECK(ra.integrator.rhs_evals == rb.integrator.rhs_evals);
+    }
+  }
+  THEN("with rotor lag, the default 10 takes fewer steps than 1 and both stay within 1e-6 m of a rtol 1e-12 reference") {
+    json tight = with_factor(lag, 1);
+    tight["simulation"]["integrator"]["rtol"] = 1e-12;
+    tight["simulation"]["integrator"]["atol"] = 1e-14;
+    sim::TrajectoryLog ref, l1, l10;
+    fly(tight, &ref);
+    const sim::FlightResult r1 = fly(with_factor(lag, 1), &l1), r10 = fly(lag, &l10);
+    REQUIRE(r1.status == sim::FlightStatus::Ok);
+    REQUIRE(r10.status == sim::FlightStatus::Ok);
+    CHECK(l1.rows() != l10.rows());  // the weights did change
+    CHECK(r10.integrator.steps < r1.integrator.steps);
+    const auto [p1, w1] = max_errors(l1, ref);
+    const auto [p10, w10] = max_errors(l10, ref);
+    INFO("factor 1: " << p1 << " m, " << w1 << " rad/s; factor 10: " << p10 << " m, " << w10 << " rad/s");
+    CHECK(p1 < 1e-6);
+    CHECK(p10 < 1e-6);
+    CHECK(w10 < 1e-4);  // rad/s, of Ω ≈ 600 rad/s
+  }
+  THEN("it is resolved with rotor lag on CVODE (default 10) and round-trips") {
+    const json resolved = io::to_json(io::parse_config(lag, "l"));
+    CHECK(resolved["simulation"]["integrator"]["rotor_speed_tolerance_factor"] == 10.0);
+    const json r3 = io::to_json(io::parse_config(with_factor(lag, 3), "l3"));
+    CHECK(r3["simulation"]["integrator"]["rotor_speed_tolerance_factor"] == 3.0);
+    CHECK(io::to_json(io::parse_config(r3, "r")) == r3);
+  }
+  THEN("a factor outside [1, 1000] is an error naming the field") {
+    for (double f : {0.5, 0.0, -1.0, 1001.0}) {
+      INFO(f);
+      std::string what = "accepted";
+      try {
+        io::parse_config(with_factor(lag, f), "c.json");
+      } catch (const io::ConfigError& e) {
+        what = e.what();
+      }
+      CHECK(what.rfind("simulation.integrator.rotor_speed_tolerance_factor: must be in [1, 1000]", 0) == 0);
+    }
+  }
+}

@@ -72,6 +72,17 @@ struct CvodeSettings {
   /// the bench flights). The default Monte-Carlo study uses 4; the closed-form yaw spin-up at rtol
   /// 1e-10 is 1.6x less accurate with it, BDF 1.5x at 1e-8. docs/performance.md.
   double eta_max_early_step = 10.0;
+  /// With rotor lag (the 17-state plant) only: the rotor speeds' relative tolerance is this factor times
+  /// rtol, w_i = 1/(factor rtol |Ω_i| + atol) for the four rotor components, the rigid body's 13 keep
+  /// 1/(rtol |y_i| + atol). A rotor-speed error δΩ reaches the body only through the thrust and torque
+  /// 2 b Ω δΩ, and it decays as e^{−t/τ} (the rotor equation is linear with rate −1/τ within a period),
+  /// so the error test at rtol |Ω| ≈ 6e-7 rad/s was spending steps on the rotors that the trajectory
+  /// does not need. Default 10, chosen by measurement (docs/performance.md "Rotor lag"): 10–17 % fewer
+  /// steps with lag on the bench flights (Adams), worst position error over 12 random-attitude flights
+  /// with lag 2.6e-7 → 4.7e-7 m against a rtol 1e-12 reference, inside the 1e-6 m bound; 30 gains 1–2 %
+  /// more steps. 1 gives the error test of the other components (bit for bit the flights before this
+  /// setting existed). Unused by the 13-state plant (ideal rotors).
+  double rotor_speed_tolerance_factor = 10.0;
   /// BDF only: the plant's analytic Jacobian (CVodeSetJacFn) instead of CVODE's difference quotients,
   /// which cost 13 extra right-hand sides per Jacobian and allocate 3 times per sample.
   bool analytic_jacobian = true;
