@@ -1,6 +1,7 @@
 // PX4 AttitudeControl::update (tilt-prioritised quaternion P, Brescianini, Hehn & D'Andrea 2013) and
 // ControlMath::bodyzToAttitude in quadsim's z-up frames (control/px4/attitude_control.hpp).
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -184,6 +185,79 @@ SCENARIO("PX4 bodyzToAttitude: thrust vector and heading to an attitude setpoint
     THEN("x_B is set down (the heading cannot be used)") {
       CHECK(sp.horizontal_thrust);
       CHECK((math::rotation(sp.q_sp_WB).col(0) - Vector3d(0, 0, -1)).norm() < 1e-12);
+    }
+  }
+}
+
+namespace {
+
+/// PX4's yaw weighting as PX4 writes it: Quatf(cos(w·acos(q0)), 0, 0, sin(w·asin(q3))), clamped.
+Quat weighted_yaw_px4(const Quat& q_mix, double w) {
+  const double q0 = std::clamp(q_mix.w(), -1.0, 1.0), q3 = std::clamp(q_mix.z(), -1.0, 1.0);
+  return math::quat(std::cos(w * std::acos(q0)), 0.0, 0.0, std::sin(w * std::asin(q3)));
+}
+
+/// AttitudeControl::update written out as PX4 writes it (acos / asin yaw weighting, the full rotation
+/// matrix for the feed-forward), with the same parameters: the independent reference.
+Vector3d attitude_reference(const AttitudeControlParams& p, const Quat& q, const Quat& qd, double yawspeed) {
+  const double w = std::clamp(p.yaw_weight, 0.0, 1.0);
+  Vector3d gain = p.p;
+  if (w > 1e-4) gain.z() /= w;
+  Quat qd_red = shortest_arc(math::body_z(q), math::body_z(qd));
+  if (std::abs(qd_red.x()) > 1.0 - 1e-5 || std::abs(qd_red.y()) > 1.0 - 1e-5) qd_red = qd;
+  else qd_red = qd_red * q;
+  const Quat qd_w = qd_red * weighted_yaw_px4(canonical(qd_red.conjugate() * qd), w);
+  const Vector3d e = 2.0 * canonical(q.conjugate() * qd_w).vec();
+  Vector3d r = e.cwiseProduct(gain) + q.toRotationMatrix().transpose().col(2) * yawspeed;
+  for (int i = 0; i < 3; ++i) r[i] = std::clamp(r[i], -p.rate_max[i], p.rate_max[i]);
+  return r;
+}
+
+}  // namespace
+
+SCENARIO("PX4 attitude P: the atan2 yaw weighting equals PX4's acos / asin form", "[px4][attitude]") {
+  GIVEN("yaw rotations q_z(φ) over (−2π, 2π], made canonical, and weights in [0, 1]") {
+    for (const double w : {0.0, 0.25, 0.4, 0.7, 1.0}) {
+      for (int i = -1000; i <= 1000; ++i) {
+        const double phi = 2.0 * kPi * i / 1000.0;
+        const Quat q_mix = canonical(math::q_z(phi));
+        const Quat a = weighted_yaw(q_mix, w), b = weighted_yaw_px4(q_mix, w);
+        CHECK(std::abs(a.w() - b.w()) < 1e-12);
+        CHECK(std::abs(a.z() - b.z()) < 1e-12);
+        CHECK(a.x() == 0.0);
+        CHECK(a.y() == 0.0);
+      }
+    }
+  }
+  GIVEN("the corner a yaw error within FLT_EPSILON of 180°, where q0 < 0 survives canonical()") {
+    for (const double q0 : {-1e-8, -1e-10, 0.0, 1e-10, 1e-8}) {
+      const Quat q_mix = canonical(math::quat(q0, 0.0, 0.0, std::sqrt(1.0 - q0 * q0)));
+      const Quat a = weighted_yaw(q_mix, 0.4), b = weighted_yaw_px4(q_mix, 0.4);
+      THEN("the result is PX4's") {
+        CHECK(std::abs(a.w() - b.w()) < 1e-12);
+        CHECK(std::abs(a.z() - b.z()) < 1e-12);
+      }
+    }
+  }
+  GIVEN("random attitudes, setpoints and yaw-rate feed-forwards, with and without rate limits") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-2.0, 2.0);
+    for (const double w : {0.4, 1.0, 0.0}) {
+      AttitudeControlParams lim;
+      lim.yaw_weight = w;
+      for (const AttitudeControlParams& p : {unlimited(w), lim}) {
+        const AttitudeControl ac(p);
+        for (int i = 0; i < 300; ++i) {
+          const Quat q = random_attitude(rng), qd = random_attitude(rng);
+          const double r = u(rng);
+          const Vector3d ref = attitude_reference(p, q, qd, r);
+          CHECK((ac.update(q, qd, r) - ref).norm() < 1e-11 * (1.0 + ref.norm()));
+          // Near the setpoint (small yaw errors: the hover case).
+          const Quat qn = math::normalized(math::q_axis(Vector3d(u(rng), u(rng), u(rng)).normalized(), 1e-3 * u(rng)) * q);
+          const Vector3d ref_n = attitude_reference(p, q, qn, r);
+          CHECK((ac.update(q, qn, r) - ref_n).norm() < 1e-11 * (1.0 + ref_n.norm()));
+        }
+      }
     }
   }
 }

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include "../support/test_configs.hpp"
+#include <algorithm>
 #include <cmath>
 
 #include "quadsim/control/px4/position_control.hpp"
@@ -211,6 +212,85 @@ SCENARIO("PX4 position loop: the saturation branches", "[px4][position]") {
       THEN("setThrustLimits' floor (1e-3 of full thrust) still leaves a direction") {
         CHECK(o0.thrust_min_limited);
         CHECK(o0.u_W.z() == Approx(1e-3 * q.thrust_max));
+      }
+    }
+  }
+}
+
+namespace {
+
+/// PX4's _accelerationControl and thrust limits as PX4 writes them (acos in limitTilt, square roots in
+/// the vertical-priority limits): the independent reference for the squared-norm form in update().
+Vector3d thrust_reference(const PositionControlParams& p, const Vector3d& a_sp) {
+  const double g = p.gravity;
+  Vector3d dir = Vector3d(a_sp.x(), a_sp.y(), g).normalized();
+  const double dot = std::clamp(dir.z(), -1.0, 1.0);
+  if (std::acos(dot) > p.tilt_max) {
+    Vector3d rej = dir - dot * Vector3d::UnitZ();
+    dir = std::cos(p.tilt_max) * Vector3d::UnitZ() + std::sin(p.tilt_max) * rej.normalized();
+  }
+  const double u_min = std::max(p.thrust_min, 1e-3 * p.thrust_max);
+  double collective = (a_sp.z() + g) / dir.z();
+  if (collective < u_min) collective = u_min;
+  Vector3d u = dir * collective;
+  const double u_xy_norm = u.head<2>().norm();
+  const double allocated = std::min(u_xy_norm, p.thrust_xy_margin);
+  const double u_z_max = std::sqrt(std::max(p.thrust_max * p.thrust_max - allocated * allocated, 0.0));
+  if (u.z() > u_z_max) u.z() = u_z_max;
+  const double rem = p.thrust_max * p.thrust_max - u.z() * u.z();
+  const double u_xy_max = rem > 0.0 ? std::sqrt(rem) : 0.0;
+  if (u_xy_norm > u_xy_max) u.head<2>() *= u_xy_max / u_xy_norm;
+  return u;
+}
+
+}  // namespace
+
+SCENARIO("PX4 position loop: the thrust limits agree with PX4's acos / square-root form", "[px4][position]") {
+  GIVEN("acceleration setpoints across every branch (tilt, minimum, vertical and horizontal limits)") {
+    PositionControlParams p = defaults();
+    const PositionControl pc(p, kT);
+    PositionControlParams q = p;  // a low ceiling and a margin, so both thrust limits act
+    q.thrust_max = 12.0;
+    q.thrust_xy_margin = 3.0;
+    const PositionControl pc12(q, kT);
+    int tilt = 0, zlim = 0, xylim = 0, minlim = 0;
+    for (int i = 0; i < 2000; ++i) {
+      const double s = 0.01 * i;
+      const Vector3d a(30.0 * std::sin(1.3 * s), 25.0 * std::cos(0.7 * s + 0.4), 40.0 * std::sin(0.37 * s) - 5.0);
+      PositionSetpoint sp;
+      sp.a_W = a;
+      for (const auto* c : {&pc, &pc12}) {
+        const PositionControlOutput out = sample(*c, sp, Vector3d::Zero(), Vector3d::Zero());
+        const Vector3d ref = thrust_reference(c->params(), out.a_sp_W);
+        CHECK((out.u_W - ref).norm() <= 1e-12 * (1.0 + ref.norm()));
+        tilt += out.tilt_limited;
+        zlim += out.thrust_z_limited;
+        xylim += out.thrust_xy_limited;
+        minlim += out.thrust_min_limited;
+      }
+    }
+    THEN("every limiting branch was exercised") {
+      CHECK(tilt > 100);
+      CHECK(zlim > 100);
+      CHECK(xylim > 100);
+      CHECK(minlim > 100);
+    }
+  }
+}
+
+SCENARIO("PX4 limitTilt: the precomputed-cosine test equals the acos test", "[px4][position]") {
+  GIVEN("unit vectors at angles around each limit, and limits in [0, π) and outside") {
+    for (const double theta : {0.0, 0.3, 0.7853981633974483, 1.2, 3.0, 3.5, -0.2}) {
+      const TiltLimit lim(theta);
+      for (int i = 0; i <= 400; ++i) {
+        const double ang = -0.1 + 3.3 * i / 400.0 + 1e-3;  // polar angle of the body vector
+        const double az = 0.37 * i;
+        Vector3d b1(std::sin(ang) * std::cos(az), std::sin(ang) * std::sin(az), std::cos(ang));
+        Vector3d b2 = b1;
+        const bool r1 = limit_tilt(b1, Vector3d::UnitZ(), theta);
+        const bool r2 = limit_tilt(b2, Vector3d::UnitZ(), lim);
+        CHECK(r1 == r2);
+        CHECK((b1 - b2).norm() < 1e-15);
       }
     }
   }

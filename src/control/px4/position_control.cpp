@@ -15,7 +15,7 @@ constexpr double kFltEpsilon = 1.1920929e-7;  // PX4 compares in float; kept for
 
 Eigen::Vector2d constrain_xy(const Eigen::Vector2d& v0, const Eigen::Vector2d& v1, double max) {
   // ControlMath::constrainXY, branch for branch.
-  if ((v0 + v1).norm() <= max) return v0 + v1;
+  if (max >= 0.0 && (v0 + v1).squaredNorm() <= max * max) return v0 + v1;  // ‖v0 + v1‖ ≤ max
   if (v0.norm() >= max) return v0.normalized() * max;
   if ((v1 - v0).norm() < 0.001) return v0.normalized() * max;
   if (v0.norm() < 0.001) return v1.normalized() * max;
@@ -27,17 +27,42 @@ Eigen::Vector2d constrain_xy(const Eigen::Vector2d& v0, const Eigen::Vector2d& v
   return v0 + u1 * s;
 }
 
+namespace {
+
+/// limitTilt's rotation once the angle is known to exceed the limit: body ← cos·world + sin·rejection.
+void tilt_to_limit(Eigen::Vector3d& body, const Eigen::Vector3d& world, double dot, double cos_max,
+                   double sin_max) {
+  Eigen::Vector3d rejection = body - dot * world;
+  if (rejection.squaredNorm() < kFltEpsilon) rejection.x() = 1.0;  // exactly parallel: PX4 picks x
+  body = cos_max * world + sin_max * rejection.normalized();
+}
+
+}  // namespace
+
 bool limit_tilt(Eigen::Vector3d& body, const Eigen::Vector3d& world, double max_angle) {
   // ControlMath::limitTilt. PX4 calls it with (down-pointing body axis, NED down); the negated pair
   // (thrust direction, W up) has the same angle and rotation, so the call is unchanged in W.
   const double dot = std::clamp(body.dot(world), -1.0, 1.0);
   const double angle = std::acos(dot);
   if (!(angle > max_angle)) return false;
-  Eigen::Vector3d rejection = body - dot * world;
-  if (rejection.squaredNorm() < kFltEpsilon) rejection.x() = 1.0;  // exactly parallel: PX4 picks x
-  body = std::cos(max_angle) * world + std::sin(max_angle) * rejection.normalized();
+  tilt_to_limit(body, world, dot, std::cos(max_angle), std::sin(max_angle));
   return true;
 }
+
+bool limit_tilt(Eigen::Vector3d& body, const Eigen::Vector3d& world, const TiltLimit& limit) {
+  if (!limit.by_cosine) return limit_tilt(body, world, limit.max_angle);
+  // acos is decreasing on [−1, 1], so acos(dot) > θ ⇔ dot < cos θ for θ ∈ [0, π): no acos per sample.
+  const double dot = std::clamp(body.dot(world), -1.0, 1.0);
+  if (!(dot < limit.cos_max)) return false;
+  tilt_to_limit(body, world, dot, limit.cos_max, limit.sin_max);
+  return true;
+}
+
+TiltLimit::TiltLimit(double angle)
+    : max_angle(angle),
+      cos_max(std::cos(angle)),
+      sin_max(std::sin(angle)),
+      by_cosine(angle >= 0.0 && angle < kPi) {}
 
 PositionControl::PositionControl(const PositionControlParams& params, double period) : p_(params), dt_(period) {
   if (!(period > 0.0)) throw std::invalid_argument("px4 position control: period must be > 0");
@@ -49,6 +74,7 @@ PositionControl::PositionControl(const PositionControlParams& params, double per
   // PositionControl::setThrustLimits keeps a minimal thrust "to infer the direction": PX4 floors the
   // normalised MPC_THR_MIN at 1e-3; with normalised 1 = MPC_THR_MAX here, that is 1e-3·u_max.
   thrust_min_ = std::max(p_.thrust_min, 1e-3 * p_.thrust_max);
+  tilt_ = TiltLimit(p_.tilt_max);
 }
 
 PositionControlState PositionControl::initial_state(const Eigen::Vector3d& v0_W) const {
@@ -66,7 +92,7 @@ void PositionControl::update(const PositionSetpoint& sp, const Eigen::Vector3d& 
   const Eigen::Vector3d vel_sp_position = (sp.x_W - x_W).cwiseProduct(p_.pos_p);
   Eigen::Vector3d v_sp = sp.v_W + vel_sp_position;
   const Eigen::Vector2d v_xy = constrain_xy(vel_sp_position.head<2>(), sp.v_W.head<2>(), p_.vel_max_xy);
-  out.vel_xy_limited = (v_xy - v_sp.head<2>()).norm() > 1e-12;
+  out.vel_xy_limited = (v_xy - v_sp.head<2>()).squaredNorm() > 1e-24;  // ‖·‖ > 1e-12
   v_sp.head<2>() = v_xy;
   // PX4 (NED): vz ∈ [−up, down]; z up: vz ∈ [−down, up].
   const double vz = std::clamp(v_sp.z(), -p_.vel_max_down, p_.vel_max_up);
@@ -86,7 +112,7 @@ void PositionControl::update(const PositionSetpoint& sp, const Eigen::Vector3d& 
 
   // --- _accelerationControl(): thrust direction assumes g vertically (MPC_ACC_DECOUPLE = 1).
   Eigen::Vector3d dir = Eigen::Vector3d(a_sp.x(), a_sp.y(), g).normalized();
-  out.tilt_limited = limit_tilt(dir, Eigen::Vector3d::UnitZ(), p_.tilt_max);
+  out.tilt_limited = limit_tilt(dir, Eigen::Vector3d::UnitZ(), tilt_);
   // Hover thrust produces g (exact here): vertical specific thrust a_z + g, projected on the *planned*
   // thrust direction (PX4: "Project thrust to planned body attitude"), at least MPC_THR_MIN.
   double collective = (a_sp.z() + g) / dir.z();
@@ -101,20 +127,23 @@ void PositionControl::update(const PositionSetpoint& sp, const Eigen::Vector3d& 
   if ((u.z() <= thrust_min_ && vel_error.z() <= 0.0) || (u.z() >= p_.thrust_max && vel_error.z() >= 0.0))
     vel_error.z() = 0.0;
 
-  // Prioritise vertical control while keeping a horizontal margin.
+  // Prioritise vertical control while keeping a horizontal margin. PX4's
+  //   allocated_xy = min(‖u_xy‖, margin), u_z_max = sqrt(max(u_max² − allocated_xy², 0)),
+  //   u_z ← min(u_z, u_z_max), u_xy_max = sqrt(max(u_max² − u_z², 0)), ‖u_xy‖ ≤ u_xy_max,
+  // compared in squares (all norms are ≥ 0): the square roots are taken only when a limit acts.
   const Eigen::Vector2d u_xy = u.head<2>();
-  const double u_xy_norm = u_xy.norm();
+  const double u_xy_norm2 = u_xy.squaredNorm();
   const double u_max2 = p_.thrust_max * p_.thrust_max;
-  const double allocated_xy = std::min(u_xy_norm, p_.thrust_xy_margin);
-  const double u_z_max = std::sqrt(std::max(u_max2 - allocated_xy * allocated_xy, 0.0));
-  if (u.z() > u_z_max) {
-    u.z() = u_z_max;
+  const double margin = p_.thrust_xy_margin, margin2 = margin * margin;
+  const double allocated_xy2 = margin >= 0.0 ? std::min(u_xy_norm2, margin2) : margin2;
+  const double u_z_max2 = std::max(u_max2 - allocated_xy2, 0.0);
+  if (u.z() > 0.0 && u.z() * u.z() > u_z_max2) {  // u_z > u_z_max
+    u.z() = std::sqrt(u_z_max2);
     out.thrust_z_limited = true;
   }
-  const double u_xy_max2 = u_max2 - u.z() * u.z();
-  const double u_xy_max = u_xy_max2 > 0.0 ? std::sqrt(u_xy_max2) : 0.0;
-  if (u_xy_norm > u_xy_max) {
-    u.head<2>() = u_xy / u_xy_norm * u_xy_max;
+  const double u_xy_max2 = std::max(u_max2 - u.z() * u.z(), 0.0);
+  if (u_xy_norm2 > u_xy_max2) {  // ‖u_xy‖ > u_xy_max
+    u.head<2>() = u_xy / std::sqrt(u_xy_norm2) * std::sqrt(u_xy_max2);
     out.thrust_xy_limited = true;
   }
 

@@ -87,7 +87,11 @@ Px4Controller::State Px4Controller::initial_state(const model::StateVector& x0, 
 }
 
 void Px4Controller::compute(double t, const model::StateVector& x, State& state, Px4Terms& terms) const {
-  const math::Quat q_WB = math::normalized(model::attitude_WB(x));
+  compute(t, x, math::normalized(model::attitude_WB(x)), state, terms);
+}
+
+void Px4Controller::compute(double t, const model::StateVector& x, const math::Quat& q_WB, State& state,
+                            Px4Terms& terms) const {
   const Eigen::Vector3d x_W = model::position_W(x);
   const Eigen::Vector3d v_W = model::velocity_W(x);
   const Eigen::Vector3d w_B = model::body_rate_B(x);
@@ -115,8 +119,9 @@ void Px4Controller::compute(double t, const model::StateVector& x, State& state,
 
 bool Px4Controller::update(double t, const model::StateVector& x, State& state, ControlOutput& out,
                            Diagnostics& diag) const {
+  const math::Quat q_WB = math::normalized(model::attitude_WB(x));
   Px4Terms terms;
-  compute(t, x, state, terms);
+  compute(t, x, q_WB, state, terms);
   actuate(vehicle_, mixer_, params_.actuator, terms.f_t, terms.tau_B, out);
 
   // The allocator's saturation status for the next sample's integrator (RateControl::setSaturationStatus):
@@ -129,7 +134,6 @@ bool Px4Controller::update(double t, const model::StateVector& x, State& state, 
   }
   ++state.k;
 
-  const math::Quat q_WB = math::normalized(model::attitude_WB(x));
   diag = Diagnostics{};
   diag.has_law = false;  // not Kang's law: its fields (q_tilde, e, ...) stay at their defaults
   diag.has_tracking = true;

@@ -48,6 +48,12 @@ math::Quat shortest_arc(const Eigen::Vector3d& src, const Eigen::Vector3d& dst);
 /// matrix::Quaternion::canonical(): the sign of q whose first non-negligible component is positive.
 math::Quat canonical(const math::Quat& q);
 
+/// PX4's yaw-weighted setpoint rotation Quatf(cos(w·acos(q0)), 0, 0, sin(w·asin(q3))) for the yaw
+/// rotation q_mix = [q0; ~0; ~0; q3] (canonical), with q0, q3 clamped to [−1, 1]. Evaluated as
+/// [cos wφ; 0; 0; sin wφ], φ = atan2(q3, q0), when q0 ≥ 0 (equal there for a unit q_mix), and by PX4's
+/// formula otherwise.
+math::Quat weighted_yaw(const math::Quat& q_mix, double w);
+
 /// Gains and limits of the attitude loop.
 struct AttitudeControlParams {
   Eigen::Vector3d p{6.5, 6.5, 2.8};  ///< MC_ROLL_P, MC_PITCH_P, MC_YAW_P [1/s]

@@ -85,6 +85,18 @@ Eigen::Vector2d constrain_xy(const Eigen::Vector2d& v0, const Eigen::Vector2d& v
 /// Returns true if it rotated.
 bool limit_tilt(Eigen::Vector3d& body, const Eigen::Vector3d& world, double max_angle);
 
+/// A tilt limit with its cosine and sine computed once (PositionControl holds one).
+struct TiltLimit {
+  explicit TiltLimit(double angle);
+  double max_angle;  ///< θ [rad]
+  double cos_max;    ///< cos θ
+  double sin_max;    ///< sin θ
+  bool by_cosine;    ///< θ ∈ [0, π): the test acos(dot) > θ is dot < cos θ
+};
+
+/// limit_tilt with a precomputed limit: the same rotation, tested as dot < cos θ (no acos per call).
+bool limit_tilt(Eigen::Vector3d& body, const Eigen::Vector3d& world, const TiltLimit& limit);
+
 /// The translational cascade at a fixed sample period. Holds parameters only; update() is const and
 /// allocates nothing.
 class PositionControl {
@@ -106,6 +118,7 @@ class PositionControl {
   double dt_;
   double deriv_alpha_;  ///< BlockLowPass coefficient b/(1+b), b = 2π f_c dt
   double thrust_min_;   ///< MPC_THR_MIN after PX4's floor (setThrustLimits)
+  TiltLimit tilt_{0.0}; ///< MPC_TILTMAX_AIR with its cosine and sine
 };
 
 }  // namespace quadsim::control::px4

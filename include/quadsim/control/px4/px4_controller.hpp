@@ -106,6 +106,9 @@ class Px4Controller {
   double period() const { return T_; }
 
  private:
+  /// compute() with the attitude already normalised (update() reuses it for the diagnostics).
+  void compute(double t, const model::StateVector& x, const math::Quat& q_WB, State& state, Px4Terms& terms) const;
+
   model::VehicleParams vehicle_;
   model::Mixer mixer_;
   Px4Params params_;
