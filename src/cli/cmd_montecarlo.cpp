@@ -1,10 +1,8 @@
 // `quadsim montecarlo`: a study of sampled initial states on the thread pool, one report; `--resume`
 // flies what an interrupted study left; `--until-bound P` flies in blocks until the failure probability
-// is bounded below P.
+// is bounded below P (until_bound.cpp); `--importance ce` is its own estimate (cmd_importance.cpp).
 #include <unistd.h>
 
-#include <cctype>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -15,8 +13,8 @@
 #include "importance_cli.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
-#include "quadsim/verify/statistics.hpp"
 #include "table.hpp"
+#include "until_bound.hpp"
 
 namespace quadsim::cli {
 namespace {
@@ -50,29 +48,6 @@ std::pair<std::uint64_t, std::uint64_t> parse_shard(const std::string& text) {
     throw io::ConfigError("--shard", "must be K/M, decimal integers with 1 <= K <= M <= " + std::to_string(kMaxRuns) +
                                          " (got \"" + text + "\")");
   return {*k - 1, *m};
-}
-
-/// A probability option (--until-bound, --confidence): a decimal number strictly inside (0, 1).
-double probability_option(const std::string& option, const std::string& text) {
-  const char* b = text.c_str();
-  char* e = nullptr;
-  errno = 0;
-  const double x = std::strtod(b, &e);
-  const bool digits_only_start = !text.empty() && (std::isdigit(static_cast<unsigned char>(text[0])) || text[0] == '.');
-  if (!digits_only_start || e != b + text.size() || errno != 0 || !std::isfinite(x) || !(x > 0.0 && x < 1.0))
-    throw io::ConfigError(option, "must be a number strictly between 0 and 1, e.g. 1e-3 or 0.95 (got \"" + text + "\")");
-  return x;
-}
-
-/// --until-bound's schedule: look j (1-based) is taken after min(kFirstBlock·2^(j−1), cap) runs. Fixed
-/// in advance (it depends on nothing flown), so each look's count is Binomial(n_j, p) and the
-/// alpha-spending bounds of verify::sequential_upper hold at every look at once; doubling keeps the
-/// number of looks, and so the error spent per look, logarithmic in the runs (27 looks for 10^8).
-constexpr std::uint64_t kFirstBlock = 100;
-std::uint64_t look_runs(std::uint64_t look, std::uint64_t cap) {
-  std::uint64_t n = kFirstBlock;
-  for (std::uint64_t j = 1; j < look && n < cap; ++j) n *= 2;
-  return std::min(n, cap);
 }
 
 /// A new study from -c CONFIG (or the embedded default), -n, -s, --shard and --set.
@@ -178,13 +153,9 @@ int cmd_montecarlo(const McArgs& a) {
     return run_importance(a.imp, {s.source, s.config, s.mc, s.resolved, s.notes, s.overrides, threads, b.output,
                                   a.quiet, a.progress, a.json});
   }
-  struct Bound {
-    double target, confidence;
-    std::uint64_t cap;
-  };
-  std::optional<Bound> bound;
+  std::optional<UntilBound> bound;
   if (a.until_bound_given)
-    bound = Bound{probability_option("--until-bound", a.until_bound),
+    bound = UntilBound{probability_option("--until-bound", a.until_bound),
                   a.confidence_given ? probability_option("--confidence", a.confidence) : 0.95,
                   a.max_n_given ? numeric_option("--max-n", a.max_n, 1, kMaxRuns) : 0};
   Study s = a.resume_given ? resumed_study(a) : new_study(a);
@@ -208,69 +179,10 @@ int cmd_montecarlo(const McArgs& a) {
   montecarlo::BatchResult b;
   nlohmann::json until;  // --until-bound: its rule, looks and outcome
   if (bound) {
-    // Blocks of runs 0..n_j−1 in index order: each look extends the records of the previous ones (run_batch
-    // flies only the indices it lacks), so the result depends only on config, seed, P, C and the cap.
-    std::vector<montecarlo::RunRecord> flown_so_far;
-    nlohmann::json looks = nlohmann::json::array();
-    std::string stopped;
-    double upper = 1.0, wall = 0, cpu = 0;
-    std::uint64_t k = 0, n_in = 0, look = 0;
-    for (look = 1;; ++look) {
-      montecarlo::MonteCarloConfig block = s.mc;
-      block.n = look_runs(look, bound->cap);
-      opt.prior = &flown_so_far;
-      b = montecarlo::run_batch(model, block, opt);
-      wall += b.wall_s;
-      cpu += b.cpu_s;
-      flown_so_far = b.records;
-      s.mc.n = block.n;
-      if (!b.complete) {
-        stopped = "interrupted";
-        break;
-      }
-      k = n_in = 0;
-      for (const auto& r : b.records) {
-        n_in += r.inside();
-        k += r.inside() && r.theorem2_fails();
-      }
-      upper = verify::sequential_upper(k, n_in, look, bound->confidence);
-      looks.push_back({{"look", look},
-                       {"runs", block.n},
-                       {"inside", n_in},
-                       {"failed_inside", k},
-                       {"alpha_spent", verify::spent_alpha(look, bound->confidence)},
-                       {"upper", upper},
-                       {"below_target", upper < bound->target}});
-      if (k > 0) stopped = "failure";
-      else if (upper < bound->target) stopped = "bound";
-      else if (block.n >= bound->cap) stopped = "cap";
-      if (!stopped.empty()) break;
-    }
-    b.wall_s = wall;
-    b.cpu_s = cpu;
+    b = run_until_bound(model, s.mc, opt, *bound, until);
     // The report is the study of the runs flown: montecarlo.n is their number (so --resume, replay and
     // merge read it as the fixed-n study it equals, run for run).
     s.resolved["montecarlo"] = montecarlo::to_json(s.mc);
-    const std::uint64_t reported_look = stopped == "interrupted" ? look - 1 : look;
-    until = {{"target", bound->target},
-             {"confidence", bound->confidence},
-             {"cap", bound->cap},
-             {"first_block", kFirstBlock},
-             {"schedule", "look j after min(" + std::to_string(kFirstBlock) + " * 2^(j-1), cap) runs, indices 0..n_j-1 in order"},
-             {"rule", "alpha-spending sequence of one-sided Clopper-Pearson bounds: look j bounds the probability that a "
-                      "run inside the assumptions fails a Theorem 2 claim at level 1 - alpha_j, alpha_j = alpha * 6 / "
-                      "(pi^2 j^2), alpha = 1 - confidence; sum_j alpha_j = alpha, so by the union bound every look's "
-                      "bound holds at once with probability >= confidence, and the bound at the look where the study "
-                      "stops is valid whatever the stopping rule"},
-             {"stop_when", "the bound is below target, a run inside fails a claim, or the cap is reached"},
-             {"looks", looks},
-             {"stopped", stopped},
-             {"stopped_at_look", reported_look},
-             {"bound_reached", stopped == "bound"},
-             {"upper", reported_look ? nlohmann::json(upper) : nlohmann::json(nullptr)}};
-    if (reported_look)
-      until["text"] = verify::bound_text("failure probability inside the assumptions", k, n_in, upper, bound->confidence,
-                                         "sequential bound, look " + std::to_string(reported_look) + ", --until-bound");
   } else {
     b = montecarlo::run_batch(model, s.mc, opt);
   }
@@ -284,18 +196,7 @@ int cmd_montecarlo(const McArgs& a) {
   nlohmann::json rep =
       montecarlo::build_report(*model, s.resolved, s.mc, b.records, b.complete, s.shard_index, s.shard_count, timing);
   if (a.resume_given) rep["timing"]["resumed_from"] = {{"report", a.resume}, {"runs_taken", s.prior.size()}};
-  if (bound) {
-    rep["until_bound"] = until;
-    // The verdict's bound in words is the sequential one: the fixed-n upper_95 beside it assumes n was
-    // fixed in advance, which a study that stopped on its own results did not do.
-    if (until.contains("text")) {
-      auto& fp = rep["verdict"]["failure_probability_inside"];
-      fp["upper"] = until["upper"];
-      fp["confidence"] = bound->confidence;
-      fp["rule"] = "until-bound alpha-spending (until_bound.rule)";
-      fp["text"] = until["text"];
-    }
-  }
+  if (bound) add_until_bound(rep, until, bound->confidence);
   // An interrupted study never replaces an existing file (it may be a complete report), unless that
   // file is the partial report this study resumed: its partial report goes next to it.
   std::string output = target;

@@ -1,10 +1,12 @@
+// Validating reads from a JSON object (JsonObject): the typed accessors, the required/unknown-key checks
+// with their "did you mean" hints, and the bounded rendering of values in messages — see json_reader.hpp.
+// The parser that reports syntax errors, overflows and duplicate keys at their path is json_parse.cpp.
 #include "quadsim/io/json_reader.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <sstream>
-#include <type_traits>
 
 namespace quadsim::io {
 
@@ -307,119 +309,6 @@ void JsonObject::finish() const {
     else msg += " (known keys here: " + known_list + ")";
     throw ConfigError(child_path(key), msg);
   }
-}
-
-namespace {
-
-std::string line_column(const std::string& text, std::size_t byte) {
-  std::size_t line = 1, col = 1;
-  for (std::size_t i = 0; i + 1 < byte && i < text.size(); ++i) {
-    if (text[i] == '\n') {
-      ++line;
-      col = 1;
-    } else {
-      ++col;
-    }
-  }
-  return "line " + std::to_string(line) + ", column " + std::to_string(col);
-}
-
-// SAX handler: nlohmann's own DOM builder plus the JSON path of the value being parsed, so that a
-// number overflow (1e999, which nlohmann refuses as out_of_range.406) and a duplicate key (which
-// nlohmann would silently resolve to the last one) are reported at their path.
-class PathTrackingSax {
- public:
-  PathTrackingSax(json& root, const std::string& text) : dom_(root, true), text_(text) {}
-
-  bool null() { return element(), dom_.null(); }
-  bool boolean(bool v) { return element(), dom_.boolean(v); }
-  bool number_integer(json::number_integer_t v) { return element(), dom_.number_integer(v); }
-  bool number_unsigned(json::number_unsigned_t v) { return element(), dom_.number_unsigned(v); }
-  bool number_float(json::number_float_t v, const json::string_t& s) { return element(), dom_.number_float(v, s); }
-  bool string(json::string_t& v) { return element(), dom_.string(v); }
-  bool binary(json::binary_t& v) { return element(), dom_.binary(v); }
-  bool start_object(std::size_t n) {
-    element();
-    frames_.push_back(Frame{});
-    return dom_.start_object(n);
-  }
-  bool key(json::string_t& k) {
-    Frame& f = frames_.back();
-    f.key = k;
-    f.has_key = true;
-    if (!f.keys.insert(k).second) throw ConfigError(path(false), "duplicate key (each key may appear once)");
-    return dom_.key(k);
-  }
-  bool end_object() {
-    frames_.pop_back();
-    return dom_.end_object();
-  }
-  bool start_array(std::size_t n) {
-    element();
-    Frame f;
-    f.array = true;
-    frames_.push_back(f);
-    return dom_.start_array(n);
-  }
-  bool end_array() {
-    frames_.pop_back();
-    return dom_.end_array();
-  }
-  template <class Exception>
-  bool parse_error(std::size_t byte, const std::string& token, const Exception& e) {
-    const std::string where = line_column(text_, byte);
-    if constexpr (std::is_same_v<Exception, json::out_of_range>) {
-      const std::string p = path(true);
-      throw ConfigError(p.empty() ? "(top level)" : p,
-                        "must be a finite number (got " + token + ", which overflows a double; " + where + ")");
-    }
-    throw ConfigError("", "malformed JSON at " + where + ": " + e.what());
-  }
-
- private:
-  struct Frame {
-    bool array = false;
-    std::size_t count = 0;  // array: elements started
-    bool has_key = false;   // object: a key was read
-    std::string key;        // object: the last key read
-    std::set<std::string> keys;
-  };
-  void element() {
-    if (!frames_.empty() && frames_.back().array) ++frames_.back().count;
-  }
-  /// The path of the value being parsed; `pending`: the innermost array's next element is not started yet.
-  std::string path(bool pending) const {
-    std::string p;
-    for (std::size_t i = 0; i < frames_.size(); ++i) {
-      const Frame& f = frames_[i];
-      if (f.array) {
-        const bool top = i + 1 == frames_.size();
-        p += "[" + std::to_string(top && pending ? f.count : f.count - 1) + "]";
-      } else if (f.has_key) {
-        p += (p.empty() ? "" : ".") + f.key;
-      } else {
-        break;
-      }
-    }
-    return p;
-  }
-
-  nlohmann::detail::json_sax_dom_parser<json> dom_;
-  const std::string& text_;
-  std::vector<Frame> frames_;
-};
-
-}  // namespace
-
-json parse_json_text(const std::string& text) {
-  json doc;
-  PathTrackingSax sax(doc, text);
-  try {
-    json::sax_parse(text, &sax);
-  } catch (const json::exception& e) {  // none expected: parse_error() turns errors into ConfigError
-    throw ConfigError("", std::string("malformed JSON: ") + e.what());
-  }
-  return doc;
 }
 
 }  // namespace quadsim::io

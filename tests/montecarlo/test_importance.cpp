@@ -50,10 +50,11 @@ double diagonal_margin(const double* u) { return 1.98 - u[0] - u[1]; }
 // The acceptance test of unbiasedness over repeated seeds: |mean − p| within 4 standard errors of the
 // mean, the standard error from the spread of the estimates (an unbiased estimator fails this with
 // probability ~6e-5). The normal intervals' coverage is printed, not asserted: the estimator claims no
-// exact coverage (the report's exact bound is upper_95_exact). Known and not resolved: the diagonal
-// event's mean comes out 3-5 % low (z ≈ −2.2 to −2.5 at 16-24 seeds) and its intervals cover about
-// 75-80 %: the product Betas cover the triangle's tips thinly, so the weights are heavier-tailed than
-// the sample shows. The forgotten-weights control is off by orders of magnitude.
+// exact coverage (the report's exact bound is upper_95_exact). The diagonal event's mean comes out 3-5 %
+// low (z ≈ −2.2 to −2.5 at 16-24 seeds) and its intervals cover about 75-80 %: not a bias but heavy
+// tails (docs/importance.md "Accuracy on the analytic diagonal event"): a fit that narrows a Beta leaves
+// the triangle's tip to the defensive uniform (w ≈ 1/δ, hit in ~1e-3 of the replicates), e.g. seed 101's
+// exact sd of p̂ is 9.5× its reported se. The forgotten-weights control is off by orders of magnitude.
 struct Replicates {
   std::vector<double> p, lo, hi;
 };
