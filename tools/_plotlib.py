@@ -1,4 +1,4 @@
-"""Shared helpers for the quadsim plotting tools (tools/plot_run.py, tools/plot_montecarlo.py).
+"""Shared helpers for the quadsim plotting tools (tools/plot_*.py).
 
 Only the Python standard library, numpy and matplotlib (Agg backend, no display) are used.
 
@@ -57,6 +57,14 @@ def load_json(path, what):
         raise InputError(f"cannot read {what} {path}: {e}") from e
     if not isinstance(doc, dict):
         raise InputError(f"{what} {path} is not a JSON object")
+    return doc
+
+
+def load_report(path, schema):
+    """Read a quadsim report and check its schema; raise InputError naming the file otherwise."""
+    doc = load_json(path, "report")
+    if doc.get("schema") != schema:
+        raise InputError(f"{path}: schema is {doc.get('schema')!r}, expected {schema!r}")
     return doc
 
 

@@ -5,13 +5,10 @@
     tools/plot_compare.py out/compare.json --output docs/img/compare.png
 """
 import argparse
-import json
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import _plotlib as pl  # noqa: E402  (headless matplotlib, the shared loader)
+from _plotlib import plt  # noqa: E402
 
 
 def main():
@@ -21,13 +18,9 @@ def main():
     ap.add_argument("--dpi", type=int, default=110)
     a = ap.parse_args()
     try:
-        with open(a.report) as f:
-            rep = json.load(f)
-    except (OSError, ValueError) as e:
-        print(f"plot_compare: {a.report}: {e}", file=sys.stderr)
-        return 2
-    if rep.get("schema") != "quadsim.compare/1":
-        print(f"plot_compare: {a.report}: not a quadsim.compare/1 report", file=sys.stderr)
+        rep = pl.load_report(a.report, "quadsim.compare/1")
+    except pl.InputError as e:
+        print(f"plot_compare: {e}", file=sys.stderr)
         return 2
     plt.rcParams.update({"font.size": 11})
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [3, 2]})

@@ -15,10 +15,8 @@ import math
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import _plotlib as pl  # noqa: E402  (headless matplotlib, the shared loader)
+from _plotlib import plt  # noqa: E402
 
 
 def tilt_deg(q):
@@ -55,13 +53,9 @@ def main():
     ap.add_argument("--dpi", type=int, default=110)
     a = ap.parse_args()
     try:
-        with open(a.report) as f:
-            rep = json.load(f)
-    except (OSError, ValueError) as e:
-        print(f"plot_counterexamples: {a.report}: {e}", file=sys.stderr)
-        return 2
-    if rep.get("schema") != "quadsim.montecarlo/2":
-        print(f"plot_counterexamples: {a.report}: not a quadsim.montecarlo/2 report", file=sys.stderr)
+        rep = pl.load_report(a.report, "quadsim.montecarlo/2")
+    except pl.InputError as e:
+        print(f"plot_counterexamples: {e}", file=sys.stderr)
         return 2
     try:
         cases = load_corpus(a.corpus)
