@@ -37,6 +37,7 @@ struct Study {
   nlohmann::json overrides = nlohmann::json::array();
   std::uint64_t shard_index = 0, shard_count = 1;
   std::vector<montecarlo::RunRecord> prior;
+  std::optional<UntilBound> bound;  ///< resume of an interrupted --until-bound study: its stored rule
 };
 
 /// The shard of --shard K/M (K 1-based) as (K−1, M).
@@ -115,6 +116,9 @@ Study resumed_study(const McArgs& a) {
   } catch (const nlohmann::json::exception& e) {
     throw io::ConfigError("--resume", a.resume + ": its shard or per-run table is unreadable (" + e.what() + ")");
   }
+  // An interrupted --until-bound study goes on as the sequential study it was (same schedule, target,
+  // confidence and cap), not as a fixed-n study of the look it was cut in.
+  if (rep.contains("until_bound")) s.bound = stored_until_bound(rep["until_bound"], a.resume);
   return s;
 }
 
@@ -135,10 +139,12 @@ int cmd_montecarlo(const McArgs& a) {
   const unsigned threads = a.threads_given ? static_cast<unsigned>(numeric_option("--threads", a.threads, 1, kMaxThreads)) : 0;
   if (!a.until_bound_given && (a.confidence_given || a.max_n_given))
     throw io::ConfigError(a.confidence_given ? "--confidence" : "--max-n", "needs --until-bound P");
-  if (a.until_bound_given && (a.shard_given || a.resume_given))
-    throw io::ConfigError("--until-bound", std::string("not with ") + (a.shard_given ? "--shard" : "--resume") +
-                                               ": a sequential study decides its own size from all its runs in order, "
-                                               "so it is neither split into shards nor resumed");
+  if (a.until_bound_given && a.shard_given)
+    throw io::ConfigError("--until-bound", "not with --shard: a sequential study decides its own size from all its "
+                                           "runs in order, so it is not split into shards");
+  if (a.until_bound_given && a.resume_given)
+    throw io::ConfigError("--until-bound", "not with --resume: a resumed --until-bound study goes on with the target, "
+                                           "confidence and cap stored in its partial report");
   if (a.until_bound_given && a.n_given && a.max_n_given)
     throw io::ConfigError("--until-bound", "-n/--n and --max-n both set the cap on the runs: give one");
   if (a.imp.enabled()) {  // cross-entropy importance sampling: its own report (cmd_importance.cpp)
@@ -159,6 +165,7 @@ int cmd_montecarlo(const McArgs& a) {
                   a.confidence_given ? probability_option("--confidence", a.confidence) : 0.95,
                   a.max_n_given ? numeric_option("--max-n", a.max_n, 1, kMaxRuns) : 0};
   Study s = a.resume_given ? resumed_study(a) : new_study(a);
+  if (s.bound) bound = s.bound;
   if (bound && bound->cap == 0) bound->cap = s.mc.n;  // the cap: --max-n, else -n or montecarlo.n
   const std::string target = output_of(a);
   check_report_path(target);
@@ -278,7 +285,8 @@ Command add_montecarlo(CLI::App& app) {
       mcc->add_option("--resume", a->resume, "Continue an interrupted study from its partial report: fly only the runs\n"
                                              "it lacks, with its stored config, seed and shard (not with -c, -n, -s,\n"
                                              "--shard or --set). The finished report equals an uninterrupted one's\n"
-                                             "(timing and provenance aside)")
+                                             "(timing and provenance aside). An interrupted --until-bound study goes\n"
+                                             "on as one, with its stored target, confidence and cap")
           ->type_name("PARTIAL.json");
   CLI::Option* until_opt =
       mcc->add_option("--until-bound", a->until_bound,
@@ -287,7 +295,8 @@ Command add_montecarlo(CLI::App& app) {
                       "fails a Theorem 2 claim is below P, a run inside fails, or the cap (-n,\n"
                       "montecarlo.n or --max-n) is reached. The bound is an alpha-spending sequence of\n"
                       "Clopper-Pearson bounds (look j spends alpha*6/(pi^2 j^2)), valid although the study\n"
-                      "stops on its own results. P strictly between 0 and 1; not with --shard or --resume")
+                      "stops on its own results. P strictly between 0 and 1; not with --shard, nor with\n"
+                      "--resume (which continues an interrupted one with its stored rule)")
           ->type_name("P");
   CLI::Option* conf_opt =
       mcc->add_option("--confidence", a->confidence, "Confidence of --until-bound's bound, in (0, 1) (default 0.95)")

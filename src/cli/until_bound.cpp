@@ -40,12 +40,34 @@ double probability_option(const std::string& option, const std::string& text) {
   return x;
 }
 
+UntilBound stored_until_bound(const nlohmann::json& until, const std::string& source) {
+  const auto bad = [&](const std::string& why) {
+    return io::ConfigError("--resume", source + ": its until_bound section " + why);
+  };
+  if (!until.is_object()) throw bad("is not an object");
+  const auto number = [&](const char* key) {
+    const auto it = until.find(key);
+    if (it == until.end() || !it->is_number()) throw bad(std::string("has no number \"") + key + "\"");
+    return it->get<double>();
+  };
+  const double target = number("target"), confidence = number("confidence");
+  if (!(target > 0.0 && target < 1.0)) throw bad("has a target outside (0, 1)");
+  if (!(confidence > 0.0 && confidence < 1.0)) throw bad("has a confidence outside (0, 1)");
+  const auto cap = until.find("cap");
+  if (cap == until.end() || !cap->is_number_unsigned() || cap->get<std::uint64_t>() == 0)
+    throw bad("has no positive integer \"cap\"");
+  if (until.value("first_block", kFirstBlock) != kFirstBlock)
+    throw bad("was flown on another schedule (first_block " + until["first_block"].dump() + ")");
+  return UntilBound{target, confidence, cap->get<std::uint64_t>()};
+}
+
 montecarlo::BatchResult run_until_bound(const std::shared_ptr<const verify::CheckedModel>& model, montecarlo::MonteCarloConfig& mc,
                                         montecarlo::BatchOptions opt, const UntilBound& bound, nlohmann::json& until) {
   montecarlo::BatchResult b;
   // Blocks of runs 0..n_j−1 in index order: each look extends the records of the previous ones (run_batch
-  // flies only the indices it lacks), so the result depends only on config, seed, P, C and the cap.
-  std::vector<montecarlo::RunRecord> flown_so_far;
+  // flies only the indices it lacks), so the result depends only on config, seed, P, C and the cap. A
+  // resumed study's runs (opt.prior) may reach past the early looks: they are kept until a look uses them.
+  std::vector<montecarlo::RunRecord> flown_so_far = opt.prior ? *opt.prior : std::vector<montecarlo::RunRecord>{};
   nlohmann::json looks = nlohmann::json::array();
   std::string stopped;
   double upper = 1.0, wall = 0, cpu = 0;
@@ -57,7 +79,10 @@ montecarlo::BatchResult run_until_bound(const std::shared_ptr<const verify::Chec
     b = montecarlo::run_batch(model, block, opt);
     wall += b.wall_s;
     cpu += b.cpu_s;
-    flown_so_far = b.records;
+    std::vector<montecarlo::RunRecord> known = b.records;
+    for (const auto& r : flown_so_far)
+      if (r.done && r.index >= block.n) known.push_back(r);
+    flown_so_far = std::move(known);
     mc.n = block.n;
     if (!b.complete) {
       stopped = "interrupted";

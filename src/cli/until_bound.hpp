@@ -23,8 +23,13 @@ struct UntilBound {
   std::uint64_t cap;
 };
 
+/// The rule an interrupted study's report stored (its "until_bound": target, confidence, cap), checked;
+/// io::ConfigError naming --resume and `source` if it is not a valid rule.
+UntilBound stored_until_bound(const nlohmann::json& until, const std::string& source);
+
 /// Flies `mc` in blocks (runs 0..n_j−1, look j after min(100·2^(j−1), cap) runs) until bound.target is
-/// reached, a run inside fails, the cap is reached or the flights are interrupted (opt.stop). Sets mc.n
+/// reached, a run inside fails, the cap is reached or the flights are interrupted (opt.stop). Runs in
+/// opt.prior (resume) are taken, not flown again, so a resumed study equals the uninterrupted one. Sets mc.n
 /// to the runs flown; returns their batch (wall and CPU time summed over the looks) and the report's
 /// "until_bound" section in `until` (its "text" only after a completed look).
 montecarlo::BatchResult run_until_bound(const std::shared_ptr<const verify::CheckedModel>& model, montecarlo::MonteCarloConfig& mc,

@@ -230,6 +230,7 @@ __attribute__((flatten)) bool KangController::update(double t, const model::Stat
   diag.x_d_W = o.desired.x;
   diag.v_d_W = o.desired.v;
   diag.a_d_W = o.desired.a;
+  diag.j_d_W = o.desired.j;
   diag.psi_d = o.desired.psi;
   diag.u_d_W = o.u_d;
   diag.ud_norm = o.nu;

@@ -1,5 +1,6 @@
 // SPEC §4 "Monitor": V (34), minima of ‖u_d‖ and q̃0, rises of V, decay fit, verdicts.
 #include "quadsim/verify/monitor.hpp"
+#include "quadsim/verify/path_infimum.hpp"
 
 #include "quadsim/util/json.hpp"
 
@@ -93,8 +94,18 @@ double FlightMonitor::observe(double t, const control::KangDiagnostics& d) {
     r_.min_qtilde0 = d.q_tilde.w();
     r_.t_min_qtilde0 = t;
   }
-  // min ‖ẍ_d + g e_z‖ tracked squared (the root is taken in finish()).
-  ud_min_dt_path_sq_ = std::min(ud_min_dt_path_sq_, Eigen::Vector3d(a_d.x(), a_d.y(), a_d.z() + setup_->certificate.gravity).squaredNorm());
+  // inf ‖ẍ_d + g e_z‖ tracked squared (the root is taken in finish()): at the sample, and inside the
+  // period just flown where ‖u‖² turns from falling to rising (a dip the samples can miss,
+  // path_infimum.hpp).
+  const Eigen::Vector3d u_ff(a_d.x(), a_d.y(), a_d.z() + setup_->certificate.gravity);
+  ud_min_dt_path_sq_ = std::min(ud_min_dt_path_sq_, u_ff.squaredNorm());
+  if (have_prev_ && u_ff_prev_.dot(du_ff_prev_) < 0.0 && u_ff.dot(d.j_d_W) > 0.0 && t > t_prev_) {
+    const double m = hermite_min_norm(u_ff_prev_, du_ff_prev_, u_ff, d.j_d_W, t - t_prev_);
+    ud_min_dt_path_sq_ = std::min(ud_min_dt_path_sq_, m * m);
+  }
+  u_ff_prev_ = u_ff;
+  du_ff_prev_ = d.j_d_W;
+  t_prev_ = t;
   // A flip instant is where the sign rule's choice changes (its flag differs from the previous
   // sample's): q̃ jumps to −q̃ there and so does ω̃_r, and V jumps (D7). A flag that stays set is no
   // jump (the rule then flips every sample, continuously). Monotonicity is judged between flips only.
@@ -273,6 +284,11 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
   } else if (!cert.gain_condition) {
     r.assume_omega = Tristate::Unknown;
     r.omega_unknown_reason = "no bound: the gain condition fails, nothing is certified";
+  } else if (std::abs(r.ud_min_dt_path - delta) <= kPathInfimumTolerance) {
+    // Within the infimum's error of δ (path_infimum.hpp): which side of δ the path is on, and so whether
+    // any ω̃(0) is certified, is not decided. A search along the boundary finds such starts.
+    r.assume_omega = Tristate::Unknown;
+    r.omega_unknown_reason = "the desired path's min |x''_d + g e_z| is within 1e-9 m/s^2 of delta: not decided";
   } else if (!(r.ud_min_dt_path > delta)) {
     // (u_min − δ) ≤ 0: the desired path itself comes within δ of ‖u_d‖ = 0, no ω̃(0) is certified.
     r.omega_tilde0_bound = 0.0;

@@ -164,3 +164,71 @@ TEST_CASE("stability_gate --max-failure-prob fails when the report's bound excee
   CHECK(box.shell(gate() + "old.json --max-failure-prob 0.5").code == 2);
   CHECK(box.shell(gate() + "old.json").code == 0);
 }
+
+SCENARIO("an interrupted --until-bound study resumes as the sequential study it was", "[cli][stats]") {
+  const Sandbox box;
+  // Before: --resume flew an interrupted --until-bound study as a fixed-n study of the look it was cut
+  // in, without its rule, so its verdict's bound was the fixed-n one.
+  REQUIRE(box.quadsim("montecarlo -q -c small.json --until-bound 0.02 --max-n 100000 -o whole.json").code == 0);
+  const json whole = box.load("whole.json");
+  REQUIRE(whole["until_bound"]["stopped_at_look"] == 3);  // looks after 100, 200 and 400 runs
+  GIVEN("the partial report an interrupt in look 3 leaves (runs 0..199 and 300..349 done)") {
+    json part = whole;
+    part["complete"] = false;
+    for (auto& [name, col] : part["runs"].items()) {
+      json kept = json::array();
+      for (std::size_t i = 0; i < col.size(); ++i)
+        if (i < 200 || (i >= 300 && i < 350)) kept.push_back(col[i]);
+      col = kept;
+    }
+    json& u = part["until_bound"];
+    u["looks"].erase(2);
+    u["stopped"] = "interrupted";
+    u["stopped_at_look"] = 2;
+    std::ofstream(box.path("cut.json.partial.json")) << part.dump(2);
+    WHEN("it is resumed") {
+      const Result r = box.quadsim("montecarlo --resume cut.json.partial.json -j 2");
+      THEN("it flies only the runs it lacks, with the stored rule, and equals the uninterrupted study") {
+        CHECK(r.code == 0);
+        REQUIRE(box.exists("cut.json"));
+        const json done = box.load("cut.json");
+        CHECK(done["timing"]["resumed_from"]["runs_taken"] == 250);
+        CHECK(contains(r.err, "150 runs flown (250 taken from cut.json.partial.json)"));
+        CHECK(contains(r.err, "until-bound: stopped at look 3 (400 runs): bound below the target"));
+        CHECK(comparable(done) == comparable(whole));
+      }
+    }
+    WHEN("its stored rule is not a rule") {
+      for (const auto& [key, value] : std::vector<std::pair<std::string, json>>{
+               {"target", 2.0}, {"confidence", "high"}, {"cap", 0}, {"first_block", 50}}) {
+        json bad = part;
+        bad["until_bound"][key] = value;
+        std::ofstream(box.path("bad.json")) << bad.dump();
+        const Result r = box.quadsim("montecarlo --resume bad.json -o x.json");
+        INFO(key);
+        CHECK(r.code == 2);
+        CHECK(contains(r.err, "--resume: bad.json: its until_bound section"));
+        CHECK_FALSE(box.exists("x.json"));
+      }
+    }
+  }
+  GIVEN("an --until-bound study of 10 s flights interrupted by SIGINT") {
+    json doc = box.load("small.json");
+    doc["simulation"]["duration"] = 10.0;  // about 2.5 ms a run: the 800 runs take about 2 s on one thread
+    std::ofstream(box.path("s10.json")) << doc.dump(2);
+    const std::string study = "-c s10.json --until-bound 0.01 --max-n 100000";
+    REQUIRE(box.quadsim("montecarlo -q " + study + " -o ref.json").code == 0);
+    const Result r = box.shell("(" + quote(kBin) + " montecarlo -q " + study + " -j 1 -o int.json & pid=$!; sleep 0.3; "
+                               "kill -INT $pid; wait $pid; echo $? > rc.txt)");
+    REQUIRE(slurp(box.path("rc.txt")) == "130\n");
+    REQUIRE(box.load("int.json")["until_bound"]["stopped"] == "interrupted");
+    WHEN("it is resumed into another file") {
+      const Result res = box.quadsim("montecarlo -q --resume int.json -o done.json -j 2");
+      THEN("the report equals the uninterrupted one, whatever the interrupt left") {
+        CHECK(res.code == 0);
+        CHECK(comparable(box.load("done.json")) == comparable(box.load("ref.json")));
+        CHECK(box.load("done.json")["until_bound"]["stopped"] == "bound");
+      }
+    }
+  }
+}

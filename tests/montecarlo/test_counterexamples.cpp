@@ -111,3 +111,24 @@ TEST_CASE("Counterexample replay: a case moved to a benign start is reported as 
   CHECK_FALSE(still_violates(c, fly_case(c), why));
   for (const json& v : c.at("violations")) CHECK_THAT(why, Catch::Contains(v.at("claim").get<std::string>() + " holds"));
 }
+
+TEST_CASE("The inside-the-assumptions case is a sampled-data violation: at 800 Hz the same start holds",
+          "[montecarlo][counterexamples]") {
+  // tests/counterexamples/sampled_data_inside_ud_seed1.json: ω̃(0) = 2e-16, its DT path stays 1e-4 above
+  // δ = 0.0999, so in continuous time V ≡ 0 and ‖u_d‖ = ‖ẍ_d + g e_z‖ ≥ δ. Under the 400 Hz hold e_2
+  // grows from 0 and ‖u_d‖ dips 4.5e-4 below δ. Halving the period must remove the violation, with the
+  // start still inside: the cause is the hold, not the start or the detector.
+  json c = json::parse(io::read_text_file(std::string(QUADSIM_SOURCE_DIR) +
+                                          "/tests/counterexamples/sampled_data_inside_ud_seed1.json"));
+  REQUIRE(c.at("config").at("controller").at("rate_hz") == 400.0);
+  const montecarlo::RunRecord at400 = fly_case(c);
+  REQUIRE(at400.assumptions == verify::Tristate::True);
+  REQUIRE(at400.claim[verify::kUdBounded] == verify::Outcome::Fails);
+  c["config"]["controller"]["rate_hz"] = 800.0;
+  const montecarlo::RunRecord at800 = fly_case(c);
+  CHECK(at800.status == "ok");
+  CHECK(at800.assumptions == verify::Tristate::True);
+  CHECK(at800.claim[verify::kUdBounded] == verify::Outcome::Holds);
+  CHECK(at800.min_ud_norm > 0.0999);
+  CHECK(at400.min_ud_norm < 0.0999);
+}

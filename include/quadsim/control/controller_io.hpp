@@ -27,6 +27,7 @@ struct Diagnostics {
   Eigen::Vector3d x_d_W = Eigen::Vector3d::Zero();   ///< desired position [m]
   Eigen::Vector3d v_d_W = Eigen::Vector3d::Zero();   ///< desired velocity [m/s]
   Eigen::Vector3d a_d_W = Eigen::Vector3d::Zero();   ///< desired acceleration [m/s²]
+  Eigen::Vector3d j_d_W = Eigen::Vector3d::Zero();   ///< desired jerk x_d⁽³⁾ [m/s³]
   double psi_d = 0.0;                                ///< desired heading [rad]
   Eigen::Vector3d u_d_W = Eigen::Vector3d::Zero();   ///< desired thrust vector per unit mass (24)/(38) [m/s²]
   double ud_norm = 0.0;                              ///< ν = ‖u_d‖ [m/s²]

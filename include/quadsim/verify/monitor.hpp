@@ -95,7 +95,8 @@ struct MonitorResult {
   /// the continuous-time proof gives K = 1). NaN when not computable (γ ≤ 0 or V(0) ≤ floor).
   double envelope_worst_ratio = std::numeric_limits<double>::quiet_NaN();
   bool envelope_checked = false;      ///< K computed (γ > 0 and V(0) above the floor)
-  double ud_min_dt_path = std::numeric_limits<double>::infinity();  ///< min ‖ẍ_d + g e_z‖ seen [m/s²]
+  /// inf_t ‖ẍ_d + g e_z‖ over the flight [m/s²]: at the samples and between them (path_infimum.hpp).
+  double ud_min_dt_path = std::numeric_limits<double>::infinity();
   double omega_tilde0 = std::numeric_limits<double>::quiet_NaN();   ///< ‖ω̃(0)‖ [rad/s] (NaN: no sample)
   double convergence_time = std::numeric_limits<double>::quiet_NaN();  ///< last time an error exceeded its threshold
   /// Final errors normalised by their thresholds; `converged` reports the largest (the one that fails first).
@@ -152,6 +153,9 @@ class FlightMonitor {
   double V_prev_ = 0.0;
   double V_peak_ = -1.0, t_peak_ = 0.0;
   double ud_min_dt_path_sq_ = std::numeric_limits<double>::infinity();  ///< min ‖ẍ_d + g e_z‖²
+  Eigen::Vector3d u_ff_prev_ = Eigen::Vector3d::Zero();   ///< the previous sample's ẍ_d + g e_z [m/s²]
+  Eigen::Vector3d du_ff_prev_ = Eigen::Vector3d::Zero();  ///< and its derivative x_d⁽³⁾ [m/s³]
+  double t_prev_ = 0.0;
   double log_V_peak_ = 0.0;                                         ///< ln V_peak_
   double log_V0_ = 0.0;                                             ///< ln V(0), once V(0) > 0
   double max_log_ratio_ = -std::numeric_limits<double>::infinity();  ///< max ln[V e^{γt} / V0]

@@ -170,6 +170,7 @@ bool LeeController::update(double t, const model::StateVector& x, State& state, 
   diag.x_d_W = o.desired.x;
   diag.v_d_W = o.desired.v;
   diag.a_d_W = o.desired.a;
+  diag.j_d_W = o.desired.j;
   diag.psi_d = o.desired.psi;
   diag.u_d_W = o.A_W / vehicle_.mass;  // desired thrust vector per unit mass, direction b3_d [m/s²]
   diag.ud_norm = o.A_norm / vehicle_.mass;

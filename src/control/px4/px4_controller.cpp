@@ -139,6 +139,7 @@ bool Px4Controller::update(double t, const model::StateVector& x, State& state, 
   diag.x_d_W = terms.desired.x;
   diag.v_d_W = terms.desired.v;
   diag.a_d_W = terms.desired.a;
+  diag.j_d_W = terms.desired.j;
   diag.psi_d = terms.desired.psi;
   diag.u_d_W = terms.position.u_W;
   diag.ud_norm = terms.position.u_W.norm();
