@@ -11,17 +11,8 @@ import _plotlib as pl  # noqa: E402  (headless matplotlib, the shared loader)
 from _plotlib import plt  # noqa: E402
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("report", help="a quadsim.compare/1 report")
-    ap.add_argument("--output", "-o", default="compare.png", help="image file (default compare.png)")
-    ap.add_argument("--dpi", type=int, default=110)
-    a = ap.parse_args()
-    try:
-        rep = pl.load_report(a.report, "quadsim.compare/1")
-    except pl.InputError as e:
-        print(f"plot_compare: {e}", file=sys.stderr)
-        return 2
+def render(rep):
+    """The figure of a compare report: recovery fraction by tilt bin, and recovery times."""
     plt.rcParams.update({"font.size": 11})
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8), gridspec_kw={"width_ratios": [3, 2]})
     markers = "osD^vP*X"
@@ -50,7 +41,28 @@ def main():
     ax2.grid(alpha=0.3, axis="y")
     ax2.tick_params(axis="x", labelrotation=20)
     fig.tight_layout()
-    fig.savefig(a.output, dpi=a.dpi)
+    return fig
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("report", help="a quadsim.compare/1 report")
+    ap.add_argument("--output", "-o", default="compare.png", help="image file (default compare.png)")
+    ap.add_argument("--dpi", type=int, default=110)
+    a = ap.parse_args()
+    try:
+        rep = pl.load_report(a.report, "quadsim.compare/1")
+    except pl.InputError as e:
+        print(f"plot_compare: {e}", file=sys.stderr)
+        return 2
+    try:
+        fig = render(rep)
+    except (KeyError, IndexError, TypeError, ValueError) as e:
+        # A report of the right schema with a missing or mistyped field: name it, write nothing.
+        print(f"plot_compare: {a.report}: malformed quadsim.compare/1 report ({type(e).__name__}: {e})",
+              file=sys.stderr)
+        return 2
+    pl.save_figure_atomically(fig, a.output, a.dpi)
     print(f"wrote {a.output}")
     return 0
 

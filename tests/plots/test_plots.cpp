@@ -385,3 +385,62 @@ TEST_CASE("plot_counterexamples.py renders the corpus over a study's map, and re
             log) == 2);
   CHECK_FALSE(fs::exists(bad_out));
 }
+
+TEST_CASE("plot_compare.py draws each configuration's recovery fraction by tilt bin, and refuses bad input with exit 2",
+          "[plots]") {
+  if (!matplotlib_available()) {
+    WARN("/usr/bin/python3 cannot import matplotlib and numpy: plot rendering not tested (tools/setup.sh installs them)");
+    return;
+  }
+  TempDir tmp("cmp");
+  const fs::path log = tmp.path / "log.txt";
+  const fs::path report = tmp.path / "cmp.json";
+  REQUIRE(run(quote(kQuadsim) + " compare " + quote(kSource + "/configs/compare/kang_dt.json") + " " +
+                  quote(kSource + "/configs/compare/px4.json") + " -n 12 -q -o " + quote(report.string()),
+              log) == 0);
+  const fs::path out = tmp.path / "img" / "cmp.png";  // a missing folder is created
+  int rc = run(script("plot_compare.py") + " " + quote(report.string()) + " --dpi 50 --output " + quote(out.string()), log);
+  INFO(slurp(log));
+  CHECK(rc == 0);
+  CHECK(is_png(out));
+  // The curves against the report's per-run table (tilt0_deg, recovered) binned by tilt_bins_deg here,
+  // not the report's own recovered_by_tilt: one line per configuration, at the bin centres, in percent.
+  const std::string code =
+      "import sys, json; sys.path.insert(0, sys.argv[1]); sys.dont_write_bytecode = True\n"
+      "import plot_compare\n"
+      "rep = json.load(open(sys.argv[2])); fig = plot_compare.render(rep); lines = fig.axes[0].get_lines()\n"
+      "assert len(lines) == len(rep['configurations']) == 2, len(lines)\n"
+      "edges = rep['tilt_bins_deg']\n"
+      "for line, e in zip(lines, rep['configurations']):\n"
+      "    xs, ys = [], []\n"
+      "    for lo, hi in zip(edges[:-1], edges[1:]):\n"
+      "        inbin = [r for t, r in zip(e['runs']['tilt0_deg'], e['runs']['recovered']) if lo <= t < hi or (hi == edges[-1] and t == hi)]\n"
+      "        if inbin: xs.append((lo + hi) / 2); ys.append(100.0 * sum(1 for r in inbin if r) / len(inbin))\n"
+      "    assert list(line.get_xdata()) == xs, (list(line.get_xdata()), xs)\n"
+      "    assert [round(y, 9) for y in line.get_ydata()] == [round(y, 9) for y in ys], (list(line.get_ydata()), ys)\n"
+      "    assert min(ys) < 100.0 or e['name'] == 'kang_dt', 'px4 recovers every run: the check sees no partial bin'\n"
+      "print('curves ok')\n";
+  const fs::path check_log = tmp.path / "check.txt";
+  CHECK(run(quote(kPython) + " -c " + quote(code) + " " + quote(kSource + "/tools") + " " + quote(report.string()),
+            check_log) == 0);
+  INFO(slurp(check_log));
+  CHECK(slurp(check_log).find("curves ok") != std::string::npos);
+
+  const fs::path bad_out = tmp.path / "bad.png";
+  CHECK(run(script("plot_compare.py") + " " + quote((tmp.path / "missing.json").string()) + " --output " +
+                quote(bad_out.string()),
+            log) == 2);
+  json rep = json::parse(slurp(report));
+  rep["configurations"][0].erase("recovered_by_tilt");
+  std::ofstream(tmp.path / "malformed.json") << rep.dump();
+  CHECK(run(script("plot_compare.py") + " " + quote((tmp.path / "malformed.json").string()) + " --output " +
+                quote(bad_out.string()),
+            log) == 2);
+  CHECK(slurp(log).find("malformed quadsim.compare/1 report (KeyError: 'recovered_by_tilt')") != std::string::npos);
+  rep["schema"] = "quadsim.montecarlo/3";
+  std::ofstream(tmp.path / "wrong.json") << rep.dump();
+  CHECK(run(script("plot_compare.py") + " " + quote((tmp.path / "wrong.json").string()) + " --output " +
+                quote(bad_out.string()),
+            log) == 2);
+  CHECK_FALSE(fs::exists(bad_out));
+}
