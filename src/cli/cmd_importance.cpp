@@ -24,6 +24,7 @@
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
 #include "quadsim/montecarlo/importance.hpp"
+#include "quadsim/montecarlo/pareto_k.hpp"
 #include "quadsim/montecarlo/search_space.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
 #include "table.hpp"
@@ -104,6 +105,16 @@ void print_report(std::ostream& os, const nlohmann::json& rep, const std::string
          << c["levels"].size() << " with the level above 0 (gamma " << number_cell(c["levels"].back()["gamma"])
          << "): the final proposal is tilted towards low margins, not fitted to violations; the estimate is still "
             "unbiased (see its cv and ess)\n";
+    // PSIS's thresholds (pareto_k.hpp): a tail of the weights too heavy for the sample variance to see.
+    const auto& k = c["failure_probability"]["pareto_k"];
+    if (k.is_number() && k.get<double>() >= montecarlo::kParetoKReliable)
+      os << "  warning: " << name << ": Pareto k-hat of the weighted hits is " << number_cell(k) << " (>= "
+         << montecarlo::kParetoKReliable << "): the weights are heavy-tailed, the standard error (so the CV, the "
+            "95 % interval and the flights for CV 10 %) is unreliable; upper 95 % (exact) still holds\n";
+    else if (k.is_number() && k.get<double>() >= montecarlo::kParetoKGood)
+      os << "  note: " << name << ": Pareto k-hat of the weighted hits is " << number_cell(k) << " (in ["
+         << montecarlo::kParetoKGood << ", " << montecarlo::kParetoKReliable << ")): the weights' variance may be "
+            "infinite or barely finite and the standard error too small; compare another seed or upper 95 % (exact)\n";
     if (c["violations_seen"]["final_inside"].get<int>() + c["violations_seen"]["adaptive_inside"].get<int>() > 0)
       os << "  " << name << ": a flight INSIDE Theorem 2's assumptions violated the claim (see worst)\n";
   }

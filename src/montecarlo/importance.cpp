@@ -165,7 +165,7 @@ CeResult cross_entropy(int dim, const Evaluator& evaluate, const CeOptions& o) {
   const std::size_t n = o.final_size;
   stage(q, kFinalStageSlot, n);
   res.final_points = n;
-  std::vector<double> y(n, 0.0), y_in(n, 0.0);
+  std::vector<double> y(n, 0.0), y_in(n, 0.0), weights(n, 0.0);
   if (o.keep_samples) {
     res.final_weights.resize(n);
     res.final_hit.resize(n);
@@ -175,6 +175,7 @@ CeResult cross_entropy(int dim, const Evaluator& evaluate, const CeOptions& o) {
     const double qd = q.density(&pts[j * d]);
     const double w = std::isfinite(qd) ? 1.0 / qd : 0.0;
     const bool hit = out[j].margin < 0;
+    weights[j] = w;
     y[j] = hit ? w : 0.0;
     y_in[j] = hit && out[j].inside ? w : 0.0;
     res.final_not_judged += !out[j].judged;
@@ -186,6 +187,7 @@ CeResult cross_entropy(int dim, const Evaluator& evaluate, const CeOptions& o) {
   }
   res.failure = weighted_estimate(y, o.defensive);
   res.failure_inside = weighted_estimate(y_in, o.defensive);
+  res.failure.pareto_k_weights = res.failure_inside.pareto_k_weights = pareto_k_hat(weights).k;
   // A hit of weight 0 (q infinite there; a null set) still counts for the exact bound.
   std::size_t hits = 0, hits_in = 0;
   for (std::size_t j = 0; j < n; ++j) {

@@ -1,8 +1,8 @@
 // The pieces of the importance sampler that are formulas (importance.hpp): the defensive mixture
 // proposal q(u) = δ + (1 − δ) ∏_k Beta(u_k; a_k, b_k) — its density, sampling and JSON — and the
 // estimates: the weighted mean of w·1[event] with its sample standard error, normal interval, effective
-// number of hits and exact bound U_CP(hits, N)/δ; the binomial estimate with Clopper–Pearson's interval;
-// and plain Monte-Carlo's flights for a coefficient of variation. Beta densities and quantiles are
+// number of hits, Pareto k̂ (pareto_k.hpp) and exact bound U_CP(hits, N)/δ; the binomial estimate with
+// Clopper–Pearson's interval; and plain Monte-Carlo's flights for a coefficient of variation. Beta densities and quantiles are
 // Boost.Math's; the exact bounds verify::clopper_pearson*.
 #include <algorithm>
 #include <boost/math/distributions/beta.hpp>
@@ -85,6 +85,9 @@ Estimate weighted_estimate(const std::vector<double>& y, double defensive) {
     e.hi95 = std::min(1.0, e.p + 1.959963984540054 * e.se);
   }
   e.ess = sum_sq > 0 ? sum * sum / sum_sq : 0.0;
+  const ParetoK pk = pareto_k_hat(y);
+  e.pareto_k = pk.k;
+  e.pareto_k_tail = pk.tail;
   e.upper95_exact = std::min(1.0, verify::clopper_pearson_upper(e.hits, e.n, 0.95) / defensive);
   return e;
 }

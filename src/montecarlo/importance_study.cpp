@@ -53,7 +53,11 @@ json estimate_json(const Estimate& e, const char* interval_rule) {
           {"hits", e.hits},
           {"n", e.n},
           {"ess", e.ess},
-          {"max_weight", e.max_weight}};
+          {"max_weight", e.max_weight},
+          {"pareto_k", util::finite_or_null(e.pareto_k)},
+          {"pareto_k_tail", e.pareto_k_tail},
+          {"pareto_k_reliable", std::isfinite(e.pareto_k) ? json(e.pareto_k < kParetoKReliable) : json(nullptr)},
+          {"pareto_k_weights", util::finite_or_null(e.pareto_k_weights)}};
 }
 
 /// The flights of one study: a search space and one simulator per worker, shared by the evaluator's copies.

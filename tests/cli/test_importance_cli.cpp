@@ -29,7 +29,8 @@ SCENARIO("montecarlo --importance ce writes the importance report, the same for 
   for (const char* claim : {"ud_bounded_away_from_zero", "qtilde0_bounded_away_from_zero"}) {
     const json& c = a["claims"][claim];
     INFO(claim);
-    for (const char* k : {"p", "se", "cv", "interval_95", "upper_95_exact", "hits", "n", "ess"})
+    for (const char* k : {"p", "se", "cv", "interval_95", "upper_95_exact", "hits", "n", "ess", "max_weight", "pareto_k",
+                          "pareto_k_tail", "pareto_k_reliable", "pareto_k_weights"})
       CHECK(c["failure_probability"].contains(k));
     CHECK(c["flights"]["total"] == c["flights"]["adaptive"].get<int>() + 30);
     CHECK(c["flights"]["adaptive"].get<int>() == 40 * static_cast<int>(c["levels"].size()));
@@ -45,6 +46,37 @@ SCENARIO("montecarlo --importance ce writes the importance report, the same for 
   // --claim selects one.
   REQUIRE(box.quadsim(kSmallIs + "--claim qtilde0_bounded_away_from_zero -q -o is4.json").code == 0);
   CHECK(box.load("is4.json")["claims"].size() == 1);
+}
+
+SCENARIO("montecarlo --importance ce: the text warns at Pareto k-hat >= 0.7 - notes 0.5 to 0.7 - is silent below",
+         "[cli][importance][pareto_k]") {
+  // The claim's threshold raised so that the 1 s flights violate it often (the margin is relative to it):
+  // the final stage's 30 weighted hits have a tail of 6 points, whose k-hat lands in each band for these
+  // thresholds (seed 1). The text must follow the report's pareto_k, both ways.
+  const Sandbox box;
+  struct Band {
+    const char* threshold;
+    double lo, hi;  // the band k-hat is in at this threshold
+    const char* line;
+  };
+  for (const Band& b : {Band{"2.0", 0.7, 1e9, "warning: ud_bounded_away_from_zero: Pareto k-hat"},
+                        Band{"3.0", 0.5, 0.7, "note: ud_bounded_away_from_zero: Pareto k-hat"},
+                        Band{"5.0", -1e9, 0.5, nullptr}}) {
+    INFO("checks.min_ud_norm " << b.threshold);
+    const Result r = box.quadsim(kSmallIs + "--claim ud_bounded_away_from_zero --set checks.min_ud_norm=" + b.threshold +
+                                 " -j 2 -o pk.json");
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+    const json rep = box.load("pk.json");
+    const json& e = rep["claims"]["ud_bounded_away_from_zero"]["failure_probability"];
+    REQUIRE(e["pareto_k"].is_number());
+    const double k = e["pareto_k"];
+    CHECK(k >= b.lo);
+    CHECK(k < b.hi);
+    CHECK(e["pareto_k_reliable"] == (k < 0.7));
+    CHECK(contains(r.out, "Pareto k-hat") == (b.line != nullptr));
+    if (b.line) CHECK(contains(r.out, b.line));
+  }
 }
 
 SCENARIO("montecarlo --importance: bad options are refused, named, before any flight", "[cli][importance]") {

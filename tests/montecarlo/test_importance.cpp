@@ -330,4 +330,14 @@ TEST_CASE("Importance study on flights: thread-count independent - the default s
   CHECK(p < 1e-3);
   CHECK(c["worst"]["violated"] == true);
   CHECK(c["worst"]["margin"].get<double>() < 0);
+  // The Pareto k-hat diagnostic (pareto_k.hpp) next to ess and max_weight: k-hat of the weighted hits, its
+  // tail size, the PSIS verdict k-hat < 0.7, and k-hat of all final weights.
+  const json& e = c["failure_probability"];
+  CHECK(e["pareto_k_tail"].get<std::size_t>() >= kParetoMinTail);
+  REQUIRE(e["pareto_k"].is_number());
+  CHECK(std::isfinite(e["pareto_k"].get<double>()));
+  CHECK(e["pareto_k_reliable"] == (e["pareto_k"].get<double>() < kParetoKReliable));
+  REQUIRE(e["pareto_k_weights"].is_number());
+  CHECK(std::isfinite(e["pareto_k_weights"].get<double>()));
+  CHECK(c["failure_probability_inside"]["pareto_k_weights"] == e["pareto_k_weights"]);
 }

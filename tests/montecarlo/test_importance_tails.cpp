@@ -2,7 +2,8 @@
 // per cent low with a poor normal coverage — heavy-tailed weights, not a bias (docs/importance.md
 // "Accuracy on the analytic diagonal event"). Exact moments of a fitted proposal by quadrature over
 // F = {u0 + u1 > 1.98} × [0, 1] (Boost's Gauss–Kronrod in u0, u1; Gauss–Legendre in u2, whose Beta is
-// near uniform): E_q[w 1_F] = p and E_q[w² 1_F] = ∫_F 1/q.
+// near uniform): E_q[w 1_F] = p and E_q[w² 1_F] = ∫_F 1/q. The Pareto k̂ of the weighted hits tells the
+// two replicates apart without the exact variance (pareto_k.hpp).
 #include <catch2/catch.hpp>
 
 #include <boost/math/quadrature/gauss.hpp>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "quadsim/montecarlo/importance.hpp"
+#include "quadsim/montecarlo/pareto_k.hpp"
 
 using namespace quadsim::montecarlo;
 using namespace quadsim::montecarlo::importance;
@@ -92,4 +94,30 @@ TEST_CASE("CE diagonal: where the fit narrows a Beta, the reported se is far bel
   const CeResult b = fit(102);
   const double var_b = (over_F(b.final_proposal, inverse) - kP * kP) / static_cast<double>(b.final_points);
   CHECK(b.failure.se * b.failure.se / var_b == Approx(1.0).epsilon(0.3));  // 0.93
+}
+
+TEST_CASE("CE diagonal: Pareto k-hat flags the heavy tails the se missed, and not the benign fit",
+          "[montecarlo][importance][analytic][pareto_k]") {
+  // The detector must fire and must not, on replicates whose exact variance says whether their se is
+  // wrong. k-hat of the final stage's y = w·1_F (the terms whose mean is p̂; PSIS for an integrand h uses
+  // the tail of w·h), fitted to the 85 largest of 800. Over seeds 101-124 (docs/importance.md) the three
+  // replicates with se²/Var < 0.5 have k-hat 0.49-0.76, the 21 others (se²/Var 0.74-1.16) at most 0.18.
+  // Seed 114: se²/Var = 0.013 and k-hat 0.76, past PSIS's 0.7.
+  const CeResult h = fit(114);
+  const double var_h = (over_F(h.final_proposal, inverse) - kP * kP) / static_cast<double>(h.final_points);
+  INFO("seed 114: se^2/Var " << h.failure.se * h.failure.se / var_h << ", k-hat " << h.failure.pareto_k << " on "
+                             << h.failure.pareto_k_tail << " tail points, weights' k-hat " << h.failure.pareto_k_weights);
+  CHECK(h.failure.se * h.failure.se / var_h < 0.05);
+  CHECK(h.failure.pareto_k_tail == pareto_tail_size(800));
+  CHECK(h.failure.pareto_k >= kParetoKReliable);
+  // Seed 101 (the case above, se²/Var 0.011): k-hat 0.55, past 0.5 (the variance is not shown finite) but
+  // short of 0.7 — the band where the text output notes that the se may be too small.
+  const CeResult r = fit(101);
+  INFO("seed 101: k-hat " << r.failure.pareto_k << ", weights' k-hat " << r.failure.pareto_k_weights);
+  CHECK(r.failure.pareto_k >= kParetoKGood);
+  // Seed 102 (benign, se²/Var 0.93): k-hat −0.20.
+  const CeResult b = fit(102);
+  INFO("seed 102: k-hat " << b.failure.pareto_k << ", weights' k-hat " << b.failure.pareto_k_weights);
+  CHECK(b.failure.pareto_k < kParetoKGood);
+  CHECK(std::isfinite(b.failure.pareto_k_weights));
 }

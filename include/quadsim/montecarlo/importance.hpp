@@ -38,7 +38,9 @@
 // when the hits are few (check `ess`, the effective number of hits (Σy)²/Σy²). Because q ≥ δ, an exact
 // (conservative) bound is also available whatever q is: P_q(fail) ≥ δ p, and the hits are
 // Binomial(N, P_q(fail)), so p ≤ U_CP(k, N)/δ with U_CP the one-sided Clopper–Pearson bound
-// (`upper_95_exact`).
+// (`upper_95_exact`). A tail of the weights that no draw reached shows in neither se nor ess: the
+// Pareto k̂ of the y_i (PSIS, pareto_k.hpp) extrapolates it from their largest values (`pareto_k`;
+// ≥ 0.7: se and CV unreliable).
 //
 // Determinism: point j of level t of estimate `stream` is drawn from RunRng(seed, j, kStreamImportance +
 // 64·stream + t) (rng.hpp: a pure function of its arguments), points are evaluated in batches and the
@@ -56,6 +58,7 @@
 #include <vector>
 
 #include "quadsim/montecarlo/batch.hpp"
+#include "quadsim/montecarlo/pareto_k.hpp"
 #include "quadsim/montecarlo/rng.hpp"
 #include "quadsim/montecarlo/search_space.hpp"
 
@@ -145,10 +148,19 @@ struct Estimate {
   double upper95_exact = 1;   ///< exact one-sided 95 % upper bound (Clopper–Pearson; /δ for weighted)
   double ess = 0;             ///< effective number of hits (Σy)²/Σy² (= hits for unit weights)
   double max_weight = 0;      ///< largest weight of a hit
+  /// Pareto k̂ (pareto_k.hpp) of the terms y_i = w_i·1[event_i]: the tail no draw reached, which ess and
+  /// max_weight cannot show; ≥ kParetoKReliable: se and CV unreliable. NaN: fewer than kParetoMinTail tail
+  /// points, and for binomial_estimate (unit weights have no tail).
+  double pareto_k = std::numeric_limits<double>::quiet_NaN();
+  std::size_t pareto_k_tail = 0;  ///< tail points pareto_k was fitted to
+  /// Pareto k̂ of the raw weights w_i of all N draws (the self-normalised view; set by cross_entropy,
+  /// the same for both estimates of a claim); NaN when not computed.
+  double pareto_k_weights = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The weighted estimate of p from y_i = w_i·1[event_i], i < N (see the file comment): p̂, se, CV, the
-/// normal 95 % interval clipped to [0, 1], and the exact bound U_CP(hits, N)/δ (clipped to 1).
+/// normal 95 % interval clipped to [0, 1], the exact bound U_CP(hits, N)/δ (clipped to 1), and the
+/// Pareto k̂ of the y_i (pareto_k_weights is left NaN: the raw weights are not among the arguments).
 Estimate weighted_estimate(const std::vector<double>& y, double defensive);
 
 /// Plain Monte-Carlo: k of n, p̂ = k/n, se = √(p̂(1 − p̂)/n), CV = se/p̂ = √((1 − p̂)/(k)); the two-sided
