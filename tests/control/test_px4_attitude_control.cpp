@@ -261,3 +261,97 @@ SCENARIO("PX4 attitude P: the atan2 yaw weighting equals PX4's acos / asin form"
     }
   }
 }
+
+SCENARIO("PX4 attitude P from the thrust vector: bodyzToAttitude then update(), fused", "[px4][attitude]") {
+  // update(q, u, ψ, ψ̇, unit, sp) against the two steps it fuses; its own closed form applies where the tilt
+  // error is below 120° and the yaw error not within 0.6° of 180°, the two steps elsewhere.
+  const auto check_same = [](const AttitudeControl& ac, const Quat& q, const Vector3d& u, double psi, double r) {
+    AttitudeSetpoint sp;
+    AttitudeControlTerms t, t_ref;
+    const Vector3d w = ac.update(q, u, psi, r, 1.0, sp, &t);
+    const AttitudeSetpoint sp_ref = body_z_to_attitude(u, psi);
+    const Vector3d w_ref = ac.update(q, sp_ref.q_sp_WB, r, &t_ref);
+    const Eigen::Vector4d a = math::to_wxyz(sp.q_sp_WB), b = math::to_wxyz(sp_ref.q_sp_WB);
+    CHECK(std::min((a - b).norm(), (a + b).norm()) < 1e-12);  // canonical() may pick either sign at q0 ≈ 0
+    CHECK(sp.zero_thrust_guard == sp_ref.zero_thrust_guard);
+    CHECK(sp.horizontal_thrust == sp_ref.horizontal_thrust);
+    CHECK((w - w_ref).norm() < 1e-12 * (1.0 + w_ref.norm()));
+    CHECK((t.e_B - t_ref.e_B).norm() < 1e-12);
+    CHECK((math::to_wxyz(t.q_red_WB) - math::to_wxyz(t_ref.q_red_WB)).norm() < 1e-12);
+    CHECK((math::to_wxyz(t.q_weighted_WB) - math::to_wxyz(t_ref.q_weighted_WB)).norm() < 1e-12);
+    CHECK(t.antiparallel == t_ref.antiparallel);
+    CHECK(t.rate_limited == t_ref.rate_limited);
+  };
+  GIVEN("random attitudes, thrust vectors (every direction, 0.1 to 30 m/s²), headings and yaw rates") {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (const double w : {0.4, 1.0, 0.0}) {
+      AttitudeControlParams lim;
+      lim.yaw_weight = w;
+      for (const AttitudeControlParams& p : {unlimited(w), lim}) {
+        const AttitudeControl ac(p);
+        for (int i = 0; i < 400; ++i) {
+          const Quat q = random_attitude(rng);
+          const Vector3d thrust = Vector3d(u(rng), u(rng), u(rng)).normalized() * (0.1 + 15.0 * (1.0 + u(rng)));
+          check_same(ac, q, thrust, 4.0 * u(rng), u(rng));
+          // Near the setpoint (the hover case): the vehicle within 1e-3 rad of the attitude u and ψ ask for.
+          const double psi = 4.0 * u(rng);
+          const Vector3d up = Vector3d(0.3 * u(rng), 0.3 * u(rng), 1.0) * 9.8;
+          const Quat qn = math::normalized(
+              math::q_axis(Vector3d(u(rng), u(rng), u(rng)).normalized(), 1e-3 * u(rng)) * body_z_to_attitude(up, psi).q_sp_WB);
+          check_same(ac, qn, up, psi, u(rng));
+        }
+      }
+    }
+  }
+  GIVEN("the borders of the closed form and PX4's corner cases") {
+    const AttitudeControl ac(unlimited());
+    const Vector3d u(1.0, -2.0, 9.0);
+    const double psi = 0.7;
+    const Quat qsp = body_z_to_attitude(u, psi).q_sp_WB;
+    const Vector3d axis = Vector3d(2.0, 1.0, 0.0).normalized();  // horizontal in the setpoint's body axes
+    for (const double deg : {0.0, 1e-6, 60.0, 119.9, 120.1, 150.0, 179.9, 180.0}) {
+      const double a = deg * kPi / 180.0;
+      check_same(ac, qsp * math::q_axis(axis, a), u, psi, 0.2);            // tilt errors
+      check_same(ac, qsp * math::q_axis(Vector3d::UnitZ(), a), u, psi, 0.2);   // yaw errors
+      check_same(ac, qsp * math::q_axis(Vector3d::UnitZ(), -a), u, psi, 0.2);
+      check_same(ac, qsp * math::q_axis(Vector3d::UnitZ(), a) * math::q_axis(axis, 0.3), u, psi, 0.2);
+    }
+    for (const double e : {0.0, 1e-9, 1e-3, 0.01, 0.02}) {  // yaw errors around 180° ± 0.57°
+      check_same(ac, qsp * math::q_z(kPi - e), u, psi, 0.0);
+      check_same(ac, qsp * math::q_z(-kPi + e), u, psi, 0.0);
+    }
+    for (const Vector3d& v : {Vector3d(0, 0, 0), Vector3d(1e-5, -2e-5, 0), Vector3d(1, 0, 0), Vector3d(1, 0, 1e-7),
+                              Vector3d(0.3, 0.2, -5.0), Vector3d(0, 0, -9.8)})
+      for (const Quat& q : {Quat::Identity(), math::q_axis(Vector3d::UnitY(), kPi), math::q_axis(Vector3d(1, 1, 0).normalized(), 2.0)})
+        check_same(ac, q, v, psi, 0.1);
+  }
+}
+
+SCENARIO("PX4 attitude P: the weighted-yaw series equals (w/2)·atan t through sin and cos", "[px4][attitude]") {
+  GIVEN("weights in [0, 1] and t over [−1/32, 1/32], down to tiny and exactly zero") {
+    for (const double w : {0.0, 0.01, 0.4, 0.7, 1.0}) {
+      const WeightedYawSeries ser(w);
+      double worst = 0.0;
+      for (int i = -2000; i <= 2000; ++i) {
+        for (const double t : {WeightedYawSeries::kMaxT * i / 2000.0, std::ldexp(1.0, -6 - std::abs(i) % 60) * (i < 0 ? -1 : 1)}) {
+          double s, c;
+          ser.eval(t, s, c);
+          const long double a = 0.5L * w * std::atan(static_cast<long double>(t));
+          const long double s_ref = std::sin(a), c_ref = std::cos(a);
+          worst = std::max(worst, static_cast<double>(std::abs(c - c_ref) / c_ref));
+          if (s_ref != 0.0L) worst = std::max(worst, static_cast<double>(std::abs(s - s_ref) / std::abs(s_ref)));
+          else CHECK(s == 0.0);
+        }
+      }
+      THEN("within 3·2⁻⁵³ relative, w = " << w) { CHECK(worst <= 3 * 0x1p-53); }
+    }
+    const WeightedYawSeries ser(0.4);
+    double s, c;
+    ser.eval(0.0, s, c);
+    THEN("no yaw error gives exactly [1; 0]") {
+      CHECK(c == 1.0);
+      CHECK(s == 0.0);
+    }
+  }
+}

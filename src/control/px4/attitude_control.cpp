@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 
 namespace quadsim::control::px4 {
 
@@ -58,7 +59,10 @@ math::Quat weighted_yaw(const math::Quat& q_mix, double w) {
   return math::quat(std::cos(w * std::acos(c0)), 0.0, 0.0, std::sin(w * std::asin(c3)));
 }
 
-AttitudeSetpoint body_z_to_attitude(const Eigen::Vector3d& u_W, double psi_sp, double thrust_unit) {
+namespace {
+
+/// body_z_to_attitude with sin ψ_sp and cos ψ_sp given.
+AttitudeSetpoint body_z_to_attitude(const Eigen::Vector3d& u_W, double sin_psi, double cos_psi, double thrust_unit) {
   AttitudeSetpoint out;
   // v: a positive multiple of PX4's body_z = u / thrust_unit. For thrust_unit > 0 the test
   // ‖u/unit‖² < FLT_EPSILON is ‖u‖² < FLT_EPSILON·unit², and u itself has the direction of u/unit, so the
@@ -74,8 +78,6 @@ AttitudeSetpoint body_z_to_attitude(const Eigen::Vector3d& u_W, double psi_sp, d
     }
   }
   const Eigen::Vector3d b3 = v.normalized();
-  double sin_psi, cos_psi;
-  math::sin_cos(psi_sp, sin_psi, cos_psi);
   const Eigen::Vector3d y_C(-sin_psi, cos_psi, 0.0);  // desired heading, rotated by π/2
   // normalize(y_C × b3) = normalize(y_C × v) (b3 = v/‖v‖): b1 does not wait for b3's normalisation.
   Eigen::Vector3d b1 = y_C.cross(v);
@@ -96,10 +98,46 @@ AttitudeSetpoint body_z_to_attitude(const Eigen::Vector3d& u_W, double psi_sp, d
   return out;
 }
 
-AttitudeControl::AttitudeControl(const AttitudeControlParams& params) : p_(params), gain_(params.p) {
+}  // namespace
+
+AttitudeSetpoint body_z_to_attitude(const Eigen::Vector3d& u_W, double psi_sp, double thrust_unit) {
+  double sin_psi, cos_psi;
+  math::sin_cos(psi_sp, sin_psi, cos_psi);
+  return body_z_to_attitude(u_W, sin_psi, cos_psi, thrust_unit);
+}
+
+WeightedYawSeries::WeightedYawSeries(double w) {
+  // E(t) = exp(i F(t)), F = (w/2) atan t = Σ f_n t^n: from E' = i F' E, n e_n = i Σ_{k=1..n} k f_k e_{n−k};
+  // Re E = cos F has the even powers, Im E = sin F the odd ones.
+  constexpr int kN = 2 * kTerms;
+  double f[kN + 1] = {};
+  for (int k = 0; 2 * k + 1 <= kN; ++k) f[2 * k + 1] = 0.5 * w * (k % 2 ? -1.0 : 1.0) / (2 * k + 1);
+  std::complex<double> e[kN + 1];
+  e[0] = 1.0;
+  for (int n = 1; n <= kN; ++n) {
+    std::complex<double> acc = 0.0;
+    for (int k = 1; k <= n; ++k) acc += static_cast<double>(k) * f[k] * e[n - k];
+    e[n] = std::complex<double>(0.0, 1.0) * acc / static_cast<double>(n);
+  }
+  for (int j = 0; j <= kTerms; ++j) c_[j] = e[2 * j].real();
+  for (int j = 0; j < kTerms; ++j) s_[j] = e[2 * j + 1].imag();
+}
+
+void WeightedYawSeries::eval(double t, double& s, double& c) const {
+  // For |t| ≤ 1/32 the first omitted terms are below 2^-60 relative. Estrin's scheme: a shorter
+  // dependency chain than Horner's.
+  static_assert(kTerms == 6, "written out for 6 sine and 7 cosine terms");
+  const double t2 = t * t, t4 = t2 * t2, t8 = t4 * t4;
+  c = (c_[0] + c_[1] * t2) + t4 * (c_[2] + c_[3] * t2) + t8 * ((c_[4] + c_[5] * t2) + t4 * c_[6]);
+  s = t * ((s_[0] + s_[1] * t2) + t4 * (s_[2] + s_[3] * t2) + t8 * (s_[4] + s_[5] * t2));
+}
+
+AttitudeControl::AttitudeControl(const AttitudeControlParams& params)
+    : p_(params), gain_(params.p), yaw_series_(std::clamp(params.yaw_weight, 0.0, 1.0)) {
   // AttitudeControl::setProportionalGain: compensate the yaw weight's rescaling of the output.
   yaw_w_ = std::clamp(p_.yaw_weight, 0.0, 1.0);
   if (yaw_w_ > 1e-4) gain_.z() /= yaw_w_;
+  half_yaw_w_ = 0.5 * yaw_w_;
 }
 
 Eigen::Vector3d AttitudeControl::update(const math::Quat& q_WB, const math::Quat& q_sp_WB, double yawspeed_sp,
@@ -125,7 +163,12 @@ Eigen::Vector3d AttitudeControl::update(const math::Quat& q_WB, const math::Quat
   const math::Quat qd_w = qd_red * q_yaw;
   // Quaternion P law: q_e = q⁻¹ ⊗ qd_w rotates q to qd_w; 2 sin(α/2)·axis with the shortest sign.
   const math::Quat qe = canonical(q.conjugate() * qd_w);
-  const Eigen::Vector3d e_B = 2.0 * qe.vec();
+  return rate_setpoint(q, 2.0 * qe.vec(), yawspeed_sp, qd_red, qd_w, antiparallel, terms);
+}
+
+Eigen::Vector3d AttitudeControl::rate_setpoint(const math::Quat& q, const Eigen::Vector3d& e_B, double yawspeed_sp,
+                                               const math::Quat& qd_red, const math::Quat& qd_w, bool antiparallel,
+                                               AttitudeControlTerms* terms) const {
   Eigen::Vector3d rate_sp = e_B.cwiseProduct(gain_);
   // Yaw-rate feed-forward: W z axis in body coordinates times ψ̇_sp (q.inversed().dcm_z()), i.e. the
   // third row of R(q), written out as math::rotation writes it (the other six entries are not needed).
@@ -148,6 +191,62 @@ Eigen::Vector3d AttitudeControl::update(const math::Quat& q_WB, const math::Quat
     terms->rate_limited = limited;
   }
   return rate_sp;
+}
+
+Eigen::Vector3d AttitudeControl::update(const math::Quat& q_WB, const Eigen::Vector3d& u_W, double psi_sp,
+                                        double yawspeed_sp, double thrust_unit, AttitudeSetpoint& sp,
+                                        AttitudeControlTerms* terms) const {
+  const math::Quat& q = q_WB;
+  const Eigen::Vector3d& u = u_W;
+  double sin_psi, cos_psi;
+  math::sin_cos(psi_sp, sin_psi, cos_psi);
+  // PX4's two steps, rewritten so that ω_sp does not wait for q_sp (their serial chain of square roots,
+  // divisions and quaternion products is the latency of a sample). In body axes (A = R(q)^T, d = A b3) the
+  // shortest arc is p = q⁻¹ ⊗ arc ⊗ q = [1 + d_z; −d_y; d_x; 0]/sqrt(2(1 + d_z)), and q_mix = p⁻¹ ⊗ q⁻¹ ⊗ q_sp
+  // = [cos φ; 0; 0; sin φ] with (cos 2φ, sin 2φ) = (R(p) e_x · A b1, R(p) e_y · A b1). Times the positive
+  // n²(1 + d_z)|y_C × u| (n = ‖u‖, b1 ∝ y_C × u) these are polynomials X, Y in A u and A (y_C × u): 2φ =
+  // atan2(Y, X), q⁻¹ ⊗ q_weighted = p ⊗ [cos wφ; 0; 0; sin wφ] and q⁻¹ ⊗ q_sp = p ⊗ [cos φ; 0; 0; sin φ].
+  // Used where bodyzToAttitude takes u itself with b3 up and not horizontal, the tilt error is below 120°
+  // (PX4's antiparallel test and shortest_arc's 180° branch cannot apply) and the yaw error not within
+  // 0.6° of 180° (canonical() keeps q_mix's sign, q_e's is then positive, and PX4's weighting equals the
+  // atan2 form); elsewhere PX4's steps as written. 1e-60 < ‖u‖² < 1e60 keeps X, Y (degree 4 in u) finite.
+  const double n2 = u.squaredNorm();
+  if (thrust_unit > 0.0 && n2 >= kFltEpsilon * (thrust_unit * thrust_unit) && u.z() > 0.0 && n2 > 1e-60 &&
+      n2 < 1e60) {
+    const Eigen::Matrix3d A = math::rotation(q).transpose();
+    const Eigen::Vector3d d = A * u;                                            // n b3 in body axes
+    const Eigen::Vector3d r = A * Eigen::Vector3d(-sin_psi, cos_psi, 0.0).cross(u);  // ∝ b1 in body axes
+    const double n = std::sqrt(n2);
+    const double s = n + d.z();  // n (1 + d_z)
+    if (u.z() >= 1e-6 * n && s > 0.5 * n) {
+      const double sn = s * n, dxy = d.x() * d.y();
+      const double X = (sn - d.x() * d.x()) * r.x() - dxy * r.y() - d.x() * s * r.z();
+      const double Y = (sn - d.y() * d.y()) * r.y() - dxy * r.x() - d.y() * s * r.z();
+      if (X > 0.0 || Y * Y > 1e-4 * (X * X)) {
+        const double k = 1.0 / std::sqrt(2.0 * n * s);
+        const double p0 = s * k, p1 = -d.y() * k, p2 = d.x() * k;
+        double sh, ch;  // sin and cos of w φ = (w/2)·atan2(Y, X)
+        if (X > 0.0 && std::abs(Y) <= WeightedYawSeries::kMaxT * X) yaw_series_.eval(Y / X, sh, ch);
+        else math::sin_cos(half_yaw_w_ * std::atan2(Y, X), sh, ch);
+        const math::Quat qe = math::quat(p0 * ch, ch * p1 + sh * p2, ch * p2 - sh * p1, p0 * sh);
+        // The setpoint itself (off ω_sp's chain): cos φ, sin φ ∝ (ρ + X, Y), ρ = ‖(X, Y)‖.
+        const double rho = std::sqrt(X * X + Y * Y), c_num = rho + X;
+        const double kh = 1.0 / std::sqrt(2.0 * rho * c_num);
+        const double c_phi = c_num * kh, s_phi = Y * kh;
+        sp = AttitudeSetpoint{};
+        sp.q_sp_WB =
+            canonical(q * math::quat(p0 * c_phi, c_phi * p1 + s_phi * p2, c_phi * p2 - s_phi * p1, p0 * s_phi));
+        math::Quat qd_red = math::Quat::Identity(), qd_w = math::Quat::Identity();
+        if (terms) {
+          qd_red = q * math::quat(p0, p1, p2, 0.0);
+          qd_w = q * qe;
+        }
+        return rate_setpoint(q, 2.0 * qe.vec(), yawspeed_sp, qd_red, qd_w, false, terms);
+      }
+    }
+  }
+  sp = body_z_to_attitude(u, sin_psi, cos_psi, thrust_unit);
+  return update(q, sp.q_sp_WB, yawspeed_sp, terms);
 }
 
 }  // namespace quadsim::control::px4

@@ -75,6 +75,11 @@ PositionControl::PositionControl(const PositionControlParams& params, double per
   // normalised MPC_THR_MIN at 1e-3; with normalised 1 = MPC_THR_MAX here, that is 1e-3·u_max.
   thrust_min_ = std::max(p_.thrust_min, 1e-3 * p_.thrust_max);
   tilt_ = TiltLimit(p_.tilt_max);
+  // update()'s square-root-free thrust (g > 0, so dir_z > 0: a limit with cos θ ≤ 0 never acts).
+  fast_thrust_ = tilt_.by_cosine && p_.gravity > 0.0;
+  tilt_cos2_ = tilt_.cos_max > 0.0 ? tilt_.cos_max * tilt_.cos_max : 0.0;
+  inv_g_ = 1.0 / p_.gravity;
+  thrust_min_g2_ = thrust_min_ * thrust_min_ * p_.gravity * p_.gravity;
 }
 
 PositionControlState PositionControl::initial_state(const Eigen::Vector3d& v0_W) const {
@@ -111,16 +116,27 @@ void PositionControl::update(const PositionSetpoint& sp, const Eigen::Vector3d& 
   const Eigen::Vector3d a_sp = sp.a_W + acc_sp_velocity;
 
   // --- _accelerationControl(): thrust direction assumes g vertically (MPC_ACC_DECOUPLE = 1).
-  Eigen::Vector3d dir = Eigen::Vector3d(a_sp.x(), a_sp.y(), g).normalized();
-  out.tilt_limited = limit_tilt(dir, Eigen::Vector3d::UnitZ(), tilt_);
   // Hover thrust produces g (exact here): vertical specific thrust a_z + g, projected on the *planned*
   // thrust direction (PX4: "Project thrust to planned body attitude"), at least MPC_THR_MIN.
-  double collective = (a_sp.z() + g) / dir.z();
-  if (collective < thrust_min_) {  // PX4: min(collective_ned, −_lim_thr_min); also catches a vanishing thrust
-    collective = thrust_min_;
-    out.thrust_min_limited = true;
+  // With dir = ã/‖ã‖, ã = (a_x, a_y, g), and neither limit acting, u = dir (a_z + g)/dir_z = ã (a_z + g)/g:
+  // no square root or division on the way to u. The two limit tests, dir_z ≥ cos θ and
+  // (a_z + g)/dir_z ≥ u_min, are made in squares; when either acts (or for NaN), PX4's steps as written.
+  const Eigen::Vector3d a_dir(a_sp.x(), a_sp.y(), g);
+  const double a_dir2 = a_dir.squaredNorm(), a_zg = a_sp.z() + g;
+  Eigen::Vector3d u;
+  if (fast_thrust_ && g * g >= tilt_cos2_ * a_dir2 && a_zg > 0.0 && a_zg * a_zg * a_dir2 >= thrust_min_g2_) {
+    const double k = a_zg * inv_g_;
+    u = Eigen::Vector3d(a_sp.x() * k, a_sp.y() * k, a_zg);
+  } else {
+    Eigen::Vector3d dir = a_dir.normalized();
+    out.tilt_limited = limit_tilt(dir, Eigen::Vector3d::UnitZ(), tilt_);
+    double collective = a_zg / dir.z();
+    if (collective < thrust_min_) {  // PX4: min(collective_ned, −_lim_thr_min); also catches a vanishing thrust
+      collective = thrust_min_;
+      out.thrust_min_limited = true;
+    }
+    u = dir * collective;
   }
-  Eigen::Vector3d u = dir * collective;
 
   // Vertical anti-windup: stop integrating when the vertical thrust is at a limit and the error pushes
   // further into it (PX4 NED: thr_z ≥ −thr_min && e_z ≥ 0, or thr_z ≤ −thr_max && e_z ≤ 0).

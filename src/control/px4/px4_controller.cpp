@@ -87,11 +87,11 @@ Px4Controller::State Px4Controller::initial_state(const model::StateVector& x0, 
 }
 
 void Px4Controller::compute(double t, const model::StateVector& x, State& state, Px4Terms& terms) const {
-  compute(t, x, math::normalized(model::attitude_WB(x)), state, terms);
+  compute(t, x, math::normalized(model::attitude_WB(x)), state, terms, true);
 }
 
 void Px4Controller::compute(double t, const model::StateVector& x, const math::Quat& q_WB, State& state,
-                            Px4Terms& terms) const {
+                            Px4Terms& terms, bool attitude_terms) const {
   const Eigen::Vector3d x_W = model::position_W(x);
   const Eigen::Vector3d v_W = model::velocity_W(x);
   const Eigen::Vector3d w_B = model::body_rate_B(x);
@@ -104,13 +104,13 @@ void Px4Controller::compute(double t, const model::StateVector& x, const math::Q
   position_.update(sp, x_W, v_W, state.position, terms.position);
   const Eigen::Vector3d& u_W = terms.position.u_W;
 
-  // 3. Attitude setpoint and collective thrust. PX4 tests ‖T‖² < FLT_EPSILON on the normalised thrust;
-  // here u is normalised by the specific thrust of normalised 1 (u_max = MPC_THR_MAX·f_max/m).
-  terms.attitude_sp = px4::body_z_to_attitude(u_W, terms.desired.psi, params_.position.thrust_max);
+  // 3.–4. Attitude setpoint and attitude P (tilt prioritised) with the yaw-rate feed-forward, in one call
+  // (the rate setpoint is computed from u_W without waiting for q_sp), and the collective thrust. PX4
+  // tests ‖T‖² < FLT_EPSILON on the normalised thrust; here u is normalised by the specific thrust of
+  // normalised 1 (u_max = MPC_THR_MAX·f_max/m).
+  terms.w_sp_B = attitude_.update(q_WB, u_W, terms.desired.psi, terms.desired.psi_dot, params_.position.thrust_max,
+                                  terms.attitude_sp, attitude_terms ? &terms.attitude : nullptr);
   terms.f_t = vehicle_.mass * u_W.norm();
-
-  // 4. Attitude P (tilt prioritised) with the yaw-rate feed-forward.
-  terms.w_sp_B = attitude_.update(q_WB, terms.attitude_sp.q_sp_WB, terms.desired.psi_dot, &terms.attitude);
 
   // 5.–6. Rate PID → normalised torque → N m.
   const Eigen::Vector3d c = rate_.update(w_B, terms.w_sp_B, state.rate, &terms.rate);
@@ -121,7 +121,7 @@ bool Px4Controller::update(double t, const model::StateVector& x, State& state, 
                            Diagnostics& diag) const {
   const math::Quat q_WB = math::normalized(model::attitude_WB(x));
   Px4Terms terms;
-  compute(t, x, q_WB, state, terms);
+  compute(t, x, q_WB, state, terms, false);
   actuate(vehicle_, mixer_, params_.actuator, terms.f_t, terms.tau_B, out);
 
   // The allocator's saturation status for the next sample's integrator (RateControl::setSaturationStatus):

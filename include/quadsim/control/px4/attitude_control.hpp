@@ -54,6 +54,20 @@ math::Quat canonical(const math::Quat& q);
 /// formula otherwise.
 math::Quat weighted_yaw(const math::Quat& q_mix, double w);
 
+/// sin and cos of (w/2)·atan t for |t| ≤ kMaxT by their Taylor series in t (within 3·2⁻⁵³ relative): the
+/// weighted yaw w φ of a yaw error 2φ = atan t, for small yaw errors, without atan2, sin and cos.
+class WeightedYawSeries {
+ public:
+  static constexpr double kMaxT = 1.0 / 32;
+  explicit WeightedYawSeries(double w);
+  void eval(double t, double& s, double& c) const;
+
+ private:
+  static constexpr int kTerms = 6;
+  double c_[kTerms + 1];  ///< cos = Σ c_[j] t^{2j}
+  double s_[kTerms];      ///< sin = t Σ s_[j] t^{2j}
+};
+
 /// Gains and limits of the attitude loop.
 struct AttitudeControlParams {
   Eigen::Vector3d p{6.5, 6.5, 2.8};  ///< MC_ROLL_P, MC_PITCH_P, MC_YAW_P [1/s]
@@ -80,12 +94,25 @@ class AttitudeControl {
   Eigen::Vector3d update(const math::Quat& q_WB, const math::Quat& q_sp_WB, double yawspeed_sp,
                          AttitudeControlTerms* terms = nullptr) const;
 
+  /// body_z_to_attitude(u_W, psi_sp, thrust_unit) into `sp`, then update(q_WB, sp.q_sp_WB, yawspeed_sp, terms):
+  /// the same results to rounding, with ω_sp computed from u_W without the setpoint quaternion (shorter
+  /// dependency chain; see the .cpp). `terms` may be null.
+  Eigen::Vector3d update(const math::Quat& q_WB, const Eigen::Vector3d& u_W, double psi_sp, double yawspeed_sp,
+                         double thrust_unit, AttitudeSetpoint& sp, AttitudeControlTerms* terms = nullptr) const;
+
   const AttitudeControlParams& params() const { return p_; }
 
  private:
+  /// K ⊙ e_B plus the yaw-rate feed-forward, rate-limited; fills `terms` if not null.
+  Eigen::Vector3d rate_setpoint(const math::Quat& q, const Eigen::Vector3d& e_B, double yawspeed_sp,
+                                const math::Quat& qd_red, const math::Quat& qd_w, bool antiparallel,
+                                AttitudeControlTerms* terms) const;
+
   AttitudeControlParams p_;
   Eigen::Vector3d gain_;  ///< p with p_z / w (setProportionalGain)
   double yaw_w_;          ///< w clamped to [0, 1]
+  double half_yaw_w_;     ///< w / 2
+  WeightedYawSeries yaw_series_;  ///< sin, cos of (w/2) atan t
 };
 
 }  // namespace quadsim::control::px4

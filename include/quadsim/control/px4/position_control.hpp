@@ -119,6 +119,10 @@ class PositionControl {
   double deriv_alpha_;  ///< BlockLowPass coefficient b/(1+b), b = 2π f_c dt
   double thrust_min_;   ///< MPC_THR_MIN after PX4's floor (setThrustLimits)
   TiltLimit tilt_{0.0}; ///< MPC_TILTMAX_AIR with its cosine and sine
+  bool fast_thrust_ = false;  ///< the thrust vector without square root applies (see update)
+  double tilt_cos2_ = 0.0;    ///< cos²θ if cos θ > 0, else 0
+  double inv_g_ = 0.0;        ///< 1/g
+  double thrust_min_g2_ = 0.0;  ///< (u_min g)²
 };
 
 }  // namespace quadsim::control::px4

@@ -112,8 +112,10 @@ class Px4Controller {
   double period() const { return T_; }
 
  private:
-  /// compute() with the attitude already normalised (update() reuses it for the diagnostics).
-  void compute(double t, const model::StateVector& x, const math::Quat& q_WB, State& state, Px4Terms& terms) const;
+  /// compute() with the attitude already normalised (update() reuses it for the diagnostics); terms.attitude
+  /// is filled only if `attitude_terms` (update() does not read it).
+  void compute(double t, const model::StateVector& x, const math::Quat& q_WB, State& state, Px4Terms& terms,
+               bool attitude_terms) const;
 
   model::VehicleParams vehicle_;
   model::Mixer mixer_;
