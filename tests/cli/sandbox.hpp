@@ -94,4 +94,18 @@ inline json comparable(json r) {
   return r;
 }
 
+/// The partial report an interrupt leaves, cut from a complete one: complete = false and, in every
+/// column of the per-run table, only the runs whose index `keep` accepts.
+template <class Keep>
+json cut_report(json r, Keep keep) {
+  r["complete"] = false;
+  for (auto& item : r["runs"].items()) {
+    json kept = json::array();
+    for (std::size_t i = 0; i < item.value().size(); ++i)
+      if (keep(i)) kept.push_back(item.value()[i]);
+    item.value() = kept;
+  }
+  return r;
+}
+
 }  // namespace quadsim_test_cli

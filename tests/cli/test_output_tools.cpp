@@ -193,15 +193,7 @@ SCENARIO("montecarlo --resume flies only what an interrupted study lacks", "[cli
   const json whole = comparable(box.load("whole.json"));
 
   GIVEN("a partial report cut from a complete one (runs 0..119 and 700..999 done)") {
-    json part = box.load("whole.json");
-    part["complete"] = false;
-    json& t = part["runs"];
-    for (auto& [name, col] : t.items()) {
-      json kept = json::array();
-      for (std::size_t i = 0; i < col.size(); ++i)
-        if (i < 120 || i >= 700) kept.push_back(col[i]);
-      col = kept;
-    }
+    const json part = cut_report(box.load("whole.json"), [](std::size_t i) { return i < 120 || i >= 700; });
     std::ofstream(box.path("cut.partial.json")) << part.dump(2);
     WHEN("it is resumed") {
       const Result r = box.quadsim("montecarlo --resume cut.partial.json -q");

@@ -173,14 +173,7 @@ SCENARIO("an interrupted --until-bound study resumes as the sequential study it 
   const json whole = box.load("whole.json");
   REQUIRE(whole["until_bound"]["stopped_at_look"] == 3);  // looks after 100, 200 and 400 runs
   GIVEN("the partial report an interrupt in look 3 leaves (runs 0..199 and 300..349 done)") {
-    json part = whole;
-    part["complete"] = false;
-    for (auto& [name, col] : part["runs"].items()) {
-      json kept = json::array();
-      for (std::size_t i = 0; i < col.size(); ++i)
-        if (i < 200 || (i >= 300 && i < 350)) kept.push_back(col[i]);
-      col = kept;
-    }
+    json part = cut_report(whole, [](std::size_t i) { return i < 200 || (i >= 300 && i < 350); });
     json& u = part["until_bound"];
     u["looks"].erase(2);
     u["stopped"] = "interrupted";
