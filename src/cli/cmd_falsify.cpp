@@ -201,6 +201,10 @@ int cmd_falsify(const FalsifyArgs& a) {
        "when the monitor's verdict is fails, +inf (null) when not judged"},
       {"flights_used", r.evaluations},
       {"flights_flown", r.submitted},
+      {"flights_counting",
+       "flights_used: the search's evaluations, the first flights_used of those flown, in order; the budget, the "
+       "history and flights_to_first_violation count these. flights_flown: every flight handed to the thread pool; a "
+       "batch is flown to its end, so flights after the first violation in its batch are flown but not used"},
       {"stopped", r.stopped},
       {"violation_found", violation},
       {"flights_to_first_violation", violation ? json(*r.first_violation) : json(nullptr)},

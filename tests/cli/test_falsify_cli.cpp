@@ -22,6 +22,9 @@ SCENARIO("falsify finds a |u_d| violation on the default study and run --replay 
   const std::uint64_t first = rep["flights_to_first_violation"].get<std::uint64_t>();
   CHECK(first <= 500);
   CHECK(rep["flights_used"] == first);  // it stops at the first violation
+  // The default method's first phase flies Halton batches: the rest of the violating batch is flown, not used.
+  CHECK(rep["flights_flown"].get<std::uint64_t>() >= first);
+  CHECK(contains(rep["flights_counting"].get<std::string>(), "flown but not used"));
   CHECK(rep["stopped"] == "violation");
   CHECK(rep["history"]["best_margin"].size() == first);
   CHECK(rep["search_space"]["dim"] == 12);
