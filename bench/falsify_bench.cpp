@@ -8,7 +8,7 @@
 // worst inside the assumptions in the uniform 10 000-run study).
 // Flight counts do not depend on the machine or the thread count; the wall times printed do.
 //
-//   quadsim_falsify_bench [--seeds 10] [--budget 500] [--inside-budget 1500] [--methods default,uniform,...]
+//   quadsim_falsify_bench [--seeds 10] [--budget 500] [--inside-budget 1500] [--methods default,default:2,uniform,...]
 //                         [--inside-methods default,uniform] [--claims ud_bounded_away_from_zero,...] [-j T]
 #include <CLI/CLI.hpp>
 
@@ -16,10 +16,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "quadsim/io/config.hpp"
@@ -88,10 +91,22 @@ int main(int argc, char** argv) {
   auto model = std::make_shared<const verify::CheckedModel>(config, config.checks);
   json out = {{"schema", "quadsim.falsify_bench/1"}, {"seeds", seeds}, {"budget", budget}, {"violation_study", json::array()}};
 
+  // A method is a --method name, or "default:K" for the default with K Subplex runs in lockstep.
+  const auto parse_method = [](const std::string& m) -> std::optional<std::pair<montecarlo::SearchMethod, std::size_t>> {
+    const std::size_t colon = m.find(':');
+    const auto method = montecarlo::search_method_from(m.substr(0, colon));
+    if (!method) return std::nullopt;
+    if (colon == std::string::npos) return std::make_pair(*method, std::size_t{1});
+    if (*method != montecarlo::SearchMethod::Default) return std::nullopt;
+    const std::size_t k = std::strtoul(m.c_str() + colon + 1, nullptr, 10);
+    if (k < 1 || k > montecarlo::kMaxParallelStarts) return std::nullopt;
+    return std::make_pair(*method, k);
+  };
   const auto run_one = [&](const std::string& method, int claim, bool inside_only, std::uint64_t seed, std::uint64_t b,
                            montecarlo::FalsifyEvaluator& ev) {
     montecarlo::SearchOptions o;
-    o.method = *montecarlo::search_method_from(method);
+    o.method = parse_method(method)->first;
+    o.parallel_starts = parse_method(method)->second;
     o.budget = b;
     o.seed = seed;
     o.stop_at_violation = !inside_only;
@@ -103,7 +118,8 @@ int main(int argc, char** argv) {
 
   std::printf("Violation study: %d seeds, budget %llu flights, default study's space (dim 12)\n\n", seeds,
               static_cast<unsigned long long>(budget));
-  std::printf("| claim | method | seeds | successes | min | median | max | flights flown | wall [s] |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| claim | method | seeds | successes | min | median | max | median batches | flights flown | wall [s] |\n"
+              "|---|---|---|---|---|---|---|---|---|---|\n");
   for (const std::string& cname : split(claims)) {
     const int claim = montecarlo::claim_index(cname);
     if (claim < 0) {
@@ -111,11 +127,11 @@ int main(int argc, char** argv) {
       return 2;
     }
     for (const std::string& m : split(methods)) {
-      if (!montecarlo::search_method_from(m)) {
+      if (!parse_method(m)) {
         std::fprintf(stderr, "unknown method %s\n", m.c_str());
         return 2;
       }
-      std::vector<double> hits;
+      std::vector<double> hits, batches;
       json per_seed = json::array();
       std::uint64_t flown = 0;
       const auto t0 = std::chrono::steady_clock::now();
@@ -125,6 +141,7 @@ int main(int argc, char** argv) {
         flown += r.submitted;
         if (r.first_violation) {
           hits.push_back(static_cast<double>(*r.first_violation));
+          batches.push_back(static_cast<double>(r.first_violation_batch));
           // The flight the search calls a violation is one the monitor judged `fails`, status as flown.
           const montecarlo::FalsifyFlight& f = ev.flights().at(*r.first_violation - 1);
           if (!f.violated()) {
@@ -134,13 +151,14 @@ int main(int argc, char** argv) {
         }
         per_seed.push_back({{"seed", s},
                             {"flights_to_first_violation", r.first_violation ? json(*r.first_violation) : json(nullptr)},
+                            {"batches_to_first_violation", r.first_violation ? json(r.first_violation_batch) : json(nullptr)},
                             {"best_margin", std::isfinite(r.best_objective) ? json(r.best_objective) : json(nullptr)}});
       }
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const double mn = hits.empty() ? NAN : *std::min_element(hits.begin(), hits.end());
       const double mx = hits.empty() ? NAN : *std::max_element(hits.begin(), hits.end());
-      std::printf("| %s | %s | %d | %zu | %s | %s | %s | %llu | %.0f |\n", cname.c_str(), m.c_str(), seeds, hits.size(),
-                  cell(mn).c_str(), cell(median_of(hits)).c_str(), cell(mx).c_str(),
+      std::printf("| %s | %s | %d | %zu | %s | %s | %s | %s | %llu | %.0f |\n", cname.c_str(), m.c_str(), seeds, hits.size(),
+                  cell(mn).c_str(), cell(median_of(hits)).c_str(), cell(mx).c_str(), cell(median_of(batches)).c_str(),
                   static_cast<unsigned long long>(flown), wall);
       std::fflush(stdout);
       out["violation_study"].push_back({{"claim", cname},
@@ -149,6 +167,7 @@ int main(int argc, char** argv) {
                                         {"min", hits.empty() ? json(nullptr) : json(mn)},
                                         {"median", hits.empty() ? json(nullptr) : json(median_of(hits))},
                                         {"max", hits.empty() ? json(nullptr) : json(mx)},
+                                        {"median_batches", batches.empty() ? json(nullptr) : json(median_of(batches))},
                                         {"per_seed", per_seed}});
     }
   }
@@ -162,6 +181,10 @@ int main(int argc, char** argv) {
     out["inside_study"] = json::array();
     const int claim = montecarlo::claim_index("ud_bounded_away_from_zero");
     for (const std::string& m : split(inside_methods)) {
+      if (!parse_method(m)) {
+        std::fprintf(stderr, "unknown method %s\n", m.c_str());
+        return 2;
+      }
       std::vector<double> worst;
       int below = 0, counterexamples = 0;
       json per_seed = json::array();

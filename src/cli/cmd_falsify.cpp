@@ -24,6 +24,7 @@ constexpr std::uint64_t kMaxBudget = 10'000'000;
 
 struct FalsifyArgs {
   std::string config, claim, budget = "500", seed = "1", method = "default", threads, output = "falsify.json";
+  std::string parallel_starts = "1";
   bool threads_given = false, inside_only = false, go_on = false, quiet = false, progress = false, json = false;
 };
 
@@ -84,6 +85,11 @@ int cmd_falsify(const FalsifyArgs& a) {
   if (!method) throw io::ConfigError("--method", "must be one of " + method_list() + " (got \"" + a.method + "\")");
   const std::uint64_t budget = numeric_option("--budget", a.budget, 1, kMaxBudget);
   const std::uint64_t seed = numeric_option("--seed", a.seed, 0, kMaxSeed);
+  const std::uint64_t parallel_starts =
+      numeric_option("--parallel-starts", a.parallel_starts, 1, montecarlo::kMaxParallelStarts);
+  if (parallel_starts > 1 && *method != montecarlo::SearchMethod::Default)
+    throw io::ConfigError("--parallel-starts", "runs the default method's Subplex runs in lockstep: only with --method "
+                                               "default (got --method " + a.method + ")");
   const unsigned threads = a.threads_given ? static_cast<unsigned>(numeric_option("--threads", a.threads, 1, kMaxThreads)) : 0;
   check_report_path(a.output);
 
@@ -125,6 +131,7 @@ int cmd_falsify(const FalsifyArgs& a) {
   opt.method = *method;
   opt.budget = budget;
   opt.seed = seed;
+  opt.parallel_starts = static_cast<std::size_t>(parallel_starts);
   opt.stop_at_violation = !a.go_on && !a.inside_only;  // --inside-only spends the budget: it reports the worst inside
   opt.stop = &stop_flag();
   const bool show = a.progress || (!a.quiet && ::isatty(STDERR_FILENO));
@@ -188,6 +195,7 @@ int cmd_falsify(const FalsifyArgs& a) {
       {"claim", a.claim},
       {"threshold", util::finite_or_null(threshold)},
       {"method", a.method},
+      {"parallel_starts", parallel_starts},
       {"seed", seed},
       {"budget", budget},
       {"inside_only", a.inside_only},
@@ -208,6 +216,8 @@ int cmd_falsify(const FalsifyArgs& a) {
       {"stopped", r.stopped},
       {"violation_found", violation},
       {"flights_to_first_violation", violation ? json(*r.first_violation) : json(nullptr)},
+      {"batches", r.batches},
+      {"batches_to_first_violation", violation ? json(r.first_violation_batch) : json(nullptr)},
       {"counterexample_to_theorem2", a.inside_only && violation},
       {"best", best},
       {"by_assumptions", by_assumptions},
@@ -278,7 +288,11 @@ Command add_falsify(CLI::App& app) {
       "It stops at the first violation (unless --continue). --inside-only hunts counterexamples to\n"
       "Theorem 2: flights outside its assumptions (||omega_tilde(0)|| above its bound) are penalised and\n"
       "never reported as the best, and the whole budget is spent; the report gives the worst flight inside.\n"
-      "Deterministic: depends on config, claim, method, seed, budget and --inside-only, never on -j.\n"
+      "--parallel-starts K (default method) runs K Subplex runs in lockstep, one point of each per batch,\n"
+      "so K flights share the threads where one run flies one at a time: fewer batches (wall time on K\n"
+      "or more cores), usually more flights; K = 1 is the sequential method.\n"
+      "Deterministic: depends on config, claim, method, seed, budget, --parallel-starts and --inside-only,\n"
+      "never on -j.\n"
       "Writes FILE (schema quadsim.falsify/1): the best flight (its initial state, margin, verdict, inside\n"
       "or outside the assumptions, and a `quadsim run --replay FILE` command), the flights to the first\n"
       "violation, the margin history (best so far per flight).\n"
@@ -295,6 +309,9 @@ Command add_falsify(CLI::App& app) {
   f->add_option("--budget", a->budget, "Flights, in [1, 10000000], counted exactly")->type_name("N")->capture_default_str();
   f->add_option("-s,--seed", a->seed, "Seed of the method's random choices, in [0, 2^62]")->type_name("S")->capture_default_str();
   f->add_option("--method", a->method, "Search method (above)")->type_name("M")->capture_default_str();
+  f->add_option("--parallel-starts", a->parallel_starts, "Default method: Subplex runs in lockstep, in [1, 64] (see above)")
+      ->type_name("K")
+      ->capture_default_str();
   f->add_flag("--inside-only", a->inside_only, "Only flights inside Theorem 2's assumptions count (see above)");
   f->add_flag("--continue", a->go_on, "Spend the whole budget instead of stopping at the first violation");
   CLI::Option* threads_opt =

@@ -7,6 +7,7 @@
 #include <nlopt.h>
 
 #include <stdexcept>
+#include <string>
 
 #include "falsify_internal.hpp"
 
@@ -77,10 +78,13 @@ SearchResult search(int dim, const BatchEvaluator& evaluate, const SearchOptions
   if (dim > 64) throw std::invalid_argument("falsify search: dim must be <= 64");
   if (o.budget == 0) throw std::invalid_argument("falsify search: budget must be >= 1");
   if (!evaluate) throw std::invalid_argument("falsify search: no evaluator");
+  if (o.parallel_starts < 1 || o.parallel_starts > kMaxParallelStarts)
+    throw std::invalid_argument("falsify search: parallel_starts must be in [1, " + std::to_string(kMaxParallelStarts) + "]");
   Runner run(dim, evaluate, o);
   switch (o.method) {
     case SearchMethod::Default:
-      run_default(run, o.seed, o.start_points ? o.start_points : kDefaultStart, o.local_step > 0 ? o.local_step : kDefaultStep);
+      run_default(run, o.seed, o.start_points ? o.start_points : kDefaultStart, o.local_step > 0 ? o.local_step : kDefaultStep,
+                  o.parallel_starts);
       break;
     case SearchMethod::Uniform: run_uniform(run, o.seed); break;
     case SearchMethod::Halton: run_halton(run, o.seed); break;

@@ -48,6 +48,7 @@ class Runner {
     std::vector<PointValue> v(n);
     f_(points.data(), n, v.data());
     r_.submitted += n;
+    ++r_.batches;
     for (std::size_t i = 0; i < n && !done_; ++i) {
       PointValue p = v[i];
       if (std::isnan(p.objective)) p.objective = kInf;
@@ -62,6 +63,7 @@ class Runner {
       r_.history.push_back(r_.best_evaluation ? r_.best_objective : kInf);
       if (p.counts && p.objective < 0.0 && !r_.first_violation) {
         r_.first_violation = r_.evaluations;
+        r_.first_violation_batch = r_.batches;
         if (o_.stop_at_violation) stop("violation");
       }
       if (remaining() == 0) stop("budget");
@@ -115,7 +117,7 @@ void run_cross_entropy(Runner& run, std::uint64_t seed);
 /// starts), the global ones (`local`: MLSL's local optimiser), and "default".
 void run_local(Runner& run, nlopt_algorithm alg, std::uint64_t seed);
 void run_global(Runner& run, nlopt_algorithm alg, std::uint64_t seed, nlopt_algorithm local = NLOPT_NUM_ALGORITHMS);
-void run_default(Runner& run, std::uint64_t seed, std::size_t start_points, double step);
+void run_default(Runner& run, std::uint64_t seed, std::size_t start_points, double step, std::size_t parallel_starts = 1);
 
 /// The default method's start size and initial step (measured: run_default in falsify_nlopt.cpp).
 inline constexpr std::size_t kDefaultStart = 12;

@@ -6,11 +6,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <exception>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "falsify_internal.hpp"
@@ -147,7 +150,173 @@ void run_global(Runner& run, nlopt_algorithm alg, std::uint64_t seed, nlopt_algo
 /// the violations sit on faces of the box (tilt → 180° is Shoemake's u1 → 0, the balls' rims radius u → 1).
 // (kDefaultStart, kDefaultStep: falsify_internal.hpp)
 
-void run_default(Runner& run, std::uint64_t seed, std::size_t start_points, double step) {
+namespace {
+
+/// K Subplex runs in lockstep (SearchOptions::parallel_starts). nlopt_optimize asks for one point at a
+/// time and waits for its value, so each run gets a thread of its own whose objective posts its point
+/// and blocks; the calling thread waits until every active run has posted (or returned), flies the
+/// posted points as one batch in the runs' order, and hands the values back. A run that returns is
+/// replaced by a run from the next start, appended last. Each run's points depend only on its start
+/// and its own values, and the batches are formed only when every run has posted, so the sequence of
+/// batches does not depend on how the threads are scheduled. SBPLX draws no random numbers, so the
+/// runs need neither nlopt_srand nor the lock that serialises the randomised methods.
+class LockstepSubplex {
+ public:
+  LockstepSubplex(Runner& run, double step) : run_(run), step_(step) {}
+  LockstepSubplex(const LockstepSubplex&) = delete;
+  LockstepSubplex& operator=(const LockstepSubplex&) = delete;
+  ~LockstepSubplex() { abandon(); }
+
+  /// Subplex from each start in turn, k at a time, until the starts are used or the runner is done.
+  /// Rethrows the evaluator's (or NLopt's) exception after every run has returned.
+  void run(const std::vector<std::vector<double>>& starts, std::size_t k) {
+    std::size_t next = 0;
+    std::exception_ptr error;
+    while (true) {
+      while (!error && !run_.done() && active_.size() < k && next < starts.size()) launch(starts[next++]);
+      if (active_.empty()) break;
+      std::unique_lock<std::mutex> lock(m_);
+      cv_.wait(lock, [&] {
+        return std::all_of(active_.begin(), active_.end(), [](const auto& l) { return l->posted || l->finished; });
+      });
+      if (std::any_of(active_.begin(), active_.end(), [](const auto& l) { return l->finished; })) {
+        lock.unlock();
+        reap(error);
+        continue;  // refill, then wait for the new runs' first points
+      }
+      std::vector<double> points;
+      for (const auto& l : active_) points.insert(points.end(), l->point.begin(), l->point.end());
+      lock.unlock();
+      std::vector<PointValue> v;
+      if (!error) {
+        try {
+          v = run_.run(points, active_.size());
+        } catch (...) {
+          error = std::current_exception();
+        }
+      }
+      lock.lock();
+      for (std::size_t i = 0; i < active_.size(); ++i) {
+        Lane& l = *active_[i];
+        l.value = i < v.size() ? nlopt_value(v[i]) : kNloptCap;
+        l.stop = l.stop || i >= v.size() || run_.done() || error;
+        l.posted = false;
+        l.has_value = true;
+      }
+      cv_.notify_all();
+    }
+    if (error) std::rethrow_exception(error);
+  }
+
+ private:
+  struct Lane {
+    LockstepSubplex* owner = nullptr;
+    nlopt_opt opt = nullptr;
+    std::vector<double> x;      // the start, then NLopt's iterate
+    std::vector<double> point;  // the posted point (valid while posted)
+    int maxeval = 0;            // the budget left at its launch (the runner ends it sooner)
+    double value = 0;
+    bool posted = false, has_value = false, stop = false, finished = false;
+    std::exception_ptr error;
+    std::thread thread;
+  };
+
+  static double objective(unsigned n, const double* x, double* grad, void* data) {
+    (void)grad;
+    Lane& l = *static_cast<Lane*>(data);
+    LockstepSubplex& o = *l.owner;
+    std::unique_lock<std::mutex> lock(o.m_);
+    if (l.stop) {  // stopped: NLopt may still ask once more before it returns
+      nlopt_force_stop(l.opt);
+      return kNloptCap;
+    }
+    l.point.assign(x, x + n);
+    l.posted = true;
+    o.cv_.notify_all();
+    o.cv_.wait(lock, [&] { return l.has_value; });
+    l.has_value = false;
+    if (l.stop) nlopt_force_stop(l.opt);
+    return l.value;
+  }
+
+  void lane_main(Lane& l) {
+    try {
+      const unsigned d = static_cast<unsigned>(run_.dim());
+      l.opt = nlopt_create(NLOPT_LN_SBPLX, d);
+      if (!l.opt) throw std::runtime_error("NLopt: cannot create algorithm SBPLX");
+      nlopt_set_lower_bounds1(l.opt, 0.0);
+      nlopt_set_upper_bounds1(l.opt, 1.0);
+      nlopt_set_min_objective(l.opt, objective, &l);
+      nlopt_set_maxeval(l.opt, l.maxeval);
+      nlopt_set_xtol_rel(l.opt, 1e-4);
+      nlopt_set_initial_step1(l.opt, step_);
+      for (double& v : l.x) v = std::clamp(v, 0.0, 1.0);
+      double f = 0;
+      nlopt_optimize(l.opt, l.x.data(), &f);  // any return code: the runner has recorded every evaluation
+    } catch (...) {
+      l.error = std::current_exception();
+    }
+    if (l.opt) nlopt_destroy(l.opt);
+    std::lock_guard<std::mutex> lock(m_);
+    l.finished = true;
+    cv_.notify_all();
+  }
+
+  void launch(const std::vector<double>& start) {
+    auto l = std::make_unique<Lane>();
+    l->owner = this;
+    l->x = start;
+    l->maxeval = static_cast<int>(std::min<std::uint64_t>(run_.remaining(), 2'000'000'000));
+    Lane* p = l.get();
+    active_.push_back(std::move(l));
+    p->thread = std::thread([this, p] { lane_main(*p); });
+  }
+
+  /// Joins the runs that returned and drops them, keeping the others' order; keeps the first error.
+  void reap(std::exception_ptr& error) {
+    std::vector<std::unique_ptr<Lane>> keep;
+    for (auto& l : active_) {
+      bool done;
+      {
+        std::lock_guard<std::mutex> lock(m_);
+        done = l->finished;
+      }
+      if (!done) {
+        keep.push_back(std::move(l));
+        continue;
+      }
+      l->thread.join();
+      if (l->error && !error) error = l->error;
+    }
+    active_ = std::move(keep);
+  }
+
+  /// Stops and joins every run (the destructor's path when run() did not end normally).
+  void abandon() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      for (auto& l : active_) {
+        l->stop = true;
+        l->has_value = true;
+        l->value = kNloptCap;
+      }
+      cv_.notify_all();
+    }
+    for (auto& l : active_)
+      if (l->thread.joinable()) l->thread.join();
+    active_.clear();
+  }
+
+  Runner& run_;
+  double step_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::vector<std::unique_ptr<Lane>> active_;
+};
+
+}  // namespace
+
+void run_default(Runner& run, std::uint64_t seed, std::size_t start_points, double step, std::size_t parallel_starts) {
   const int d = run.dim();
   const std::vector<unsigned> primes = first_primes(d);
   const std::vector<double> shift = halton_shift(seed, d);
@@ -161,6 +330,14 @@ void run_default(Runner& run, std::uint64_t seed, std::size_t start_points, doub
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(),
                      [&](std::size_t a, std::size_t b) { return v[a].objective < v[b].objective; });
+    if (parallel_starts > 1) {
+      std::vector<std::vector<double>> starts;
+      for (std::size_t s = 0; s < order.size(); ++s)
+        starts.emplace_back(pts.begin() + static_cast<std::ptrdiff_t>(order[s] * d),
+                            pts.begin() + static_cast<std::ptrdiff_t>((order[s] + 1) * d));
+      LockstepSubplex(run, step).run(starts, parallel_starts);
+      continue;
+    }
     for (std::size_t s = 0; s < order.size() && !run.done(); ++s) {
       std::vector<double> x(pts.begin() + static_cast<std::ptrdiff_t>(order[s] * d),
                             pts.begin() + static_cast<std::ptrdiff_t>((order[s] + 1) * d));

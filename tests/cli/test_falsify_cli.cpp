@@ -75,6 +75,27 @@ SCENARIO("A falsify report depends on the seed and options, not on the threads",
     (*r)["best"].erase("replay");
   }
   CHECK(a == b);
+  CHECK(a["parallel_starts"] == 1);
+  CHECK(a["batches"].get<int>() > 12);  // the Halton start, then one flight per Subplex step
+
+  WHEN("the default's Subplex runs go in lockstep, --parallel-starts 3, on 1 and 3 threads") {
+    for (const char* j : {"1", "3"})
+      REQUIRE(box.quadsim(std::string("falsify small.json --claim qtilde0_bounded_away_from_zero --continue --budget 60 -s 4 "
+                                      "--parallel-starts 3 -j ") + j + " -q -o p" + j + ".json").code <= 3);
+    json c = box.load("p1.json"), d = box.load("p3.json");
+    for (json* r : {&c, &d}) {
+      r->erase("timing");
+      r->erase("provenance");
+      (*r)["best"].erase("replay");
+    }
+    THEN("the reports are identical, record K, and the 48 flights after the start took a third of the batches") {
+      CHECK(c == d);
+      CHECK(c["parallel_starts"] == 3);
+      CHECK(c["flights_used"] == 60);
+      CHECK(c["batches"] == 1 + 48 / 3);
+      CHECK(c["history"]["best_margin"] != a["history"]["best_margin"]);  // another search than K = 1
+    }
+  }
 }
 
 SCENARIO("falsify --inside-only spends its budget and reports a flight inside the assumptions", "[cli][falsify]") {
@@ -107,6 +128,10 @@ SCENARIO("falsify refuses bad options before flying, naming them", "[cli][falsif
       {"falsify small.json --claim converged -j 0 -o f.json", "--threads"},
       {"falsify small.json --claim converged -o .", "--output"},
       {"falsify small.json -o f.json", "--claim"},
+      {"falsify small.json --claim converged --parallel-starts 0 -o f.json", "--parallel-starts"},
+      {"falsify small.json --claim converged --parallel-starts 65 -o f.json", "--parallel-starts"},
+      {"falsify small.json --claim converged --parallel-starts two -o f.json", "--parallel-starts"},
+      {"falsify small.json --claim converged --method uniform --parallel-starts 2 -o f.json", "--parallel-starts"},
   };
   for (const auto& c : cases) {
     const Result r = box.quadsim(c.args);

@@ -84,7 +84,15 @@ struct SearchOptions {
   /// the Halton start's size, and Subplex's initial step in the unit box.
   std::size_t start_points = 0;
   double local_step = 0.0;
+  /// The default method's Subplex runs in lockstep (1..kMaxParallelStarts): K runs from the K best
+  /// starts at a time, one point of each per batch, so K flights share the thread pool where one run
+  /// flies one at a time. 1 (the default) is the sequential method. Each run's points depend only on
+  /// its own start and values, so the result does not depend on threads; it does depend on K.
+  std::size_t parallel_starts = 1;
 };
+
+/// The largest SearchOptions::parallel_starts.
+inline constexpr std::size_t kMaxParallelStarts = 64;
 
 struct SearchResult {
   std::uint64_t evaluations = 0;                 ///< evaluations used (≤ budget)
@@ -95,13 +103,18 @@ struct SearchResult {
   double best_objective = std::numeric_limits<double>::infinity();
   /// Best counting objective after each evaluation (history[k−1] after evaluation k; +inf before any).
   std::vector<double> history;
+  /// Evaluator calls (batches) made, and the one holding the first violation (1-based; 0: none). With
+  /// enough threads a batch flies in the time of one flight, so batches measure wall time, machine-free.
+  std::uint64_t batches = 0;
+  std::uint64_t first_violation_batch = 0;
   /// Why it stopped: "violation", "budget", "interrupted" (options.stop), or "exhausted" (the method
   /// had nothing left to propose).
   std::string stopped;
 };
 
 /// Minimises on [0, 1]^dim (dim ≥ 1) with options.method. Throws std::invalid_argument for dim < 1,
-/// budget 0 or an evaluator that is empty; rethrows the evaluator's exceptions.
+/// budget 0, parallel_starts outside [1, kMaxParallelStarts] or an evaluator that is empty; rethrows
+/// the evaluator's exceptions.
 SearchResult search(int dim, const BatchEvaluator& evaluate, const SearchOptions& options);
 
 /// Radical inverse of i in base b (b ≥ 2): the digits of i mirrored about the radix point, in [0, 1).
