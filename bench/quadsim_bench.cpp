@@ -902,7 +902,12 @@ int main(int argc, char** argv) {
                           {"per_integrator", allocs}};
     if (want("rotor_lag")) {
       json lag_flights = json::array();
-      const std::vector<Setting> lag_settings = {general, study, cvode(M::Bdf, gr, ga), rk4(1)};
+      // BDF twice: with the block LU that skips the rotor rows' zeros (the default) and with SUNDIALS'
+      // dense LU (the same bits, src/sim/block_dense_solver.hpp), to measure what the block LU saves.
+      Setting bdf_dense = cvode(M::Bdf, gr, ga);
+      bdf_dense.name += "_dense_lu";
+      bdf_dense.integrator.cvode.block_linear_solver = false;
+      const std::vector<Setting> lag_settings = {general, study, cvode(M::Bdf, gr, ga), bdf_dense, rk4(1)};
       for (const auto& [name, x0] : {std::pair<const char*, quadsim::io::InitialStateConfig>{"tilt30_recovery", base.initial_state},
                                      std::pair<const char*, quadsim::io::InitialStateConfig>{"random_attitude", x_random}}) {
         json f = bench_rotor_lag(base, x0, lag_settings, repeats, trace_alloc);

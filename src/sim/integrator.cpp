@@ -3,6 +3,8 @@
 
 #include "quadsim/sim/fixed_nvector.hpp"
 
+#include "block_dense_solver.hpp"
+
 #include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -187,7 +189,10 @@ struct BasicCvodeIntegrator<Plant>::Impl {
         if (!NLS) throw std::runtime_error("CVODE set-up failed: SUNNonlinSol_Newton");
         check(CVodeSetNonlinearSolver(mem, NLS), "CVodeSetNonlinearSolver");
         A = SUNDenseMatrix(Plant::kSize, Plant::kSize, ctx);
-        LS = SUNLinSol_Dense(y, A, ctx);
+        if constexpr (kHasRotorStates<Plant>)
+          LS = s.block_linear_solver && A ? detail::block_dense_solver(y, A, model::kStateSize, ctx) : SUNLinSol_Dense(y, A, ctx);
+        else
+          LS = SUNLinSol_Dense(y, A, ctx);
         if (!A || !LS) throw std::runtime_error("CVODE set-up failed: dense linear solver");
         check(CVodeSetLinearSolver(mem, LS, A), "CVodeSetLinearSolver");
         if (s.analytic_jacobian) check(CVodeSetJacFn(mem, jacobian<Plant>), "CVodeSetJacFn");

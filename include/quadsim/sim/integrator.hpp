@@ -86,6 +86,10 @@ struct CvodeSettings {
   /// BDF only: the plant's analytic Jacobian (CVodeSetJacFn) instead of CVODE's difference quotients,
   /// which cost 13 extra right-hand sides per Jacobian and allocate 3 times per sample.
   bool analytic_jacobian = true;
+  /// BDF with rotor lag (the 17-state plant) only: factor the Newton matrix with the block solver of
+  /// src/sim/block_dense_solver.hpp, which leaves out the zero rotor rows of the dense LU (the same
+  /// bits, fewer operations). false: SUNDIALS' dense solver. Not a config key: tests compare the two.
+  bool block_linear_solver = true;
   /// Use the fixed-length (13-element, or 17 with rotor lag) vector operations of fixed_nvector.hpp instead of
   /// nvector_serial's generic loops, and one-pass error weights (CVodeWFtolerances) instead of
   /// CVODE's four-call cvEwtSetSS. Bit-identical results, fewer instructions per step.
