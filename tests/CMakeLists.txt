@@ -57,3 +57,22 @@ set_tests_properties("cli: every command shown in the README runs" PROPERTIES LA
 add_test(NAME "tools: module dependencies point one way, no cycles"
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_module_deps.py --strict)
 set_tests_properties("tools: module dependencies point one way, no cycles" PROPERTIES LABELS tools TIMEOUT 60)
+
+# The shipped schema configs/schema/quadsim.config.schema.json is assembled from its base and one fragment
+# per controller (configs/schema/controllers/) by tools/build_schema.py; --check fails, saying "run
+# tools/build_schema.py", when a part was edited and the assembled file not rebuilt. (That each
+# registered controller has exactly one fragment is checked in tests/io/test_schema.cpp, against the
+# registry itself.)
+add_test(NAME "tools: the shipped schema is what tools/build_schema.py assembles from its parts"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/build_schema.py --check)
+set_tests_properties("tools: the shipped schema is what tools/build_schema.py assembles from its parts"
+  PROPERTIES LABELS tools TIMEOUT 60)
+
+# The fuzz dictionary tools/fuzz.sh hands to libFuzzer: tests/fuzz/config.dict's hand-written tokens plus
+# every key and choice of the assembled schema (tools/fuzz_dict.py). Run here so the tool and the
+# hand-written file stay usable without a clang fuzz build; it fails when the hand-written file lists a
+# key or choice (those come from the schema) or has a malformed line.
+add_test(NAME "tools: the fuzz dictionary is generated from the schema, the hand-written part lists no key"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/fuzz_dict.py --output ${CMAKE_CURRENT_BINARY_DIR}/fuzz-config.dict)
+set_tests_properties("tools: the fuzz dictionary is generated from the schema, the hand-written part lists no key"
+  PROPERTIES LABELS tools TIMEOUT 60)

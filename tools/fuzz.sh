@@ -3,7 +3,9 @@
 #   tools/fuzz.sh [SECONDS]     run for SECONDS (default 60) of fuzzing, then stop
 # Builds tests/fuzz/fuzz_config with clang in a separate directory (BUILD_DIR, default build-fuzz;
 # -DQUADSIM_FUZZ=ON, ASan + UBSan), seeds the corpus from configs/ (shipped configs with their
-# vehicle files inlined, so the seeds pass validation) and tests/fuzz/regressions/, and runs.
+# vehicle files inlined, so the seeds pass validation) and tests/fuzz/regressions/, and runs with the
+# dictionary tools/fuzz_dict.py writes to BUILD_DIR/fuzz-config.dict (tests/fuzz/config.dict's hand-written
+# tokens plus every key and choice of configs/schema/quadsim.config.schema.json).
 # A finding is written to BUILD_DIR/artifacts/; copy it into tests/fuzz/regressions/ once fixed
 # (tests/io/test_fuzz_regressions.cpp replays every file there).
 # Environment: BUILD_DIR, JOBS (build parallelism, default 1), QUADSIM_SKIP_APT=1 to skip installs,
@@ -40,6 +42,12 @@ if ! clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" 2>
   apt_install "libclang-rt-${ver:-14}-dev"
 fi
 
+# The dictionary: keys and choices come from the schema, so a new controller's keys need no edit here.
+# Written before the (long) build, so a bad hand-written token fails at once.
+command -v python3 >/dev/null || { echo "fuzz: python3 is needed to write the dictionary (tools/fuzz_dict.py)" >&2; exit 1; }
+dict="$build_dir/fuzz-config.dict"
+python3 tools/fuzz_dict.py --output "$dict"
+
 CC=clang CXX=clang++ cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADSIM_FUZZ=ON \
   -DQUADSIM_BUILD_TESTS=OFF -DQUADSIM_BUILD_BENCH=OFF >/dev/null
 cmake --build "$build_dir" -j "$jobs" --target fuzz_config
@@ -72,7 +80,7 @@ echo "fuzz: running $fuzzer for ${seconds}s (artifacts in $artifacts/)" >&2
 set +e
 # shellcheck disable=SC2086
 "$fuzzer" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
-  -dict=tests/fuzz/config.dict -artifact_prefix="$artifacts/" -print_final_stats=1 ${FUZZ_ARGS:-} \
+  -dict="$dict" -artifact_prefix="$artifacts/" -print_final_stats=1 ${FUZZ_ARGS:-} \
   "$corpus" "$seeds" tests/fuzz/regressions
 rc=$?
 set -e

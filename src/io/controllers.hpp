@@ -6,6 +6,8 @@
 // config_controller.cpp reports afterwards) into `p`, starting from the controller's defaults for
 // `vehicle`, and validates them: a bad value throws util::ConfigError naming the key.
 // params_json writes the same keys so that parse_params(params_json(p)) reproduces p.
+// The same keys are described by configs/schema/controllers/<type>.schema.json (assembled into the
+// shipped schema by tools/build_schema.py; tests/io/test_schema.cpp checks the two agree).
 #pragma once
 
 #include <nlohmann/json.hpp>

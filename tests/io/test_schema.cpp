@@ -1,10 +1,12 @@
 // Issue 8: configs/schema/quadsim.config.schema.json and the validator in src/io/config.cpp agree.
 // Every shipped config passes both; documents using every key pass both and together exercise every
 // property the schema declares; bad documents are rejected by both (negative controls); the rules
-// the schema cannot express are listed and checked to be the parser's alone.
+// the schema cannot express are listed and checked to be the parser's alone. The schema is assembled
+// from one fragment per controller (tools/build_schema.py); the registry decides which fragments exist.
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "../support/test_configs.hpp"
@@ -12,6 +14,7 @@
 #include "quadsim/io/montecarlo_config.hpp"
 #include "quadsim//montecarlo/batch.hpp"
 #include "quadsim/io/config.hpp"
+#include "quadsim/sim/controllers.hpp"
 
 namespace fs = std::filesystem;
 using namespace quadsim;
@@ -346,4 +349,39 @@ TEST_CASE("the schema validator itself rejects what it should", "[io][schema]") 
   CHECK_FALSE(v.validate({{"n", 2}, {"extra", 1}}).empty());
   CHECK_THROWS(testing::SchemaValidator(json{{"pattern", "x"}}));  // unsupported keyword
   CHECK_THROWS(testing::SchemaValidator(json{{"$ref", "#/$defs/missing"}}));
+}
+
+TEST_CASE("each registered controller has its schema fragment, and there is no other", "[io][schema]") {
+  // The registry (sim/controllers.hpp) is the one list of controllers; tools/build_schema.py assembles
+  // whatever fragments it finds, so a missing or stray fragment would otherwise go unnoticed.
+#define QUADSIM_CONTROLLER_SPELLING_(E, name, C) #name,
+  const std::set<std::string> registered = {QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_SPELLING_)};
+#undef QUADSIM_CONTROLLER_SPELLING_
+  const std::string suffix = ".schema.json";
+  const fs::path dir = kSource / "configs/schema/controllers";
+  std::set<std::string> fragments;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    const bool fragment = name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+    // The tool skips other files, so a misnamed fragment (kang.json) would silently drop out.
+    INFO(e.path().string() << ": not a <controller.type>" << suffix << " fragment");
+    CHECK(fragment);
+    if (fragment) fragments.insert(name.substr(0, name.size() - suffix.size()));
+  }
+  for (const auto& r : registered) {
+    INFO("controller '" << r << "' is registered in include/quadsim/sim/controllers.hpp but " << (dir / (r + suffix)).string()
+                        << " is missing (write it, then run tools/build_schema.py)");
+    CHECK(fragments.count(r) == 1);
+  }
+  for (const auto& f : fragments) {
+    INFO((dir / (f + suffix)).string() << " is a fragment for controller '" << f
+                                       << "', which include/quadsim/sim/controllers.hpp does not register");
+    CHECK(registered.count(f) == 1);
+  }
+  // And the assembled schema offers exactly these (tools/build_schema.py --check ties it to the fragments).
+  const json assembled = read_json(kSource / "configs/schema/quadsim.config.schema.json");
+  std::set<std::string> offered;
+  for (const json& branch : assembled.at(P("/$defs/controller/oneOf")))
+    for (const json& t : branch.at(P("/properties/type/enum"))) offered.insert(t.get<std::string>());
+  CHECK(offered == registered);
 }

@@ -3,9 +3,11 @@
 // enumerator, the config's `controller.type` spelling (also ControllerConfig's member holding the
 // controller's Params), and the class, which control/controller.hpp describes.
 //
-// Adding a controller: its own files under control/ (and its parse/write under src/io/controllers/),
-// one line here and two declarations in src/io/controllers.hpp; the JSON schema and the fuzz dictionary
-// list its keys (tests/io/test_schema.cpp checks the schema against the parser).
+// Adding a controller: its own files under control/ (its parse/write under src/io/controllers/, its
+// JSON-schema fragment configs/schema/controllers/<config_name>.schema.json), one line here and two
+// declarations in src/io/controllers.hpp; then run tools/build_schema.py, which assembles the shipped
+// schema (the fuzz dictionary's keys are derived from it). tests/io/test_schema.cpp requires one
+// fragment per entry here and checks the schema against the parser.
 #pragma once
 
 #include <variant>
