@@ -13,6 +13,7 @@
 #include "quadsim/io/output.hpp"
 #include "quadsim/montecarlo/falsify.hpp"
 #include "quadsim/montecarlo/falsify_flights.hpp"
+#include "quadsim/montecarlo/rate_refinement.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
 
 namespace quadsim::cli {
@@ -24,6 +25,7 @@ constexpr std::uint64_t kMaxBudget = 10'000'000;
 
 struct FalsifyArgs {
   std::string config, claim, budget = "500", seed = "1", method = "default", threads, output = "falsify.json";
+  std::string refine = std::to_string(montecarlo::kDefaultRefinementLevels);
   bool threads_given = false, inside_only = false, go_on = false, quiet = false, progress = false, json = false;
 };
 
@@ -75,6 +77,61 @@ json flight_json(const montecarlo::SearchSpace& space, const std::vector<double>
           {"omega_tilde0_bound", util::finite_or_null(f.omega_tilde0_bound)}};
 }
 
+/// A rate in a message: 400, 3200, 12.5.
+std::string hz_text(double rate) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", rate);
+  return b;
+}
+
+/// The report's `rate_refinement`: the best flight's start flown again at rate_hz x 2^k.
+json refinement_json(const montecarlo::RateRefinement& rr) {
+  json rates = json::array(), per_rate = json::array();
+  for (const montecarlo::RateFlight& r : rr.flights) {
+    const montecarlo::FalsifyFlight& f = r.flight;
+    rates.push_back(r.rate_hz);
+    per_rate.push_back({{"rate_hz", r.rate_hz},
+                        {"status", f.status},
+                        {"verdict", verify::to_string(f.verdict.outcome)},
+                        {"value", util::finite_or_null(f.verdict.value)},
+                        {"threshold", util::finite_or_null(f.verdict.threshold)},
+                        {"margin", margin_json(f.margin)},
+                        {"assumptions", assumptions_name(f.assumptions)}});
+  }
+  return {{"levels", rr.levels},
+          {"rates_hz", rates},
+          {"per_rate", per_rate},
+          {"kind", montecarlo::to_string(rr.result.kind)},
+          {"reason", rr.result.reason},
+          {"complete", rr.complete},
+          {"definition",
+           "the best flight's initial state flown again at controller.rate_hz x 2^k, k = 0..levels, everything else "
+           "unchanged (checks, so every threshold, the same; simulation.max_total_steps x 2^k, a per-flight budget of an "
+           "integrator restarted every period). As the period shrinks the sampled loop tends to the continuous-time "
+           "closed loop of Theorem 2: sampled_data = fails at the base rate and holds from some rate on up to the "
+           "highest (the hold's effect); persists = fails at every rate with the highest rate's margin at most half "
+           "the base rate's (a candidate counterexample of the continuous-time claim); inconclusive = anything else"}};
+}
+
+/// The summary line of a refinement, e.g. "fails at 400 Hz, holds at 800, 1600, 3200 Hz: a sampled-data
+/// effect of the hold".
+std::string refinement_line(const montecarlo::RateRefinement& rr, bool inside_only, verify::Tristate best_assumptions) {
+  std::string s = "rate refinement: " + montecarlo::verdict_pattern(rr.flights) + ": ";
+  switch (rr.result.kind) {
+    case montecarlo::RefinementKind::SampledData: return s + "a sampled-data effect of the hold";
+    case montecarlo::RefinementKind::Persists: {
+      s += "persists at " + hz_text(rr.flights.back().rate_hz) + " Hz: ";
+      if (inside_only) return s + "a candidate counterexample to the continuous-time claim";
+      return s + "not an effect of the hold; " +
+             (best_assumptions == verify::Tristate::True
+                  ? "the start is inside Theorem 2's assumptions (--inside-only searches for counterexamples)"
+                  : "the start is outside Theorem 2's assumptions, so no counterexample to the theorem");
+    }
+    case montecarlo::RefinementKind::Inconclusive: break;
+  }
+  return s + "inconclusive: " + rr.result.reason;
+}
+
 int cmd_falsify(const FalsifyArgs& a) {
   if (a.quiet && a.progress) throw io::ConfigError("", "-q/--quiet and --progress are mutually exclusive");
   // Every option is checked (and named) before the config is read or anything flies.
@@ -85,6 +142,8 @@ int cmd_falsify(const FalsifyArgs& a) {
   const std::uint64_t budget = numeric_option("--budget", a.budget, 1, kMaxBudget);
   const std::uint64_t seed = numeric_option("--seed", a.seed, 0, kMaxSeed);
   const unsigned threads = a.threads_given ? static_cast<unsigned>(numeric_option("--threads", a.threads, 1, kMaxThreads)) : 0;
+  const int refine_levels =
+      static_cast<int>(numeric_option("--refine-rate", a.refine, 0, montecarlo::kMaxRefinementLevels));
   check_report_path(a.output);
 
   nlohmann::json doc =
@@ -112,6 +171,10 @@ int cmd_falsify(const FalsifyArgs& a) {
     notes.push_back("initial_state of the config is ignored and not recorded: the search flies the study's space (montecarlo.*)");
     if (!a.quiet) std::fprintf(stderr, "note: %s: initial_state is ignored: the search flies the study's space (montecarlo.*)\n", source.c_str());
   }
+  if (refine_levels > 0 && std::ldexp(config.controller.rate_hz, refine_levels) > sim::kMaxControllerRateHz)
+    throw io::ConfigError("--refine-rate", "controller.rate_hz = " + hz_text(config.controller.rate_hz) + " Hz x 2^" +
+                                               std::to_string(refine_levels) + " is above the controller's limit of 1e5 Hz; "
+                                               "give a smaller K (0 disables the refinement)");
   const montecarlo::SearchSpace space_check(mc.sampler);
   if (space_check.dim() == 0)
     throw io::ConfigError("montecarlo", "nothing to search: the study randomises no quantity (fixed attitude, zero box and "
@@ -156,6 +219,20 @@ int cmd_falsify(const FalsifyArgs& a) {
     replay = "quadsim run --replay " + shell_word(a.output) + " -o out/falsify_best";
     best["replay"] = replay;
   }
+  // Rate refinement of a violating best flight: the hold's effect, or the continuous-time loop's? A few
+  // flights, on the pool but stored by rate, so the report does not depend on -j. Not after an interrupt.
+  std::optional<montecarlo::RateRefinement> refinement;
+  const auto t_refine = std::chrono::steady_clock::now();
+  const bool best_violates = r.best_evaluation && flights.at(r.best_evaluation - 1).violated();
+  if (best_violates && refine_levels > 0 && r.stopped != "interrupted") {
+    if (show) std::fprintf(stderr, "[falsify] rate refinement: the best flight at %d rates\n", refine_levels + 1);
+    refinement = montecarlo::refine_rate(config, config.checks, montecarlo::to_initial_state(ev.space().at(r.best_point.data())),
+                                         a.claim, refine_levels, ev.threads(), &stop_flag());
+  } else if (best_violates && refine_levels > 0) {
+    notes.push_back("rate refinement skipped: the search was interrupted");
+  }
+  const double refine_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_refine).count();
+  const bool interrupted = r.stopped == "interrupted" || (refinement && !refinement->complete);
   // Inside / outside: the lowest margin among the flights of each kind (whatever the mode).
   json by_assumptions = json::object();
   for (const verify::Tristate t : {verify::Tristate::True, verify::Tristate::False, verify::Tristate::Unknown}) {
@@ -182,7 +259,7 @@ int cmd_falsify(const FalsifyArgs& a) {
     if (std::isfinite(flights[k].verdict.threshold)) threshold = flights[k].verdict.threshold;
   json rep = {
       {"schema", "quadsim.falsify/1"},
-      {"complete", r.stopped != "interrupted"},
+      {"complete", !interrupted},
       {"config_hash", montecarlo::config_hash(resolved)},
       {"config", resolved},
       {"claim", a.claim},
@@ -209,13 +286,17 @@ int cmd_falsify(const FalsifyArgs& a) {
       {"violation_found", violation},
       {"flights_to_first_violation", violation ? json(*r.first_violation) : json(nullptr)},
       {"counterexample_to_theorem2", a.inside_only && violation},
+      {"rate_refinement", refinement ? refinement_json(*refinement) : json(nullptr)},
+      {"continuous_time_counterexample",
+       a.inside_only && violation && refinement && refinement->result.kind == montecarlo::RefinementKind::Persists},
       {"best", best},
       {"by_assumptions", by_assumptions},
       {"history", {{"best_margin", history},
                    {"meaning", std::string(a.inside_only ? "best margin among the flights inside the assumptions after each flight"
                                                          : "best margin after each flight") +
                                   " (null: none judged yet; \"-inf\": a failure without a distance)"}}},
-      {"timing", {{"wall_s", wall}, {"threads", ev.threads()}, {"flights_per_s", wall > 0 ? r.submitted / wall : 0.0}}}};
+      {"timing", {{"wall_s", wall}, {"threads", ev.threads()}, {"flights_per_s", wall > 0 ? r.submitted / wall : 0.0},
+                  {"rate_refinement_s", refine_wall}}}};
   if (!overrides().empty()) rep["overrides"] = overrides();
   if (!notes.empty()) rep["notes"] = notes;
   rep["provenance"] = provenance();  // left out of determinism comparisons, like timing
@@ -241,11 +322,13 @@ int cmd_falsify(const FalsifyArgs& a) {
                   replay.c_str());
     else
       std::printf("no flight %s\n", a.inside_only ? "inside the assumptions: nothing to report" : "judged the claim");
+    if (refinement)
+      std::printf("%s\n", refinement_line(*refinement, a.inside_only, flights.at(r.best_evaluation - 1).assumptions).c_str());
   }
   if (!a.quiet)
     std::fprintf(stderr, "%s: %llu flights in %.1f s on %u threads\n", a.output.c_str(),
                  static_cast<unsigned long long>(r.submitted), wall, ev.threads());
-  if (r.stopped == "interrupted") return kExitInterrupted;
+  if (interrupted) return kExitInterrupted;
   return violation ? kExitNotOk : kExitOk;
 }
 
@@ -278,10 +361,17 @@ Command add_falsify(CLI::App& app) {
       "It stops at the first violation (unless --continue). --inside-only hunts counterexamples to\n"
       "Theorem 2: flights outside its assumptions (||omega_tilde(0)|| above its bound) are penalised and\n"
       "never reported as the best, and the whole budget is spent; the report gives the worst flight inside.\n"
-      "Deterministic: depends on config, claim, method, seed, budget and --inside-only, never on -j.\n"
+      "Rate refinement (--refine-rate K, default 3): when the best flight violates the claim, its start is\n"
+      "flown again at controller.rate_hz x 2^k (k = 0..K), everything else unchanged. As the period shrinks\n"
+      "the sampled loop tends to the continuous-time closed loop the theorem is about, so a violation that\n"
+      "vanishes is the zero-order hold's (\"sampled_data\"), one that persists with an undiminished margin\n"
+      "(\"persists\") a candidate counterexample of the continuous-time claim; else \"inconclusive\".\n"
+      "continuous_time_counterexample = --inside-only, a violation, and \"persists\".\n"
+      "Deterministic: depends on config, claim, method, seed, budget, --inside-only and --refine-rate,\n"
+      "never on -j.\n"
       "Writes FILE (schema quadsim.falsify/1): the best flight (its initial state, margin, verdict, inside\n"
       "or outside the assumptions, and a `quadsim run --replay FILE` command), the flights to the first\n"
-      "violation, the margin history (best so far per flight).\n"
+      "violation, the margin history (best so far per flight), the rate refinement (null without a violation).\n"
       "Exit codes: 0 no violation found; 3 a violation found (with --inside-only: inside the assumptions);\n"
       "2 a bad option, config or output path, refused before any flight; 1 a runtime error; 130 interrupted\n"
       "(the report of the flights flown is written, \"complete\": false).\n"
@@ -297,6 +387,11 @@ Command add_falsify(CLI::App& app) {
   f->add_option("--method", a->method, "Search method (above)")->type_name("M")->capture_default_str();
   f->add_flag("--inside-only", a->inside_only, "Only flights inside Theorem 2's assumptions count (see above)");
   f->add_flag("--continue", a->go_on, "Spend the whole budget instead of stopping at the first violation");
+  f->add_option("--refine-rate", a->refine,
+                "Rate refinement of a violating best flight: fly its start again at controller.rate_hz x 2^k,\n"
+                "k = 0..K, K in [0, 6] (0: off), and classify the violation (see above)")
+      ->type_name("K")
+      ->capture_default_str();
   CLI::Option* threads_opt =
       f->add_option("-j,--threads", a->threads, "Worker threads, in [1, 1024] (default: the cores); the report does\n"
                                                 "not depend on it")

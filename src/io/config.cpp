@@ -150,7 +150,7 @@ SimulationConfig parse_simulation(const JsonObject& o) {
     s.divergence.max_body_rate = d->positive("max_body_rate", s.divergence.max_body_rate);
     d->finish();
   }
-  s.max_total_steps = o.integer("max_total_steps", s.max_total_steps, 1, 1'000'000'000'000L);
+  s.max_total_steps = o.integer("max_total_steps", s.max_total_steps, 1, sim::kMaxTotalSteps);
   o.finish();
   return s;
 }

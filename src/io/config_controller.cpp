@@ -23,7 +23,7 @@ ControllerConfig parse_controller(const JsonObject& o, const model::VehicleParam
   const std::string type = o.choice("type", {QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_NAME_)});
 #undef QUADSIM_CONTROLLER_NAME_
   c.rate_hz = o.positive("rate_hz", c.rate_hz);
-  if (c.rate_hz > 1e5) o.fail("rate_hz", "must be <= 1e5 Hz (got " + fmt(c.rate_hz) + ")");
+  if (c.rate_hz > sim::kMaxControllerRateHz) o.fail("rate_hz", "must be <= 1e5 Hz (got " + fmt(c.rate_hz) + ")");
 #define QUADSIM_PARSE_CONTROLLER_(E, name, C) \
   if (type == #name) {                        \
     c.type = ControllerConfig::Type::E;       \

@@ -1,6 +1,7 @@
 // `quadsim falsify` end to end: a real search that finds a ‖u_d‖ violation on the default study, its
 // report, the replay of its best flight by `quadsim run --replay`, determinism across thread counts,
-// --inside-only, and the usage errors (exit 2, option named, nothing written).
+// --inside-only, the rate refinement of the best flight, and the usage errors (exit 2, option named,
+// nothing written).
 #include <catch2/catch.hpp>
 
 #include "quadsim/montecarlo/batch.hpp"
@@ -38,6 +39,26 @@ SCENARIO("falsify finds a |u_d| violation on the default study and run --replay 
   CHECK(best["u"].size() == 12);
   CHECK(contains(best["replay"].get<std::string>(), "quadsim run --replay out/f.json"));
   CHECK(contains(r.out, "violation (ud_bounded_away_from_zero) at flight " + std::to_string(first)));
+  // Rate refinement of the best flight (default K = 3). Its start is outside the assumptions; outside
+  // ‖u_d‖ violations persist under refinement (every such case of the corpus: tests/montecarlo/
+  // test_rate_refinement.cpp), so this one must too.
+  const json& rr = rep["rate_refinement"];
+  REQUIRE(rr.is_object());
+  CHECK(rr["levels"] == 3);
+  CHECK(rr["rates_hz"] == json::array({400.0, 800.0, 1600.0, 3200.0}));
+  REQUIRE(rr["per_rate"].size() == 4);
+  CHECK(rr["per_rate"][0]["margin"] == best["margin"]);  // the base rate is the best flight flown again
+  CHECK(rr["per_rate"][0]["value"] == best["value"]);
+  for (const json& p : rr["per_rate"]) {
+    CHECK(p["threshold"] == best["threshold"]);  // the config's checks at every rate
+    CHECK(p["assumptions"] == "outside");
+    CHECK(p["verdict"] == "fails");
+  }
+  CHECK(rr["kind"] == "persists");
+  CHECK_FALSE(rr["reason"].get<std::string>().empty());
+  CHECK(rr["complete"] == true);
+  CHECK(rep["continuous_time_counterexample"] == false);  // not --inside-only
+  CHECK(contains(r.out, "rate refinement: fails at 400, 800, 1600, 3200 Hz: persists at 3200 Hz"));
 
   WHEN("the best flight is replayed with the report's command") {
     const Result p = box.quadsim("run --replay out/f.json -o out/falsify_best");
@@ -69,6 +90,11 @@ SCENARIO("A falsify report depends on the seed and options, not on the threads",
   json a = box.load("r1.json"), b = box.load("r3.json");
   CHECK(a["flights_used"] == 60);
   CHECK(a["flights_flown"] == 60);
+  // The best flight's refinement is part of what must not depend on -j. Its q̃0 collapse is the hold's, as
+  // it is for 22 of the corpus's 23 q̃0 cases at 3200 Hz (the other, run 123683, holds from 6400 Hz).
+  REQUIRE(a["rate_refinement"].is_object());
+  REQUIRE(a["rate_refinement"]["per_rate"][0]["verdict"] == "fails");
+  CHECK(a["rate_refinement"]["kind"] == "sampled_data");
   for (json* r : {&a, &b}) {
     r->erase("timing");
     r->erase("provenance");
@@ -92,6 +118,44 @@ SCENARIO("falsify --inside-only spends its budget and reports a flight inside th
             rep["by_assumptions"]["unknown"]["flights"].get<int>() == 40);
   CHECK(rep["best"]["margin"] == in["lowest_margin"]);
   CHECK((r.code == 3) == rep["counterexample_to_theorem2"].get<bool>());
+  // The refinement runs exactly when the best inside flight violates the claim.
+  CHECK(rep["rate_refinement"].is_object() == (r.code == 3));
+  CHECK(rep["continuous_time_counterexample"] ==
+        (r.code == 3 && rep["rate_refinement"]["kind"] == "persists"));
+}
+
+SCENARIO("falsify --refine-rate sets the refinement's levels; 0 turns it off", "[cli][falsify]") {
+  Sandbox box;  // fails.json: converged_position 1e-12, so the first flight violates `converged`
+  GIVEN("a search that violates at once") {
+    WHEN("--refine-rate 1 is given") {
+      const Result r = box.quadsim("falsify fails.json --claim converged --budget 2 --refine-rate 1 -o one.json");
+      INFO(r.out << r.err);
+      REQUIRE(r.code == 3);
+      const json rep = box.load("one.json");
+      REQUIRE(rep["best"]["verdict"] == "fails");
+      THEN("two rates are flown and classified") {
+        const json& rr = rep["rate_refinement"];
+        REQUIRE(rr.is_object());
+        CHECK(rr["levels"] == 1);
+        CHECK(rr["rates_hz"] == json::array({400.0, 800.0}));
+        CHECK(rr["per_rate"].size() == 2);
+        CHECK((rr["kind"] == "sampled_data" || rr["kind"] == "persists" || rr["kind"] == "inconclusive"));
+        CHECK(contains(r.out, "rate refinement: "));
+      }
+    }
+    WHEN("--refine-rate 0 is given") {
+      const Result r = box.quadsim("falsify fails.json --claim converged --budget 2 --refine-rate 0 -o zero.json");
+      REQUIRE(r.code == 3);
+      const json rep = box.load("zero.json");
+      REQUIRE(rep["best"]["verdict"] == "fails");
+      THEN("the keys are there, the refinement null and nothing printed of it") {
+        REQUIRE(rep.contains("rate_refinement"));
+        CHECK(rep["rate_refinement"].is_null());
+        CHECK(rep["continuous_time_counterexample"] == false);
+        CHECK_FALSE(contains(r.out, "rate refinement"));
+      }
+    }
+  }
 }
 
 SCENARIO("falsify refuses bad options before flying, naming them", "[cli][falsify]") {
@@ -107,6 +171,12 @@ SCENARIO("falsify refuses bad options before flying, naming them", "[cli][falsif
       {"falsify small.json --claim converged -j 0 -o f.json", "--threads"},
       {"falsify small.json --claim converged -o .", "--output"},
       {"falsify small.json -o f.json", "--claim"},
+      {"falsify small.json --claim converged --refine-rate 7 -o f.json", "--refine-rate"},
+      {"falsify small.json --claim converged --refine-rate -1 -o f.json", "--refine-rate"},
+      {"falsify small.json --claim converged --refine-rate 2.5 -o f.json", "--refine-rate"},
+      {"falsify small.json --claim converged --refine-rate x -o f.json", "--refine-rate"},
+      // 20 kHz x 2^3 is above the controller's 1e5 Hz limit: refused before any flight.
+      {"falsify small.json --claim converged --set controller.rate_hz=20000 --refine-rate 3 -o f.json", "--refine-rate"},
   };
   for (const auto& c : cases) {
     const Result r = box.quadsim(c.args);
@@ -118,7 +188,8 @@ SCENARIO("falsify refuses bad options before flying, naming them", "[cli][falsif
   THEN("--help teaches the claims, the methods and the margin") {
     const Result h = box.quadsim("falsify --help");
     CHECK(h.code == 0);
-    for (const char* word : {"ud_bounded_away_from_zero", "nelder-mead", "cross-entropy", "margin", "--inside-only", "Exit codes"})
+    for (const char* word : {"ud_bounded_away_from_zero", "nelder-mead", "cross-entropy", "margin", "--inside-only", "Exit codes",
+                             "--refine-rate", "sampled_data", "persists"})
       CHECK(contains(h.out, word));
   }
 }

@@ -16,6 +16,11 @@
 
 namespace quadsim::sim {
 
+/// The largest controller.rate_hz a config may ask for [Hz] (io rejects more; rate refinement stays below).
+inline constexpr double kMaxControllerRateHz = 1e5;
+/// The largest simulation.max_total_steps a config may ask for.
+inline constexpr long kMaxTotalSteps = 1'000'000'000'000L;
+
 /// Section `initial_state`: where a flight starts.
 struct InitialStateConfig {
   Eigen::Vector3d position_W = Eigen::Vector3d::Zero();  ///< [m]
