@@ -10,8 +10,6 @@ namespace quadsim::montecarlo {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
 /// k(θ) = mean_i ln(1 − θ x_i), the profile maximiser of the shape for a given θ = −k/σ.
 double profile_k(double theta, const std::vector<double>& x) {
   double s = 0;

@@ -18,7 +18,12 @@ namespace {
 // operations, e.g. z == x) or do not overlap (each vector owns its data), so element i is read and
 // written only at index i and the compiler's runtime overlap checks are dead weight. ivdep drops
 // them; the per-element operations, and so the results, are unchanged.
+// (GCC's pragma; clang has none with the same meaning and would warn, so there it is empty.)
+#if defined(__clang__)
+#define QUADSIM_ELEMENTWISE
+#else
 #define QUADSIM_ELEMENTWISE _Pragma("GCC ivdep")
+#endif
 
 inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
 
