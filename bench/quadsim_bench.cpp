@@ -14,7 +14,9 @@
 //  * controllers: Kang, Lee and PX4 (controller.type) on the same flights (the config's, and random-attitude
 //    starts) and integrators (the study's CVODE, RK4 x1), flown in rotation flight by flight: CPU time and
 //    steps per flight, the ratios Lee/Kang and PX4/Kang, each controller's own cost per update() (its
-//    recorded states replayed in a tight loop), and allocations per sample for each controller.
+//    recorded states replayed in a tight loop), and allocations per sample for each controller. A fourth,
+//    diagnostic case, px4_no_vel_i (PX4 without its velocity integrators), shows what the cascade's slow
+//    integral mode costs CVODE (docs/performance.md "Controllers").
 //
 // Timings are CPU time of the measuring thread (clock_gettime(CLOCK_THREAD_CPUTIME_ID)), so other
 // processes on a shared machine inflate them less than wall time; the Monte-Carlo section reports
@@ -549,6 +551,18 @@ Config controller_config(const Config& base, quadsim::io::ControllerConfig::Type
   return quadsim::io::parse_config(doc, base.source + " (controller " + quadsim::io::to_string(type) + ")");
 }
 
+// A diagnostic, not a controller of the comparison: PX4's defaults with the velocity loop's integral
+// gains (MPC_XY_VEL_I_ACC, MPC_Z_VEL_I_ACC) set to 0, as Kang's study has K_i = 0. On the ideal plant
+// the integrators hold no bias to cancel; what they add is the cascade's slow closed-loop pole (≈ −I·P_pos
+// / (P_vel·P_pos + I): 0.18 1/s horizontal, 0.33 1/s vertical with PX4's defaults), the tail during which
+// PX4 is still moving when Kang has settled. Flying both isolates what that tail costs the integrator.
+Config px4_without_velocity_integrators(const Config& base) {
+  json doc = quadsim::io::to_json(controller_config(base, quadsim::io::ControllerConfig::Type::Px4));
+  doc["controller"]["MPC_XY_VEL_I_ACC"] = 0.0;
+  doc["controller"]["MPC_Z_VEL_I_ACC"] = 0.0;
+  return quadsim::io::parse_config(doc, base.source + " (controller px4, velocity integrators off)");
+}
+
 // The states at every controller sample of a flight (log rows: t, x, v, q, ω in columns 0..13).
 std::vector<quadsim::model::StateVector> recorded_states(const TrajectoryLog& log) {
   std::vector<quadsim::model::StateVector> xs;
@@ -599,13 +613,14 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
   using Type = quadsim::io::ControllerConfig::Type;
   const std::vector<ControllerCase> cases = {{"kang", controller_config(base, Type::Kang)},
                                              {"lee", controller_config(base, Type::Lee)},
-                                             {"px4", controller_config(base, Type::Px4)}};
+                                             {"px4", controller_config(base, Type::Px4)},
+                                             {"px4_no_vel_i", px4_without_velocity_integrators(base)}};
   const std::size_t nc = cases.size();
   const double T = 1.0 / base.controller.rate_hz;
   json described = json::object();
   for (const auto& c : cases) described[c.name] = quadsim::io::to_json(c.config)["controller"];
 
-  // Per-flight cost: the three controllers timed in rotation (A B C, B C A, C A B, ...) flight by flight.
+  // Per-flight cost: the controllers timed in rotation (A B C D, B C D A, ...) flight by flight.
   json flight_rows = json::array();
   std::map<std::string, std::vector<double>> total_us;  // per setting: sum over flights, per controller
   for (const auto& [fname, x0] : flights) {
@@ -646,7 +661,8 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
       per_setting.push_back({{"integrator", s.name},
                              {"per_controller", per},
                              {"cost_ratio_lee_to_kang", per["lee"]["cpu_us_per_flight"].get<double>() / k},
-                             {"cost_ratio_px4_to_kang", per["px4"]["cpu_us_per_flight"].get<double>() / k}});
+                             {"cost_ratio_px4_to_kang", per["px4"]["cpu_us_per_flight"].get<double>() / k},
+                             {"cost_ratio_px4_no_vel_i_to_kang", per["px4_no_vel_i"]["cpu_us_per_flight"].get<double>() / k}});
     }
     flight_rows.push_back({{"name", fname}, {"initial_state", state_json(x0)}, {"settings", per_setting}});
   }
@@ -654,9 +670,10 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
   for (const auto& s : settings) {
     const auto& tot = total_us[s.name];
     totals.push_back({{"integrator", s.name},
-                      {"cpu_us_all_flights", {{"kang", tot[0]}, {"lee", tot[1]}, {"px4", tot[2]}}},
+                      {"cpu_us_all_flights", {{"kang", tot[0]}, {"lee", tot[1]}, {"px4", tot[2]}, {"px4_no_vel_i", tot[3]}}},
                       {"cost_ratio_lee_to_kang", tot[1] / tot[0]},
-                      {"cost_ratio_px4_to_kang", tot[2] / tot[0]}});
+                      {"cost_ratio_px4_to_kang", tot[2] / tot[0]},
+                      {"cost_ratio_px4_no_vel_i_to_kang", tot[3] / tot[0]}});
   }
 
   // The controller's own cost: each controller's recorded closed-loop states (its flight on the first
@@ -667,8 +684,8 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
   for (const auto& [fname, x0] : flights) {
     std::vector<std::shared_ptr<const FlightModel>> models;
     std::vector<std::vector<quadsim::model::StateVector>> xs;
-    for (const auto& c : cases) {
-      models.push_back(make_model(c.config, settings.front().integrator));
+    for (std::size_t c = 0; c < 3; ++c) {  // kang, lee, px4 (the diagnostic's update() is PX4's)
+      models.push_back(make_model(cases[c].config, settings.front().integrator));
       TrajectoryLog log;
       Simulator(models.back()).fly(x0, &log);
       xs.push_back(recorded_states(log));
@@ -723,8 +740,9 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
       }
   return {{"config", base.source},
           {"controllers", described},
-          {"timing", "thread CPU time; the three controllers flown in rotation flight by flight (A B C, B C A, ...), "
-                     "median over repeats"},
+          {"timing", "thread CPU time; the controllers flown in rotation flight by flight (A B C D, B C D A, ...), "
+                     "median over repeats; px4_no_vel_i is a diagnostic (PX4 with MPC_XY_VEL_I_ACC = MPC_Z_VEL_I_ACC = 0), "
+                     "not a controller of the comparison"},
           {"update_timing", "each controller's own recorded closed-loop states (its flight on the first integrator) "
                             "replayed through update() in a tight loop, in rotation, median over repeats"},
           {"flights", flight_rows},

@@ -166,7 +166,7 @@ int cmd_falsify(const FalsifyArgs& a) {
         at = k + 1;
       }
     }
-    by_assumptions[assumptions_name(t)] = {{"flights", count},
+    by_assumptions[verify::assumptions_name(t)] = {{"flights", count},
                                            {"violations", violations},
                                            {"lowest_margin", margin_json(lowest)},
                                            {"lowest_margin_evaluation", at ? json(at) : json(nullptr)}};

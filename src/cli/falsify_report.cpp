@@ -11,10 +11,6 @@ namespace quadsim::cli {
 
 using nlohmann::json;
 
-const char* assumptions_name(verify::Tristate t) {
-  return t == verify::Tristate::True ? "inside" : t == verify::Tristate::False ? "outside" : "unknown";
-}
-
 json margin_json(double m) { return std::isfinite(m) ? json(m) : m > 0 ? json(nullptr) : json("-inf"); }
 
 json state_json(const sim::InitialStateConfig& s) {
@@ -41,7 +37,7 @@ json flight_json(const montecarlo::SearchSpace& space, const std::vector<double>
           {"reason", f.verdict.reason},
           {"status", f.status},
           {"message", f.message},
-          {"assumptions", assumptions_name(f.assumptions)},
+          {"assumptions", verify::assumptions_name(f.assumptions)},
           {"omega_tilde0", util::finite_or_null(f.omega_tilde0)},
           {"omega_tilde0_bound", util::finite_or_null(f.omega_tilde0_bound)}};
 }
@@ -65,7 +61,7 @@ json refinement_json(const montecarlo::RateRefinement& rr) {
                         {"value", util::finite_or_null(f.verdict.value)},
                         {"threshold", util::finite_or_null(f.verdict.threshold)},
                         {"margin", margin_json(f.margin)},
-                        {"assumptions", assumptions_name(f.assumptions)}});
+                        {"assumptions", verify::assumptions_name(f.assumptions)}});
   }
   return {{"levels", rr.levels},
           {"rates_hz", rates},

@@ -13,8 +13,6 @@
 
 namespace quadsim::cli {
 
-/// "inside", "outside" or "unknown": Theorem 2's assumptions verdict as the report spells it.
-const char* assumptions_name(verify::Tristate t);
 /// A margin: the number, null for +inf (not judged), "-inf" for a failure without a distance.
 nlohmann::json margin_json(double m);
 /// An initial state as the config writes it (quaternion w, x, y, z).

@@ -90,10 +90,6 @@ json initial_state_json(const sim::InitialStateConfig& s) {
           {"attitude", {{"quaternion", {s.attitude_WB.w(), s.attitude_WB.x(), s.attitude_WB.y(), s.attitude_WB.z()}}}}};
 }
 
-const char* assumptions_name(verify::Tristate t) {
-  return t == verify::Tristate::True ? "inside" : t == verify::Tristate::False ? "outside" : "unknown";
-}
-
 }  // namespace
 
 Evaluator flight_evaluator(const FlightStudy& study, int claim, std::vector<RunRecord>* last_records) {
@@ -183,7 +179,7 @@ json importance_study(const FlightStudy& study, const json& resolved, const std:
                {"threshold", thr},
                {"violated", r.worst.margin < 0},
                {"status", rec.status},
-               {"assumptions", assumptions_name(rec.assumptions)},
+               {"assumptions", verify::assumptions_name(rec.assumptions)},
                {"stage", r.worst_stage},
                {"level", r.worst_level < 0 ? json(nullptr) : json(r.worst_level)},
                {"index", r.worst_index},

@@ -25,10 +25,6 @@ std::string num(double x) {
   return b;
 }
 
-const char* assumptions_word(verify::Tristate t) {
-  return t == verify::Tristate::True ? "inside" : t == verify::Tristate::False ? "outside" : "unknown";
-}
-
 /// What one flight says, in the words of verdict_pattern.
 std::string outcome_word(const FalsifyFlight& f) {
   if (f.status != "ok") return f.status;
@@ -80,8 +76,8 @@ RefinementClass classify_refinement(const std::vector<RateFlight>& f) {
   std::string moved;
   for (const RateFlight& r : f)
     if (moved.empty() && r.flight.assumptions != f.front().flight.assumptions)
-      moved = std::string("Theorem 2's assumptions change with the rate: ") + assumptions_word(f.front().flight.assumptions) +
-              " at " + hz(f.front().rate_hz) + " Hz, " + assumptions_word(r.flight.assumptions) + " at " + hz(r.rate_hz) + " Hz";
+      moved = std::string("Theorem 2's assumptions change with the rate: ") + verify::assumptions_name(f.front().flight.assumptions) +
+              " at " + hz(f.front().rate_hz) + " Hz, " + verify::assumptions_name(r.flight.assumptions) + " at " + hz(r.rate_hz) + " Hz";
   const RateFlight& base = f.front();
   const RateFlight& top = f.back();
   if (!base.flight.violated()) return inconclusive("holds at the base rate " + hz(base.rate_hz) + " Hz: no violation to refine");

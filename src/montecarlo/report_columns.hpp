@@ -21,7 +21,7 @@ inline Outcome outcome_from(const json& v) {
   if (v.is_boolean()) return v.get<bool>() ? Outcome::Holds : Outcome::Fails;
   return Outcome::NotJudged;
 }
-inline const char* assumptions_name(Tristate t) { return t == Tristate::True ? "inside" : t == Tristate::False ? "outside" : "unknown"; }
+using verify::assumptions_name;
 inline Tristate assumptions_from(const std::string& s) {
   return s == "inside" ? Tristate::True : s == "outside" ? Tristate::False : Tristate::Unknown;
 }

@@ -306,9 +306,6 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
 
 namespace {
 json tristate_json(Tristate t) { return t == Tristate::Unknown ? json(nullptr) : json(t == Tristate::True); }
-const char* assumptions_status(Tristate t) {
-  return t == Tristate::True ? "inside" : t == Tristate::False ? "outside" : "unknown";
-}
 }  // namespace
 
 void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) {
@@ -362,7 +359,7 @@ void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) 
   if (r.assume_omega == Tristate::False) failed.push_back("omega_tilde0_within_bound");
   if (r.assume_omega == Tristate::Unknown) unknown.push_back("omega_tilde0_within_bound");
   json a = {{"holds", r.assumptions_hold()},
-            {"status", assumptions_status(r.assumptions)},
+            {"status", assumptions_name(r.assumptions)},
             {"failed", failed},
             {"unknown", unknown},
             {"omega_tilde0_within_bound", tristate_json(r.assume_omega)},

@@ -31,10 +31,6 @@ std::vector<std::filesystem::path> case_files() {
 
 Eigen::Vector3d vec3(const json& v) { return {v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>()}; }
 
-const char* assumptions_name(verify::Tristate t) {
-  return t == verify::Tristate::True ? "inside" : t == verify::Tristate::False ? "outside" : "unknown";
-}
-
 int claim_index(const std::string& name) {
   for (int c = 0; c < verify::kClaimCount; ++c)
     if (name == verify::kClaimNames[c]) return c;
@@ -69,8 +65,8 @@ bool still_violates(const json& c, const montecarlo::RunRecord& r, std::string& 
     if (k < 0) why += "unknown claim " + v.at("claim").get<std::string>() + "; ";
     else if (r.claim[k] != verify::Outcome::Fails) why += v.at("claim").get<std::string>() + " " + verify::to_string(r.claim[k]) + "; ";
   }
-  if (assumptions_name(r.assumptions) != c.at("assumptions").get<std::string>())
-    why += std::string("assumptions ") + assumptions_name(r.assumptions) + "; ";
+  if (verify::assumptions_name(r.assumptions) != c.at("assumptions").get<std::string>())
+    why += std::string("assumptions ") + verify::assumptions_name(r.assumptions) + "; ";
   return why.empty();
 }
 

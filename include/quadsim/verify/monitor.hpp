@@ -60,6 +60,11 @@ enum class FlightEnd : unsigned char { Ok, Diverged, SolverFailure, ControllerFa
 /// e.g. no controller sample or a bound that is not computable). Unknown is never "inside".
 enum class Tristate : unsigned char { False, True, Unknown };
 
+/// The reports' word for an assumptions verdict: "inside" (True), "outside" (False), "unknown".
+constexpr const char* assumptions_name(Tristate t) {
+  return t == Tristate::True ? "inside" : t == Tristate::False ? "outside" : "unknown";
+}
+
 /// The claims, in report order (index into MonitorResult::claims).
 enum ClaimIndex : int { kUdBounded = 0, kQtilde0Bounded = 1, kExponentialDecay = 2, kLyapunovNonincreasing = 3, kConverged = 4 };
 inline constexpr int kClaimCount = 5;
