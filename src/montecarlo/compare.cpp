@@ -185,7 +185,7 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
         if (!judged) (inside ? nj_in : nj_out) += 1;
         else if (r.metrics.recovered) (inside ? holds_in : holds_out) += 1;
         else (inside ? fails_in : fails_out) += 1;
-        t_inside.push_back(r.lee_prop1 == verify::Tristate::Unknown ? json("unknown") : json(inside ? "inside" : "outside"));
+        t_inside.push_back(verify::assumptions_name(r.lee_prop1));
         t_psi.push_back(r.lee_psi0);
       }
       e["lee_claims"] = {
