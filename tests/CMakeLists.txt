@@ -76,3 +76,12 @@ add_test(NAME "tools: the fuzz dictionary is generated from the schema, the hand
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/fuzz_dict.py --output ${CMAKE_CURRENT_BINARY_DIR}/fuzz-config.dict)
 set_tests_properties("tools: the fuzz dictionary is generated from the schema, the hand-written part lists no key"
   PROPERTIES LABELS tools TIMEOUT 60)
+
+# Every public type in include/quadsim/ has a doc comment directly above it (issue 16). The checker's
+# own self-test runs first: built-in snippets with and without comments, which it must tell apart.
+add_test(NAME "tools: the doc-comment checker flags an undocumented type (self-test)"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_doc_comments.py --self-test)
+add_test(NAME "tools: every public type in include/quadsim has a doc comment"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_doc_comments.py)
+set_tests_properties("tools: the doc-comment checker flags an undocumented type (self-test)"
+  "tools: every public type in include/quadsim has a doc comment" PROPERTIES LABELS tools TIMEOUT 60)

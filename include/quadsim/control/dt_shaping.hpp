@@ -20,6 +20,7 @@
 
 namespace quadsim::control {
 
+/// Parameters of the DT shaping of the reference (config `reference.dt_shaping`; the blend is defined below).
 struct DtShapingParams {
   bool enabled = true;        ///< false: apply() returns the reference unchanged
   double a = 2.0;             ///< blend decay rate a > 0 [1/s]

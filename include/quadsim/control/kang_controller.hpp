@@ -63,6 +63,9 @@ struct KangDiagnostics : Diagnostics {
 /// trajectory.csv's law columns of a Kang sample: q̃, ω̃_r and the flip (NaN before the first success).
 LawColumns law_columns(const KangDiagnostics& d);
 
+/// Kang, Sadegh & Urschel's dual-loop quaternion law (SPEC §3–§5): parameters only, immutable after
+/// construction; the per-flight memory is State. update() once per sample computes (f_t [N], τ_B [N m]) and
+/// the rotor speeds, and fills KangDiagnostics.
 class KangController {
  public:
   using Params = KangParams;                ///< section `controller` with type "kang"

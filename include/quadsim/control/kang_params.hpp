@@ -7,12 +7,15 @@
 
 namespace quadsim::control {
 
+/// How Kang's law builds the desired attitude q_d from the thrust direction n (SPEC §4 step 6).
 enum class AttitudeMode {
   Transport,  ///< mode T (default): q_d transported along n; no singularity, allows flips (SPEC §4 step 6)
   Explicit,   ///< mode E: q_d = p_min(n) ⊗ q_z(ψ_d); singular at n = −e_z
   Paper       ///< mode P: the paper-literal (31)–(33) with a backward difference (SPEC §5) — not recommended
 };
 
+/// Gains and options of Kang's law (config `controller` with type "kang"; the paper's Table IV by default).
+/// Units on each field.
 struct KangParams {
   AttitudeMode attitude_mode = AttitudeMode::Transport;
   Eigen::Vector3d K_v = Eigen::Vector3d::Constant(2.5);    ///< velocity gain [1/s]

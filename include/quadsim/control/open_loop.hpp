@@ -16,6 +16,7 @@ class OpenLoopController {
  public:
   using Params = OpenLoopParams;
   using DiagnosticsType = Diagnostics;  ///< the generic diagnostics only (has_tracking false)
+  /// No per-flight memory: the rotor speeds are held.
   struct State {};
 
   /// `rotor_speed` Ω_i [rad/s], each ≥ 0.

@@ -29,6 +29,8 @@ std::string describe(const nlohmann::json& value);
 /// A number for an error message: 10 significant digits, no trailing zeros (e.g. "1e+06", "0.05").
 std::string format_number(double x);
 
+/// One JSON object of a config being read: typed, validated accessors that name the JSON path in every
+/// error, and finish(), which rejects the keys no accessor read.
 class JsonObject {
  public:
   /// Throws ConfigError if `value` is not an object.

@@ -10,6 +10,7 @@
 
 namespace quadsim::io {
 
+/// An output file could not be written (open, write or rename failed); what() names the path.
 class OutputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

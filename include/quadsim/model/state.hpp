@@ -26,6 +26,8 @@ inline constexpr int kRotorCount = 4;
 inline constexpr int kExtendedStateSize = kStateSize + kRotorCount;
 using ExtendedStateVector = Eigen::Matrix<double, kExtendedStateSize, 1>;
 
+/// Offsets of the state's parts: x_W [m], v_W [m/s], q_WB (w, x, y, z), ω_B [rad/s]; in the extended
+/// state, then the four rotor speeds Ω_i [rad/s].
 struct StateIndex {
   static constexpr int kPosition = 0;
   static constexpr int kVelocity = 3;

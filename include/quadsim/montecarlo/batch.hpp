@@ -75,6 +75,8 @@ RunRecord fly_run(verify::CheckedSimulator& sim, const MonteCarloConfig& mc, std
 /// The initial state of run `index` as the flight uses it.
 sim::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64_t index);
 
+/// How run_batch flies a study: worker threads, the shard, progress, an optional stop flag, and the runs
+/// already flown (resume).
 struct BatchOptions {
   unsigned threads = 0;           ///< 0: hardware cores
   std::uint64_t shard_index = 0;  ///< K−1 of --shard K/M
@@ -87,6 +89,7 @@ struct BatchOptions {
   const std::vector<RunRecord>* prior = nullptr;
 };
 
+/// The runs of one batch (its shard), whether every run was flown, and its wall and CPU time [s].
 struct BatchResult {
   std::vector<RunRecord> records;  ///< the shard's slice, in index order (done == false: not run)
   bool complete = true;

@@ -45,6 +45,8 @@ struct CompareRecord {
   double lee_psi0 = 0.0;  ///< Lee only: Ψ(0) ∈ [0, 2]
 };
 
+/// The runs of a comparison study, per configuration and run; complete is false if it was stopped early.
+/// wall_s [s].
 struct CompareResult {
   std::vector<std::vector<CompareRecord>> records;  ///< [configuration][run]
   bool complete = true;

@@ -70,6 +70,8 @@ struct PointValue {
 /// discarded). values[i] must depend on point i only.
 using BatchEvaluator = std::function<void(const double* points, std::size_t n, PointValue* values)>;
 
+/// How a falsification search runs: method, evaluation budget, seed, stopping rule, progress and parallel
+/// starts.
 struct SearchOptions {
   SearchMethod method = SearchMethod::Default;
   std::uint64_t budget = 500;     ///< evaluations, counted exactly (≥ 1)
@@ -94,6 +96,8 @@ struct SearchOptions {
 /// The largest SearchOptions::parallel_starts.
 inline constexpr std::size_t kMaxParallelStarts = 64;
 
+/// What a search did and found: evaluations used and submitted, the first violation, the best point and
+/// its objective, and the best objective after each evaluation.
 struct SearchResult {
   std::uint64_t evaluations = 0;                 ///< evaluations used (≤ budget)
   std::uint64_t submitted = 0;                   ///< points handed to the evaluator (≥ evaluations)

@@ -17,12 +17,14 @@ namespace quadsim::montecarlo {
 using math::Quat;
 using math::Vector3d;
 
+/// How the sampler draws the initial attitude q_WB.
 enum class AttitudeDistribution {
   UniformSO3,   ///< Haar (uniform) on SO(3), Shoemake's method.
   TiltLimited,  ///< body z uniform (by area) on the cap of half-angle max_tilt_deg, heading uniform.
   Fixed,        ///< always fixed_attitude.
 };
 
+/// The distributions of the sampled initial state (the config's `montecarlo` section); units on each field.
 struct SamplerParams {
   AttitudeDistribution attitude = AttitudeDistribution::UniformSO3;
   /// TiltLimited only: cap half-angle [deg], in (0, 180]. 180 reproduces the Haar distribution.
@@ -38,6 +40,7 @@ struct SamplerParams {
   double body_rate_radius = 0.0;
 };
 
+/// One sampled initial state: position and velocity in W, body rate in B, attitude q_WB.
 struct InitialCondition {
   Vector3d position_W = Vector3d::Zero();   ///< [m]
   Vector3d velocity_W = Vector3d::Zero();   ///< [m/s]

@@ -41,7 +41,11 @@ struct StepResult {
   int flag = 0;             ///< the solver's return flag (CVODE's CV_*; 0 for RK4)
 };
 
+/// CVODE's settings for a flight (config `simulation.integrator` with type "cvode"). Tolerances apply to
+/// the SI state (m, m/s, unit quaternion, rad/s, and rad/s for rotor speeds).
 struct CvodeSettings {
+  /// Linear multistep family: Adams–Moulton (fixed-point corrector) or BDF (Newton; dense LU, or
+  /// block LU with rotor lag).
   enum class Method { Adams, Bdf };
   Method method = Method::Adams;
   /// Tolerances: w_i = 1/(rtol |y_i| + atol) in CVODE's WRMS norm. The state is O(1) in SI units

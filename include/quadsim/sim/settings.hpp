@@ -31,6 +31,7 @@ struct InitialStateConfig {
 
 /// Section `simulation.integrator`: CVODE (adaptive BDF/Adams) or fixed-step RK4 per controller period.
 struct IntegratorConfig {
+  /// `simulation.integrator.type`.
   enum class Type { Cvode, Rk4 };
   Type type = Type::Cvode;
   CvodeSettings cvode;
@@ -61,6 +62,7 @@ struct SimulationConfig {
 /// LeeParams::scaled_from_paper(vehicle)), px4 (the PX4-style cascade; io's default
 /// Px4Params::defaults_for(vehicle)). Only the chosen type's member is meaningful.
 struct ControllerConfig {
+  /// `controller.type`: one enumerator per registered controller (sim/controllers.hpp).
   enum class Type { QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_ENUM_) };
   Type type = Type::Kang;
   double rate_hz = 400.0;  ///< controller sample rate [Hz]

@@ -89,6 +89,8 @@ class FlightModel {
 /// The observers of one flight, notified in order (no ownership; may be empty).
 using Observers = std::vector<FlightObserver*>;
 
+/// Flies a shared, immutable FlightModel. Owns the integrator (its solver memory and scratch), so a
+/// Simulator is per thread; fly() allocates nothing per sample.
 class Simulator {
  public:
   explicit Simulator(std::shared_ptr<const FlightModel> model);

@@ -6,6 +6,7 @@
 
 namespace quadsim::verify {
 
+/// Thresholds and options of the claim checks (the config's `checks` section); units on each field.
 struct ChecksConfig {
   Eigen::MatrixXd lyapunov_Q;          ///< Q of (35); empty ⇒ identity of the mode's dimension
   double min_ud_norm = 0.1;            ///< ‖u_d‖ bounded away from zero: min ‖u_d‖ ≥ this [m/s²]

@@ -11,6 +11,7 @@
 
 namespace quadsim::verify {
 
+/// A least-squares fit of ln V against t over a window of samples: the exponential decay rate of V.
 struct DecayFit {
   double rate = 0.0;       ///< −d(ln V)/dt [1/s]; > 0 for decay
   double intercept = 0.0;  ///< fitted ln V at t = 0 (V in its own units)

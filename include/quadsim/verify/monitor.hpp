@@ -83,6 +83,8 @@ inline constexpr bool kTheorem2Claim[kClaimCount] = {true, true, true, false, tr
 /// Returns that bound [1/s]; +inf for N < 3 or W ≤ 0.
 double decay_rate_uncertainty(std::size_t points, double window_s, double ripple);
 
+/// What FlightMonitor found over one Kang flight: V's extremes, the minima of ‖u_d‖ [m/s²] and q̃0 and
+/// their times [s], the decay fit, Theorem 2's assumptions and the verdict on each claim.
 struct MonitorResult {
   long samples = 0;
   double V0 = 0.0, V_final = 0.0;
@@ -132,6 +134,8 @@ struct MonitorResult {
   bool any_theorem2_claim_fails() const;
 };
 
+/// The claims monitor of Kang's law: observe() each controller sample's KangDiagnostics in order, then
+/// finish() gives the MonitorResult. Allocates nothing per sample.
 class FlightMonitor {
  public:
   explicit FlightMonitor(const MonitorSetup& setup);

@@ -124,6 +124,9 @@ double attitude_error_function(const Eigen::Matrix3d& R_d, const Eigen::Matrix3d
 /// e_R = ½ (R_dᵀR − RᵀR_d)^∨ (CDC (8)), in body axes; = sin θ a for R_dᵀR = exp(θ â).
 Eigen::Vector3d attitude_error_vector(const Eigen::Matrix3d& R_d, const Eigen::Matrix3d& R);
 
+/// Lee, Leok & McClamroch's geometric tracking controller on SE(3) (CDC 2010, (11)–(16)): parameters only,
+/// immutable; per-flight memory in State. update() once per sample gives f [N] and M [N m] from e_x, e_v,
+/// e_R, e_Ω.
 class LeeController {
  public:
   using Params = LeeParams;             ///< section `controller` with type "lee"

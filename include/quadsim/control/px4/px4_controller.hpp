@@ -79,6 +79,8 @@ struct Px4Terms {
   double f_t = 0.0;                        ///< commanded collective thrust [N]
 };
 
+/// The PX4-style cascade of the file comment: parameters only, immutable; per-flight memory (integrals,
+/// derivative filters, saturation flags) in State. update() once per sample gives (f_t [N], τ_B [N m]) and the rotor speeds.
 class Px4Controller {
  public:
   using Params = Px4Params;             ///< section `controller` with type "px4"
