@@ -11,7 +11,8 @@ Exit codes used by the tools:
 import json
 import os
 import sys
-import tempfile
+
+import _atomic
 
 import matplotlib
 
@@ -73,29 +74,12 @@ def save_figure_atomically(fig, path, dpi):
 
     A reader therefore never sees a half-written PNG, and a failed render leaves any previous file intact.
     """
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".plot-", suffix=".png", dir=directory)
     try:
-        with os.fdopen(fd, "wb") as f:
-            fig.savefig(f, format="png", dpi=dpi)
-        os.chmod(tmp, 0o666 & ~current_umask())  # mkstemp creates 0600; give the usual permissions
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+        _atomic.replace_atomically(path, lambda f: fig.savefig(f, format="png", dpi=dpi), binary=True, prefix=".plot-")
     finally:
         plt.close(fig)
 
 
-def current_umask():
-    """The process umask (os offers no way to read it without setting it)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def positive_int(text):

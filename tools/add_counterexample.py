@@ -42,6 +42,8 @@ import subprocess
 import sys
 import tempfile
 
+import _atomic
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMA = "quadsim.counterexample/1"
 
@@ -119,12 +121,8 @@ def write_case(case, out_dir, force):
     path = os.path.join(out_dir, case["id"] + ".json")
     if os.path.exists(path) and not force:
         die(2, f"{path} exists (--force to replace it)")
-    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".tmp_", suffix=".json")
-    with os.fdopen(fd, "w") as f:
-        json.dump(case, f, indent=1)
-        f.write("\n")
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, path)  # atomic: a half-written case is never seen
+    # atomic: a half-written case is never seen, a failed write leaves no temporary
+    _atomic.write_text_atomically(path, json.dumps(case, indent=1) + "\n", prefix=".tmp_")
     v = ", ".join(f"{x['claim']} {x['value']:.4g} < {x['threshold']}" for x in case["violations"])
     print(f"{path}: {case['source']['text']} ({case['assumptions']}): {v}")
 

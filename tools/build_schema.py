@@ -19,7 +19,8 @@ import difflib
 import json
 import os
 import sys
-import tempfile
+
+import _atomic
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMA_DIR = os.path.join("configs", "schema")
@@ -100,16 +101,7 @@ def assemble():
 
 def write_atomically(path, text):
     """Temp file in the same directory, then rename: a reader never sees half a schema."""
-    full = os.path.join(ROOT, path)
-    fd, tmp = tempfile.mkstemp(prefix=".build_schema.", suffix=".tmp", dir=os.path.dirname(full))
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)  # mkstemp makes it 0600; the schema is a shipped, world-readable file
-        os.replace(tmp, full)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    _atomic.write_text_atomically(os.path.join(ROOT, path), text, prefix=".build_schema.")
 
 
 def main():

@@ -16,7 +16,8 @@ import json
 import os
 import re
 import sys
-import tempfile
+
+import _atomic
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMA = os.path.join("configs", "schema", "quadsim.config.schema.json")
@@ -108,17 +109,7 @@ def schema_tokens(path):
 
 def write_atomically(path, text):
     """Temp file beside the target, then rename: libFuzzer never reads a half-written dictionary."""
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".fuzz_dict.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    _atomic.write_text_atomically(path, text, prefix=".fuzz_dict.")
 
 
 def main():
