@@ -38,7 +38,8 @@ std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& c, con
   m.k_q = k.k_q;
   m.dt_shaping = c.dt_shaping.enabled;
   m.theory_law = k.attitude_mode != control::AttitudeMode::Paper;
-  m.ideal_actuator = k.actuator == control::Actuator::Ideal;
+  // Theorem 2 takes the commanded wrench as applied: lagging rotors break that as clipped ones do.
+  m.ideal_actuator = k.actuator == control::Actuator::Ideal && !c.vehicle.rotor_dynamics.enabled;
   m.P.topLeftCorner(dim, dim) = m.certificate.P;
   const auto* steps = std::get_if<control::VelocityStepsReference>(&c.reference.position());
   m.smooth_reference = !(steps && steps->rise_time == 0.0 && steps->levels.size() > 1);

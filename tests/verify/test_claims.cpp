@@ -117,3 +117,25 @@ SCENARIO("A non-finite command is a controller failure, not a solver failure or 
     CHECK(std::string(r.monitor->converged().reason) == "controller failed");
   }
 }
+
+SCENARIO("Rotor lag puts a Kang flight outside Theorem 2's actuator assumption", "[verify][claims]") {
+  GIVEN("the 30 degree recovery, inside the assumptions with ideal rotors") {
+    io::Config c = shipped("tilt30_recovery.json");
+    const verify::CheckedFlight ideal = fly(c);
+    REQUIRE(ideal.monitor);
+    REQUIRE(ideal.monitor->assumptions_hold());
+    REQUIRE(ideal.monitor->assume_actuator);
+    WHEN("the same flight has first-order rotor lag (actuator still \"ideal\": no clipping)") {
+      c.vehicle.rotor_dynamics.enabled = true;
+      c.vehicle.rotor_dynamics.time_constant_up = c.vehicle.rotor_dynamics.time_constant_down = 0.02;
+      const verify::CheckedFlight lag = fly(c);
+      REQUIRE(lag.monitor);
+      REQUIRE(lag.status == sim::FlightStatus::Ok);
+      THEN("the theorem's applied-as-commanded wrench is not assumed, so the flight is outside") {
+        CHECK_FALSE(lag.monitor->assume_actuator);
+        CHECK_FALSE(lag.monitor->assumptions_hold());
+        CHECK(lag.monitor->assumptions == verify::Tristate::False);
+      }
+    }
+  }
+}

@@ -29,6 +29,8 @@ struct MonitorSetup {
   double k_q = 0.0;
   bool dt_shaping = false;           ///< reference.dt_shaping.enabled
   bool theory_law = false;           ///< attitude mode T or E (the law the theorem is about)
+  /// The wrench reaches the plant as commanded: controller.actuator "ideal" and no rotor lag
+  /// (vehicle.rotor_dynamics off). Theorem 2 assumes both.
   bool ideal_actuator = false;
   bool smooth_reference = false;     ///< x_d is C⁴ (no raw velocity steps): the proof needs ẍ_d⁽³⁾, x_d⁽⁴⁾
   Eigen::Matrix<double, 9, 9> P = Eigen::Matrix<double, 9, 9>::Zero();  ///< certificate P, zero-padded
