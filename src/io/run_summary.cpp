@@ -40,6 +40,7 @@ json flight_summary(const verify::CheckedFlight& r, const verify::CheckedModel& 
     verify::add_to_summary(*model.monitor_setup(), *r.monitor, j);
     j["certificate"] = verify::to_json(model.monitor_setup()->certificate);
   }
+  if (r.lee && model.lee_monitor_setup()) verify::add_to_summary(*model.lee_monitor_setup(), *r.lee, j);
   j["notes"] = config.notes;
   j["config"] = to_json(config);
   return j;

@@ -46,8 +46,19 @@ std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& c, con
   return m;
 }
 
+std::optional<LeeMonitorSetup> make_lee_monitor_setup(const sim::FlightSettings& c, const ChecksConfig& checks) {
+  if (c.controller.type != sim::ControllerConfig::Type::Lee) return std::nullopt;
+  LeeMonitorSetup s;
+  s.gains = c.controller.lee;
+  s.vehicle = c.vehicle;
+  s.checks = checks;
+  // Lee's propositions, like Theorem 2, take the commanded wrench as applied.
+  s.ideal_actuator = c.controller.lee.actuator == control::Actuator::Ideal && !c.vehicle.rotor_dynamics.enabled;
+  return s;
+}
+
 CheckedModel::CheckedModel(const sim::FlightSettings& flight, const ChecksConfig& checks)
-    : checks_(checks), monitor_(make_monitor_setup(flight, checks)) {
+    : checks_(checks), monitor_(make_monitor_setup(flight, checks)), lee_monitor_(make_lee_monitor_setup(flight, checks)) {
   flight_ = std::make_shared<const sim::FlightModel>(flight);  // after the set-up: config errors first
 }
 
@@ -67,9 +78,26 @@ void ClaimsObserver::on_finish(const sim::FlightResult& result) {
                             fe.body_rate_error);
 }
 
+void LeeClaimsObserver::on_finish(const sim::FlightResult& result) {
+  const sim::FinalErrors fe = sim::final_errors(result);
+  result_ = monitor_.finish(to_flight_end(result.status), fe.position_error, fe.velocity_error, fe.attitude_error_deg,
+                            fe.body_rate_error);
+}
+
 CheckedFlight CheckedSimulator::fly(const sim::InitialStateConfig& x0, sim::TrajectoryLog* log,
                                     const sim::Observers& extra) {
   CheckedFlight f;
+  if (model_->lee_monitor_setup()) {
+    LeeClaimsObserver lee(*model_->lee_monitor_setup());
+    sim::Observers observers;
+    observers.reserve(1 + extra.size());
+    observers.push_back(&lee);
+    observers.insert(observers.end(), extra.begin(), extra.end());
+    if (log) log->set_value_source(nullptr);
+    static_cast<sim::FlightResult&>(f) = sim_.fly(x0, log, observers);
+    f.lee = lee.result();
+    return f;
+  }
   if (!model_->monitor_setup()) {
     if (log) log->set_value_source(nullptr);
     static_cast<sim::FlightResult&>(f) = sim_.fly(x0, log, extra);

@@ -3,8 +3,8 @@
 //
 // sim flies a controller on a plant and notifies observers; which claims are checked is decided here:
 // for the Kang controller the Theorem 1/2 monitor (verify/monitor.hpp) with the certificate of its
-// gains; for the other controllers no claims monitor (Lee's conditions are judged per start by
-// verify/lee_conditions.hpp). Both types are immutable after construction except the simulator, which
+// gains; for the Lee controller the monitor of its Propositions 1–3 (verify/lee_monitor.hpp); for the
+// others (open loop, PX4: no theorem) no claims monitor. Both types are immutable after construction except the simulator, which
 // like sim::Simulator serves one thread at a time.
 #pragma once
 
@@ -14,6 +14,7 @@
 
 #include "quadsim/sim/simulation.hpp"
 #include "quadsim/verify/checks.hpp"
+#include "quadsim/verify/lee_monitor.hpp"
 #include "quadsim/verify/monitor.hpp"
 
 namespace quadsim::verify {
@@ -22,6 +23,10 @@ namespace quadsim::verify {
 /// controller without the paper's claims. Throws util::ConfigError naming `checks.lyapunov_Q` (wrong
 /// size, or no certificate for that Q) or `controller` (gains outside the theorem's assumptions).
 std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& flight, const ChecksConfig& checks);
+
+/// The Lee monitor's set-up of a flight (its gains, vehicle and checks' thresholds; ψ1 and e_xmax at
+/// LeeConditionOptions' defaults), or nullopt for another controller.
+std::optional<LeeMonitorSetup> make_lee_monitor_setup(const sim::FlightSettings& flight, const ChecksConfig& checks);
 
 /// An immutable flight model with the claims monitor set-up of its controller; shared between threads.
 class CheckedModel {
@@ -35,16 +40,20 @@ class CheckedModel {
   const ChecksConfig& checks() const { return checks_; }
   /// The certificate and thresholds of the claims monitor (kang controller only).
   const std::optional<MonitorSetup>& monitor_setup() const { return monitor_; }
+  /// The set-up of the Lee monitor (lee controller only).
+  const std::optional<LeeMonitorSetup>& lee_monitor_setup() const { return lee_monitor_; }
 
  private:
   std::shared_ptr<const sim::FlightModel> flight_;
   ChecksConfig checks_;
   std::optional<MonitorSetup> monitor_;
+  std::optional<LeeMonitorSetup> lee_monitor_;
 };
 
-/// A flight's result with the claims monitor's verdicts (monitor empty without a claims monitor).
+/// A flight's result with the claims monitor's verdicts (monitor: Kang's, lee: Lee's; empty otherwise).
 struct CheckedFlight : sim::FlightResult {
   std::optional<MonitorResult> monitor;
+  std::optional<LeeMonitorResult> lee;
 };
 
 /// The Theorem 1/2 monitor as an observer of the sampled loop: FlightMonitor fed by the loop, its
