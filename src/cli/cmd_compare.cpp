@@ -92,7 +92,9 @@ int cmd_compare(const CompareArgs& a) {
                                       "): give files different names");
     e.resolved = io::to_json(config);
     e.resolved.erase("initial_state");
-    e.model = make_model(config, path)->flight_ptr();  // compare judges recovery, not the claims
+    const auto checked = make_model(config, path);
+    e.model = checked->flight_ptr();  // compare judges recovery, not Kang's claims
+    e.lee_monitor = checked->lee_monitor_setup();  // Lee's propositions, per run
     entries.push_back(std::move(e));
   }
   if (n) settings.sampling.n = *n;

@@ -69,8 +69,18 @@ CompareResult run_compare(const std::vector<CompareEntry>& entries, const Compar
         const sim::FlightSettings& cfg = entries[c].model->config();
         verify::FlightMetricsObserver obs(cfg.reference, settings.criteria, cfg.vehicle.max_rotor_speed,
                                           1.0 / cfg.controller.rate_hz);
-        const sim::FlightResult r = sim->fly(initial_state_of(settings.sampling, i), nullptr, {&obs});
+        std::optional<verify::LeeClaimsObserver> lee;
+        if (entries[c].lee_monitor) lee.emplace(*entries[c].lee_monitor);
+        const sim::FlightResult r =
+            lee ? sim->fly(initial_state_of(settings.sampling, i), nullptr, {&obs, &*lee})
+                : sim->fly(initial_state_of(settings.sampling, i), nullptr, {&obs});
         CompareRecord& rec = res.records[c][i];
+        if (lee) {  // its on_finish ran inside fly()
+          for (int k = 0; k < verify::kLeeClaimCount; ++k) {
+            rec.lee_outcome[k] = lee->result().claims[k].outcome;
+            rec.lee_assumptions[k] = lee->result().assumptions[k];
+          }
+        }
         rec.status = sim::to_string(r.status);
         rec.metrics = obs.finish();
         rec.metrics.recovered = rec.metrics.recovered && r.status == sim::FlightStatus::Ok;
@@ -196,6 +206,40 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
           {"outside", out}, {"holds_outside", holds_out}, {"fails_outside", fails_out}, {"not_judged_outside", nj_out},
           {"status_inside", fails_in ? "fails" : holds_in ? "holds" : "inconclusive"}};
       e["lee_runs"] = {{"assumptions", t_inside}, {"psi0", t_psi}};
+    }
+    // Lee's claims monitor (verify/lee_monitor.hpp): each proposition's claim per run, three-valued, and
+    // its tally. Only the runs inside a claim's own proposition count for its status.
+    if (entries[c].lee_monitor) {
+      json per_claim = json::object(), per_run = json::object();
+      for (int k = 0; k < verify::kLeeClaimCount; ++k) {
+        std::size_t in = 0, holds_in = 0, fails_in = 0, nj_in = 0, out = 0, unknown = 0;
+        json t_a = json::array(), t_v = json::array();
+        for (const CompareRecord& r : recs) {
+          if (!r.done) continue;
+          const verify::Tristate a = r.lee_assumptions[k];
+          const verify::Outcome o = r.lee_outcome[k];
+          if (a == verify::Tristate::True) {
+            ++in;
+            (o == verify::Outcome::Holds ? holds_in : o == verify::Outcome::Fails ? fails_in : nj_in) += 1;
+          } else {
+            (a == verify::Tristate::False ? out : unknown) += 1;
+          }
+          t_a.push_back(verify::assumptions_name(a));
+          t_v.push_back(verify::to_string(o));
+        }
+        per_claim[verify::kLeeClaimNames[k]] = {
+            {"proposition", verify::kLeeClaimSource[k]}, {"inside", in},         {"holds_inside", holds_in},
+            {"fails_inside", fails_in},                  {"not_judged_inside", nj_in}, {"outside", out},
+            {"unknown", unknown},
+            {"status_inside", fails_in ? "fails" : holds_in ? "holds" : "inconclusive"}};
+        per_run[verify::kLeeClaimNames[k]] = {{"assumptions", t_a}, {"verdict", t_v}};
+      }
+      e["lee_monitor"] = {{"claims", per_claim},
+                          {"runs", per_run},
+                          {"note", "Lee's Propositions 1-3 judged along each flight (verify/lee_monitor.hpp; the "
+                                   "run summary's lee_claims): a claim's status counts only the runs inside its own "
+                                   "proposition's conditions. lee_claims above judges recovery under Prop. 1's "
+                                   "attitude conditions alone, a weaker premise than Prop. 3 states"}};
     }
     e["runs"] = {{"index", t_index},          {"tilt0_deg", t_tilt},      {"status", t_status},
                  {"recovered", t_recovered},  {"recovery_time", t_time},  {"min_ud_norm", t_ud},

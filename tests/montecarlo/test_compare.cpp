@@ -6,6 +6,7 @@
 
 #include "quadsim/io/config.hpp"
 #include "quadsim/montecarlo/compare.hpp"
+#include "quadsim/verify/checked_flight.hpp"
 
 using namespace quadsim;
 using nlohmann::json;
@@ -80,5 +81,48 @@ SCENARIO("the Lee claim is judged inside its own assumptions", "[compare][lee]")
       CHECK(c["outside"] == 8);
       CHECK(c["status_inside"] == "inconclusive");
     }
+  }
+}
+
+SCENARIO("the Lee claims monitor is flown beside the metrics and tallied per proposition", "[compare][lee]") {
+  GIVEN("small starts under Lee with the ideal actuator, the entry carrying the monitor's set-up") {
+    montecarlo::CompareEntry e = lee_entry("ideal");
+    io::Config cfg = io::parse_config(e.resolved, e.name);
+    e.lee_monitor = verify::make_lee_monitor_setup(cfg, cfg.checks);
+    REQUIRE(e.lee_monitor);
+    const std::vector<montecarlo::CompareEntry> entries = {e};
+    const montecarlo::CompareSettings s = small_starts();
+    const auto one = montecarlo::run_compare(entries, s, 1, false, nullptr);
+    const auto two = montecarlo::run_compare(entries, s, 2, false, nullptr);
+    const json rep = montecarlo::compare_report(entries, s, two);
+    const json& m = rep["configurations"][0]["lee_monitor"];
+    THEN("every claim is reported per run, three-valued, with its proposition's assumptions") {
+      for (const char* name : verify::kLeeClaimNames) {
+        REQUIRE(m["runs"][name]["verdict"].size() == 8);
+        REQUIRE(m["runs"][name]["assumptions"].size() == 8);
+        const json& c = m["claims"][name];
+        CHECK(c["inside"].get<int>() + c["outside"].get<int>() + c["unknown"].get<int>() == 8);
+      }
+      // Prop. 1 holds at these small starts and its level-set bound is kept; Props. 2 and 3 need gains the
+      // paper's scaled ones do not meet (verify/lee_monitor.hpp), so every run is outside them.
+      CHECK(m["claims"]["attitude_error_bounded"]["inside"] == 8);
+      CHECK(m["claims"]["attitude_error_bounded"]["status_inside"] == "holds");
+      CHECK(m["claims"]["converged"]["outside"] == 8);
+      CHECK(m["claims"]["exponential_decay"]["status_inside"] == "inconclusive");
+    }
+    THEN("the per-run verdicts do not depend on the threads") {
+      for (std::size_t i = 0; i < 8; ++i)
+        for (int k = 0; k < verify::kLeeClaimCount; ++k) {
+          CHECK(one.records[0][i].lee_outcome[k] == two.records[0][i].lee_outcome[k]);
+          CHECK(one.records[0][i].lee_assumptions[k] == two.records[0][i].lee_assumptions[k]);
+        }
+      CHECK(montecarlo::compare_report(entries, s, one)["configurations"] == rep["configurations"]);
+    }
+  }
+  GIVEN("an entry without the monitor's set-up (a Kang or PX4 configuration)") {
+    const std::vector<montecarlo::CompareEntry> entries = {lee_entry("ideal")};
+    const montecarlo::CompareSettings s = small_starts();
+    const json rep = montecarlo::compare_report(entries, s, montecarlo::run_compare(entries, s, 1, false, nullptr));
+    THEN("no lee_monitor block is written") { CHECK_FALSE(rep["configurations"][0].contains("lee_monitor")); }
   }
 }

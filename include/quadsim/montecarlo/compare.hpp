@@ -10,11 +10,13 @@
 #include <atomic>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/verify/flight_metrics.hpp"
+#include "quadsim/verify/lee_monitor.hpp"
 
 namespace quadsim::montecarlo {
 
@@ -24,6 +26,8 @@ struct CompareEntry {
   std::string source;                             ///< the config file
   std::shared_ptr<const sim::FlightModel> model;  ///< built from it
   nlohmann::json resolved;                        ///< its resolved config (recorded in the report)
+  /// Lee only: the set-up of Lee's claims monitor (verify/lee_monitor.hpp), flown beside the metrics.
+  std::optional<verify::LeeMonitorSetup> lee_monitor;
 };
 
 /// What every configuration shares: the sampled starts, the recovery criteria, the tilt bins.
@@ -43,6 +47,11 @@ struct CompareRecord {
   /// assumes). Unknown for other controllers.
   verify::Tristate lee_prop1 = verify::Tristate::Unknown;
   double lee_psi0 = 0.0;  ///< Lee only: Ψ(0) ∈ [0, 2]
+  /// Lee only (an entry with lee_monitor): each claim's outcome and assumptions (verify::kLeeClaimNames order).
+  verify::Outcome lee_outcome[verify::kLeeClaimCount] = {verify::Outcome::NotJudged, verify::Outcome::NotJudged,
+                                                         verify::Outcome::NotJudged, verify::Outcome::NotJudged};
+  verify::Tristate lee_assumptions[verify::kLeeClaimCount] = {verify::Tristate::Unknown, verify::Tristate::Unknown,
+                                                              verify::Tristate::Unknown, verify::Tristate::Unknown};
 };
 
 /// The runs of a comparison study, per configuration and run; complete is false if it was stopped early.
