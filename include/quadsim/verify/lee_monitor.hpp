@@ -33,7 +33,7 @@
 // With the paper's gains scaled to a vehicle no start is inside Prop. 2 or 3 (the coupling condition fails
 // at hover by a factor ≈ 50, lee_conditions.hpp), so those claims are reported with every run outside;
 // Prop. 1 holds for most starts. Gains that satisfy Prop. 2 exist (tests/verify/test_lee_monitor.cpp), but
-// its level condition then admits only starts within about a degree and a centimetre.
+// its level condition then admits only starts within about 0.1° of R_d(0) and under 3 mm from x_d.
 #pragma once
 
 #include <limits>
