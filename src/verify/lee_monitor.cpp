@@ -4,13 +4,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include "claim_rules.hpp"
 #include "quadsim/util/json.hpp"
 
 namespace quadsim::verify {
 
+using detail::holds_if;
+using detail::not_judged;
+
 namespace {
-Outcome holds_if(bool ok) { return ok ? Outcome::Holds : Outcome::Fails; }
-Verdict not_judged(double value, double threshold, const char* why) { return {Outcome::NotJudged, value, threshold, why}; }
 Tristate inside_if(bool inside) { return inside ? Tristate::True : Tristate::False; }
 }  // namespace
 
@@ -84,38 +86,18 @@ LeeMonitorResult LeeMonitor::finish(FlightEnd end, double pos_err, double vel_er
 
   const double psi_threshold = std::min(r.psi_bound * (1.0 + c.lyapunov_rise_tolerance), 2.0);
   const double rate = r.fit.valid ? r.fit.rate : std::nan("");
-  const struct { double err, thr; } errs[4] = {{pos_err, c.converged_position},
-                                               {vel_err, c.converged_velocity},
-                                               {att_err_deg, c.converged_attitude_deg},
-                                               {rate_err, c.converged_body_rate}};
-  int worst = 0;
-  double worst_ratio = -1.0;
-  bool conv = true;
-  for (int i = 0; i < 4; ++i) {
-    const double ratio = std::isnan(errs[i].err) ? std::numeric_limits<double>::infinity() : errs[i].err / errs[i].thr;
-    conv = conv && errs[i].err <= errs[i].thr;
-    if (ratio > worst_ratio) {
-      worst_ratio = ratio;
-      worst = i;
-    }
-  }
+  const detail::FinalErrorCheck fe = detail::check_final_errors(c, pos_err, vel_err, att_err_deg, rate_err);
+  const int worst = fe.worst;
 
   Verdict* v = r.claims;
   const double e_x_max = setup_->options.e_x_max;
-  if (r.end == FlightEnd::SolverFailure) {
-    const char* why = "solver_failure: a numerical failure (integrator or step budget) says nothing about the claim";
+  if (r.end == FlightEnd::SolverFailure || !sampled) {
+    const char* why = !sampled ? "no controller sample"
+                               : "solver_failure: a numerical failure (integrator or step budget) says nothing about the claim";
     v[kLeeAttitudeBounded] = not_judged(r.max_psi, psi_threshold, why);
     v[kLeePositionBounded] = not_judged(r.max_e_x, e_x_max, why);
     v[kLeeExponentialDecay] = not_judged(rate, c.min_decay_rate, why);
-    v[kLeeConverged] = not_judged(errs[worst].err, errs[worst].thr, why);
-    return r;
-  }
-  if (!sampled) {
-    const char* why = "no controller sample";
-    v[kLeeAttitudeBounded] = not_judged(r.max_psi, psi_threshold, why);
-    v[kLeePositionBounded] = not_judged(r.max_e_x, e_x_max, why);
-    v[kLeeExponentialDecay] = not_judged(rate, c.min_decay_rate, why);
-    v[kLeeConverged] = not_judged(errs[worst].err, errs[worst].thr, why);
+    v[kLeeConverged] = not_judged(fe.err[worst], fe.thr[worst], why);
     return r;
   }
   const bool stopped = r.end == FlightEnd::Diverged || r.end == FlightEnd::ControllerFailure;
@@ -126,31 +108,13 @@ LeeMonitorResult LeeMonitor::finish(FlightEnd end, double pos_err, double vel_er
   v[kLeePositionBounded] = {holds_if(r.max_e_x < e_x_max), r.max_e_x, e_x_max, ""};
 
   // Exponential decay of E, judged from its peak (the rules of Kang's decay claim).
-  Verdict& d = v[kLeeExponentialDecay];
-  d = {Outcome::NotJudged, rate, c.min_decay_rate, ""};
-  const double u = r.fit_uncertainty;
-  if (stopped) {
-    d.outcome = Outcome::Fails;
-    d.reason = stop_reason;
-  } else if (!(r.E_peak > c.lyapunov_floor)) {
-    d.reason = "E never exceeds checks.lyapunov_floor: nothing to decay";
-  } else if (r.envelope_log_excess > std::log(c.decay_envelope_factor)) {
-    d.outcome = Outcome::Fails;
-    d.reason = "E leaves decay_envelope_factor E_peak exp(-min_decay_rate (t - t_peak))";
-  } else if (!r.fit.valid) {
-    d.reason = "fit window too short: fewer than 3 samples above checks.lyapunov_floor after E's peak";
-  } else if (r.fit.r_squared < c.min_fit_r_squared) {
-    d.outcome = Outcome::Fails;
-    d.reason = "fit r^2 below checks.min_fit_r_squared";
-  } else if (rate - u >= c.min_decay_rate) {
-    d.outcome = Outcome::Holds;
-  } else if (rate + u < c.min_decay_rate) {
-    d.outcome = Outcome::Fails;
-  } else {
-    d.reason = "fit inconclusive: the ZOH ripple bound (decay_rate_uncertainty) straddles min_decay_rate";
-  }
+  v[kLeeExponentialDecay] = detail::judge_decay(
+      c, stopped ? stop_reason : nullptr, r.E_peak, r.fit, r.fit_uncertainty, r.envelope_log_excess,
+      {"E never exceeds checks.lyapunov_floor: nothing to decay",
+       "E leaves decay_envelope_factor E_peak exp(-min_decay_rate (t - t_peak))",
+       "fit window too short: fewer than 3 samples above checks.lyapunov_floor after E's peak"});
 
-  v[kLeeConverged] = {holds_if(conv && !stopped), errs[worst].err, errs[worst].thr, stopped ? stop_reason : ""};
+  v[kLeeConverged] = {holds_if(fe.all_within && !stopped), fe.err[worst], fe.thr[worst], stopped ? stop_reason : ""};
   return r;
 }
 

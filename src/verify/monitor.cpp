@@ -1,5 +1,6 @@
 // SPEC §4 "Monitor": V (34), minima of ‖u_d‖ and q̃0, rises of V, decay fit, verdicts.
 #include "quadsim/verify/monitor.hpp"
+#include "claim_rules.hpp"
 #include "quadsim/verify/path_infimum.hpp"
 
 #include "quadsim/util/json.hpp"
@@ -168,10 +169,8 @@ void FlightMonitor::observe_controller_failure(double t, double ud_norm) {
   }
 }
 
-namespace {
-Outcome holds_if(bool ok) { return ok ? Outcome::Holds : Outcome::Fails; }
-Verdict not_judged(double value, double threshold, const char* why) { return {Outcome::NotJudged, value, threshold, why}; }
-}  // namespace
+using detail::holds_if;
+using detail::not_judged;
 
 MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_err, double att_err, double rate_err) {
   const ChecksConfig& c = setup_->checks;
@@ -192,23 +191,11 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
 
   // Final errors against their thresholds; `converged` reports the one nearest to failing (the
   // largest ratio), so its value and the worst-run ranking name the error that actually failed.
-  const struct { const char* name; double err, thr; } errs[4] = {{"position_error", pos_err, c.converged_position},
-                                                                  {"velocity_error", vel_err, c.converged_velocity},
-                                                                  {"attitude_error_deg", att_err, c.converged_attitude_deg},
-                                                                  {"body_rate_error", rate_err, c.converged_body_rate}};
-  int worst = 0;
-  double worst_ratio = -1.0;
-  bool conv = true;
-  for (int i = 0; i < 4; ++i) {
-    const double ratio = std::isnan(errs[i].err) ? std::numeric_limits<double>::infinity() : errs[i].err / errs[i].thr;
-    conv = conv && errs[i].err <= errs[i].thr;
-    if (ratio > worst_ratio) {
-      worst_ratio = ratio;
-      worst = i;
-    }
-  }
-  r.converged_quantity = errs[worst].name;
-  r.converged_ratio = worst_ratio;
+  const detail::FinalErrorCheck fe = detail::check_final_errors(c, pos_err, vel_err, att_err, rate_err);
+  const int worst = fe.worst;
+  const bool conv = fe.all_within;
+  r.converged_quantity = detail::FinalErrorCheck::kNames[worst];
+  r.converged_ratio = fe.worst_ratio;
 
   Verdict* v = r.claims;
   const double mr = r.max_relative_increase;
@@ -219,7 +206,7 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
     v[kQtilde0Bounded] = not_judged(r.min_qtilde0, c.min_qtilde0, why);
     v[kExponentialDecay] = not_judged(r.fit.valid ? r.fit.rate : std::nan(""), c.min_decay_rate, why);
     v[kLyapunovNonincreasing] = not_judged(mr, c.lyapunov_rise_tolerance, why);
-    v[kConverged] = not_judged(errs[worst].err, errs[worst].thr, why);
+    v[kConverged] = not_judged(fe.err[worst], fe.thr[worst], why);
   } else {
     // ‖u_d‖ and q̃0 on the samples flown (a controller failure is itself a ‖u_d‖ sample below 1e-9).
     if (sampled || controller_failed_) {
@@ -238,32 +225,13 @@ MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_er
       v[kLyapunovNonincreasing] = {holds_if(mr <= c.lyapunov_rise_tolerance), mr, c.lyapunov_rise_tolerance, ""};
 
     // Exponential decay, judged from V's peak (README "Exponential decay": V(0) ≈ 0 for a DT start).
-    const double rate = r.fit.valid ? r.fit.rate : std::nan("");
-    const double u = r.fit_uncertainty;
-    Verdict& d = v[kExponentialDecay];
-    d = {Outcome::NotJudged, rate, c.min_decay_rate, ""};
-    if (stopped) {
-      d.outcome = Outcome::Fails;
-      d.reason = stop_reason;
-    } else if (!above_floor) {
-      d.reason = "V never exceeds checks.lyapunov_floor: nothing to decay";
-    } else if (r.envelope_log_excess > std::log(c.decay_envelope_factor)) {
-      d.outcome = Outcome::Fails;
-      d.reason = "V leaves decay_envelope_factor V_peak exp(-min_decay_rate (t - t_peak))";
-    } else if (!r.fit.valid) {
-      d.reason = "fit window too short: fewer than 3 samples above checks.lyapunov_floor after V's peak";
-    } else if (r.fit.r_squared < c.min_fit_r_squared) {
-      d.outcome = Outcome::Fails;
-      d.reason = "fit r^2 below checks.min_fit_r_squared";
-    } else if (rate - u >= c.min_decay_rate) {
-      d.outcome = Outcome::Holds;
-    } else if (rate + u < c.min_decay_rate) {
-      d.outcome = Outcome::Fails;
-    } else {
-      d.reason = "fit inconclusive: the ZOH ripple bound (decay_rate_uncertainty) straddles min_decay_rate";
-    }
+    v[kExponentialDecay] = detail::judge_decay(
+        c, stopped ? stop_reason : nullptr, V_peak_, r.fit, r.fit_uncertainty, r.envelope_log_excess,
+        {"V never exceeds checks.lyapunov_floor: nothing to decay",
+         "V leaves decay_envelope_factor V_peak exp(-min_decay_rate (t - t_peak))",
+         "fit window too short: fewer than 3 samples above checks.lyapunov_floor after V's peak"});
 
-    v[kConverged] = {holds_if(conv && !stopped), errs[worst].err, errs[worst].thr, stopped ? stop_reason : ""};
+    v[kConverged] = {holds_if(conv && !stopped), fe.err[worst], fe.thr[worst], stopped ? stop_reason : ""};
   }
   if (!v[kConverged].holds()) r.convergence_time = std::nan("");
 
