@@ -26,8 +26,11 @@ foreach(dir ${QUADSIM_TEST_DIRS})
     QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     QUADSIM_BINARY="$<TARGET_FILE:quadsim>")
   add_dependencies(test_${module} quadsim)
+  # -w NoTests: a ctest whose name matches no test case fails instead of passing empty (a ';' in a test
+  # name splits it into two names that match nothing, and such tests had silently not run).
   catch_discover_tests(test_${module}
     TEST_PREFIX "${module}: "
+    EXTRA_ARGS -w NoTests
     PROPERTIES LABELS ${module} TIMEOUT 900)
 endforeach()
 

@@ -33,6 +33,13 @@ void print_run(std::ostream& os, const nlohmann::json& s, const std::string& sou
     claims.erase("all_hold");
     print_run_claims(os, claims);
   }
+  if (s.contains("lee_claims") && s["lee_claims"].contains("claims")) {
+    os << "Lee's claims (value against threshold; [proposition, this start inside or outside it]; README \"Lee's claims\"):\n";
+    nlohmann::json labelled = nlohmann::json::object();
+    for (const auto& [name, c] : s["lee_claims"]["claims"].items())
+      labelled[name + " [" + c.value("proposition", std::string("?")) + ", " + c.value("assumptions", std::string("?")) + "]"] = c;
+    print_run_claims(os, labelled);
+  }
   const nlohmann::json& f = s.at("final");
   os << "final errors: position " << number_cell(f.value("position_error", nlohmann::json())) << " m, velocity "
      << number_cell(f.value("velocity_error", nlohmann::json())) << " m/s, attitude "

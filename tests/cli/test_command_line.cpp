@@ -471,7 +471,7 @@ SCENARIO("--set overrides a config value, validated like the file and recorded",
   }
 }
 
-SCENARIO("Every summary and report says what produced it; --version prints the same", "[cli]") {
+SCENARIO("Every summary and report says what produced it, and --version prints the same", "[cli]") {
   const Sandbox box;
   const std::string src = QUADSIM_SOURCE_DIR;
   const Result v = box.quadsim("--version");

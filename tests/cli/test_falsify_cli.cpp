@@ -145,7 +145,7 @@ SCENARIO("falsify --inside-only spends its budget and reports a flight inside th
         (r.code == 3 && rep["rate_refinement"]["kind"] == "persists"));
 }
 
-SCENARIO("falsify --refine-rate sets the refinement's levels; 0 turns it off", "[cli][falsify]") {
+SCENARIO("falsify --refine-rate sets the refinement's levels, 0 turns it off", "[cli][falsify]") {
   Sandbox box;  // fails.json: converged_position 1e-12, so the first flight violates `converged`
   GIVEN("a search that violates at once") {
     WHEN("--refine-rate 1 is given") {

@@ -23,7 +23,7 @@ std::size_t count_lines_with(const std::string& text, const std::string& part) {
 
 }  // namespace
 
-SCENARIO("run prints a table of its result; --json prints the summary instead", "[cli]") {
+SCENARIO("run prints a table of its result, --json prints the summary instead", "[cli]") {
   const Sandbox box;
   const std::string cfg = quote(std::string(QUADSIM_SOURCE_DIR) + "/configs/tilt30_recovery.json");
   WHEN("a flight runs without --json") {
@@ -60,6 +60,19 @@ SCENARIO("run prints a table of its result; --json prints the summary instead", 
       CHECK(box.load("px4/summary.json")["recovery"]["altitude_lost"] == 0.0);
     }
   }
+  WHEN("the Lee controller flies (its own claims monitor, hover start)") {
+    const Result r = box.quadsim("run " + quote(std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/lee.json") + " -o lee");
+    REQUIRE(r.code == 0);
+    THEN("Lee's claims table names each claim's proposition and whether the start is inside it; no Kang table") {
+      CHECK(contains(r.out, "Lee's claims ("));
+      CHECK(contains(r.out, "attitude_error_bounded [Prop. 1, outside]"));  // the saturated actuator: outside
+      CHECK(contains(r.out, "converged [Prop. 3, outside]"));
+      CHECK_FALSE(contains(r.out, "README \"Claims\""));  // Kang's table heading
+      const json s = box.load("lee/summary.json");
+      CHECK(s["lee_claims"]["claims"]["converged"]["verdict"] == "holds");
+      CHECK(s["lee_claims"]["ideal_actuator"] == false);
+    }
+  }
   WHEN("--json is given") {
     const Result r = box.quadsim("run " + cfg + " -o out --json");
     REQUIRE(r.code == 0);
@@ -71,7 +84,7 @@ SCENARIO("run prints a table of its result; --json prints the summary instead", 
   }
 }
 
-SCENARIO("montecarlo and merge print the verdict and the claim table; --json the report", "[cli]") {
+SCENARIO("montecarlo and merge print the verdict and the claim table, --json the report", "[cli]") {
   const Sandbox box;
   WHEN("a study runs") {
     const Result r = box.quadsim("montecarlo -c small.json -o r.json");

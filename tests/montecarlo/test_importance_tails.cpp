@@ -70,7 +70,7 @@ double z_fixed(const Proposal& sampled, const Proposal& weighted, long M, double
 
 }  // namespace
 
-TEST_CASE("CE diagonal: a fitted proposal is unbiased against its exact variance; a mis-set mixture weight is not",
+TEST_CASE("CE diagonal: a fitted proposal is unbiased against its exact variance, a mis-set mixture weight is not",
           "[montecarlo][importance][analytic]") {
   const Proposal q = fit(102).final_proposal;
   CHECK(over_F(q, [](double) { return 1.0; }) == Approx(kP).epsilon(1e-6));  // the quadrature itself
