@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "claim_rules.hpp"
 #include "quadsim/util/json.hpp"
@@ -76,7 +77,10 @@ LeeMonitorResult LeeMonitor::finish(FlightEnd end, double pos_err, double vel_er
   opt.B = r.B;
   if (sampled) {
     r.conditions = lee_conditions(setup_->gains, setup_->vehicle, r.initial, opt);
-    r.psi_bound = r.initial.Psi + r.conditions.lambda_max_J * r.initial.e_Omega * r.initial.e_Omega / (2.0 * setup_->gains.k_R);
+    // k_R = 0 (a degenerate law the controller accepts) bounds nothing: ψ̄ = +inf, so the threshold is 2.
+    const double k_R = setup_->gains.k_R;
+    r.psi_bound = k_R > 0.0 ? r.initial.Psi + r.conditions.lambda_max_J * r.initial.e_Omega * r.initial.e_Omega / (2.0 * k_R)
+                            : std::numeric_limits<double>::infinity();
     const bool ideal = setup_->ideal_actuator;
     r.assumptions[kLeeAttitudeBounded] = inside_if(ideal && r.conditions.prop1);
     r.assumptions[kLeePositionBounded] = inside_if(ideal && r.conditions.prop2);

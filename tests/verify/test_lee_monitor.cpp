@@ -248,3 +248,17 @@ SCENARIO("Lee monitor negative control: no position gain leaves a 0.5 m error, c
     }
   }
 }
+
+SCENARIO("Lee monitor: k_R = 0 bounds nothing, so the attitude claim is judged against Psi < 2", "[verify][lee_monitor]") {
+  io::Config c = lee_config();
+  start(c, 0.0, 0.0);  // hover: e_Omega(0) = 0 exactly, the 0/0 case of the formula
+  c.controller.lee.k_R = 0.0;
+  c.simulation.duration = 0.5;
+  verify::LeeMonitorSetup s = setup_for(c, c.controller.lee, 0.5, 1.0);
+  const verify::LeeMonitorResult r = judge(c, s);
+  CHECK(std::isinf(r.psi_bound));
+  CHECK(r.claims[verify::kLeeAttitudeBounded].threshold == 2.0);
+  CHECK(r.initial.e_Omega == 0.0);
+  CHECK(r.assumptions[verify::kLeeAttitudeBounded] == Tristate::False);  // Prop. 1's rate bound is 0, not > 0 = |e_Omega|^2
+  CHECK(r.claims[verify::kLeeAttitudeBounded].judged());
+}
