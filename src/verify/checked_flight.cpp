@@ -6,6 +6,14 @@
 
 namespace quadsim::verify {
 
+namespace {
+/// Theorem 2 and Lee's propositions take the commanded wrench as applied: clipped rotors (a saturated
+/// actuator) and lagging rotors (vehicle.rotor_dynamics) both break that.
+bool wrench_applied_as_commanded(control::Actuator actuator, const model::VehicleParams& v) {
+  return actuator == control::Actuator::Ideal && !v.rotor_dynamics.enabled;
+}
+}  // namespace
+
 std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& c, const ChecksConfig& checks) {
   if (c.controller.type != sim::ControllerConfig::Type::Kang) return std::nullopt;
   const control::KangParams& k = c.controller.kang;
@@ -38,8 +46,7 @@ std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& c, con
   m.k_q = k.k_q;
   m.dt_shaping = c.dt_shaping.enabled;
   m.theory_law = k.attitude_mode != control::AttitudeMode::Paper;
-  // Theorem 2 takes the commanded wrench as applied: lagging rotors break that as clipped ones do.
-  m.ideal_actuator = k.actuator == control::Actuator::Ideal && !c.vehicle.rotor_dynamics.enabled;
+  m.ideal_actuator = wrench_applied_as_commanded(k.actuator, c.vehicle);
   m.P.topLeftCorner(dim, dim) = m.certificate.P;
   const auto* steps = std::get_if<control::VelocityStepsReference>(&c.reference.position());
   m.smooth_reference = !(steps && steps->rise_time == 0.0 && steps->levels.size() > 1);
@@ -52,8 +59,7 @@ std::optional<LeeMonitorSetup> make_lee_monitor_setup(const sim::FlightSettings&
   s.gains = c.controller.lee;
   s.vehicle = c.vehicle;
   s.checks = checks;
-  // Lee's propositions, like Theorem 2, take the commanded wrench as applied.
-  s.ideal_actuator = c.controller.lee.actuator == control::Actuator::Ideal && !c.vehicle.rotor_dynamics.enabled;
+  s.ideal_actuator = wrench_applied_as_commanded(c.controller.lee.actuator, c.vehicle);
   return s;
 }
 
