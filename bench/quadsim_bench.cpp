@@ -579,8 +579,8 @@ volatile double g_sink = 0;  // keeps the replayed commands alive
 // thread CPU seconds of the update loop; `allocs` gets the heap allocations made inside it.
 template <class C>
 double replay_once(const C& ctrl, const std::vector<quadsim::model::StateVector>& xs, double T,
-                   const std::optional<quadsim::verify::MonitorSetup>* monitor, quadsim::bench::AllocCounts& allocs) {
-  std::optional<quadsim::verify::FlightMonitor> mon;
+                   const std::optional<quadsim::verify::KangClaimsSetup>* monitor, quadsim::bench::AllocCounts& allocs) {
+  std::optional<quadsim::verify::KangMonitor> mon;
   if (monitor && *monitor) mon.emplace(**monitor);
   typename C::State cs = ctrl.initial_state(xs.front(), 0.0);
   quadsim::control::ControlOutput out;

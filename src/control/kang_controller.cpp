@@ -12,7 +12,7 @@ using math::Quat;
 namespace {
 constexpr double kMinThrust = 1e-9;  // step 3: abort below this ‖u_d‖ [m/s²]
 
-kang::ThrustDirection thrust_direction(const LawTerms& o) {
+kang::ThrustDirection thrust_direction(const KangLawTerms& o) {
   kang::ThrustDirection d;
   d.n = o.n;
   d.n_dot = o.n_dot;
@@ -47,7 +47,7 @@ KangController::State KangController::initial_state(const model::StateVector& x0
 }
 
 bool KangController::thrust_terms(double t, const model::StateVector& x, const DtShaping& dt, const Vector3d& w_int,
-                                  LawTerms& o) const {
+                                  KangLawTerms& o) const {
   const KangParams& p = params_;
   const bool pos_mode = p.position_mode();
   // Step 1: desired signals (the DT blend is measured from the flight's start, t0 = 0).
@@ -110,20 +110,20 @@ bool KangController::thrust_terms(double t, const model::StateVector& x, const D
 }
 
 bool KangController::law(double t, const model::StateVector& x, const DtShaping& dt, const Vector3d& w_int,
-                         const Quat& q_d, const Vector4d& rotor_prev, LawTerms& o) const {
+                         const Quat& q_d, const Vector4d& rotor_prev, KangLawTerms& o) const {
   if (!thrust_terms(t, x, dt, w_int, o)) return false;
   attitude_law(x, q_d, rotor_prev, o);
   return true;
 }
 
-Quat KangController::transported_attitude(const State& st, const LawTerms& o) const {
+Quat KangController::transported_attitude(const State& st, const KangLawTerms& o) const {
   if (params_.attitude_mode != AttitudeMode::Transport) return st.q_d_prev;  // unused by modes E and P
   if (st.k == 0) return transport_.initial(o.n, o.desired.psi, o.q_WB).q_d;
   return transport_.transport(o.n, st.n_prev, st.s_prev, st.q_d_prev);
 }
 
 void KangController::attitude_law(const model::StateVector& x, const Quat& q_d, const Vector4d& rotor_prev,
-                                  LawTerms& o) const {
+                                  KangLawTerms& o) const {
   const kang::ThrustDirection dir = thrust_direction(o);
   const kang::DesiredHeading heading = desired_heading(o.desired);
   // Step 6: q_d with its twist rate s (mode E algebraic; mode T's q_d given, with heading feedback [D10]).
@@ -156,7 +156,7 @@ void KangController::attitude_law(const model::StateVector& x, const Quat& q_d, 
   torque(in, o);
 }
 
-void KangController::paper_law(const model::StateVector& x, const State& st, LawTerms& o) const {
+void KangController::paper_law(const model::StateVector& x, const State& st, KangLawTerms& o) const {
   // SPEC §5: steps 6–8 replaced by (31)–(33) [D9]; ω̇_r by a backward difference. s, Ω_d, ω̇_d unused.
   const Vector3d w = model::body_rate_B(x);
   const kang::PaperAttitudeError e = kang::paper_attitude_error(o.n, o.n_dot, o.q_WB, o.R_WB, w);
@@ -176,7 +176,7 @@ void KangController::paper_law(const model::StateVector& x, const State& st, Law
   torque(in, o);
 }
 
-void KangController::torque(const kang::TorqueLawInput& in, LawTerms& o) const {
+void KangController::torque(const kang::TorqueLawInput& in, KangLawTerms& o) const {
   const kang::TorqueTerms r = torque_law_.update(in);
   o.lambda = r.lambda;
   o.lambda_dot = r.lambda_dot;
@@ -186,7 +186,7 @@ void KangController::torque(const kang::TorqueLawInput& in, LawTerms& o) const {
   o.tau_B = r.tau_B;
 }
 
-void KangController::law_diagnostics(const model::StateVector& x, const LawTerms& o, KangDiagnostics& diag) const {
+void KangController::law_diagnostics(const model::StateVector& x, const KangLawTerms& o, KangDiagnostics& diag) const {
   diag.q_tilde = o.q_tilde;
   diag.w_tilde_B = o.w_tilde_B;
   diag.w_tilde_r_B = o.w_tilde_r_B;
@@ -208,7 +208,7 @@ void KangController::law_diagnostics(const model::StateVector& x, const LawTerms
   }
 }
 
-void KangController::actuate(const LawTerms& o, ControlOutput& out) const {
+void KangController::actuate(const KangLawTerms& o, ControlOutput& out) const {
   control::actuate(plant_->vehicle(), plant_->mixer(), params_.actuator, o.f_t, o.tau_B, out);  // step 11
 }
 
@@ -218,7 +218,7 @@ void KangController::actuate(const LawTerms& o, ControlOutput& out) const {
 // CPU −8.5 %.
 __attribute__((flatten)) bool KangController::update(double t, const model::StateVector& x, State& st, ControlOutput& out,
                             KangDiagnostics& diag) const {
-  LawTerms o;
+  KangLawTerms o;
   const bool ok = thrust_terms(t, x, st.dt, st.w_int, o);  // steps 1–5, common to every mode
   if (ok) {
     if (params_.attitude_mode == AttitudeMode::Paper) paper_law(x, st, o);  // SPEC §5

@@ -17,7 +17,7 @@ constexpr double kTinyNegative = -0x1.0p-1074;  // a failure whose distance roun
 double scale(double threshold) { return threshold != 0.0 && std::isfinite(threshold) ? std::abs(threshold) : 1.0; }
 
 /// The continuous margin of a judged claim before its sign is reconciled with the verdict.
-double raw_margin(const verify::MonitorResult& m, int claim, const verify::ChecksConfig& c) {
+double raw_margin(const verify::KangClaimsResult& m, int claim, const verify::ChecksConfig& c) {
   const verify::Verdict& v = m.claims[claim];
   const bool stopped = m.end == verify::FlightEnd::Diverged || m.end == verify::FlightEnd::ControllerFailure;
   switch (claim) {
@@ -53,7 +53,7 @@ int claim_index(const std::string& name) {
   return -1;
 }
 
-double claim_margin(const verify::MonitorResult& m, int claim, const verify::ChecksConfig& checks) {
+double claim_margin(const verify::KangClaimsResult& m, int claim, const verify::ChecksConfig& checks) {
   if (claim < 0 || claim >= verify::kClaimCount) throw std::invalid_argument("claim_margin: no claim " + std::to_string(claim));
   const verify::Verdict& v = m.claims[claim];
   if (!v.judged()) return kInf;
@@ -75,7 +75,7 @@ FalsifyFlight fly_falsify(verify::CheckedSimulator& simulator, const sim::Initia
     r.status = sim::to_string(f.status);
     r.message = f.message;
     if (f.monitor) {
-      const verify::MonitorResult& m = *f.monitor;
+      const verify::KangClaimsResult& m = *f.monitor;
       r.verdict = m.claims[claim];
       r.margin = claim_margin(m, claim, setup->checks);
       r.assumptions = m.assumptions;

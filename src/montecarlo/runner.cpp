@@ -69,7 +69,7 @@ RunRecord fly_state(verify::CheckedSimulator& simulator, const sim::InitialState
     r.attitude_error_deg = fe.attitude_error_deg;
     r.body_rate_error = fe.body_rate_error;
     if (f.monitor) {
-      const verify::MonitorResult& m = *f.monitor;
+      const verify::KangClaimsResult& m = *f.monitor;
       for (int c = 0; c < kClaims; ++c) {
         r.claim[c] = m.claims[c].outcome;
         if (!m.claims[c].judged())

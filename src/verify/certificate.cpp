@@ -60,7 +60,7 @@ double bound_ud(const Certificate& c, double u_min, double delta) {
 
 }  // namespace
 
-ErrorDynamics error_dynamics(const GainSet& g) {
+ErrorDynamics error_dynamics(const KangGains& g) {
   ErrorDynamics d;
   d.position_mode = g.position_mode();
   const int nb = d.position_mode ? 3 : 2;  // number of 3×3 blocks
@@ -79,7 +79,7 @@ ErrorDynamics error_dynamics(const GainSet& g) {
   return d;
 }
 
-std::vector<std::string> gain_violations(const GainSet& g) {
+std::vector<std::string> gain_violations(const KangGains& g) {
   std::vector<std::string> out;
   // Written as !(x > 0) so that NaN fails too.
   const auto positive = [&](double x, const std::string& name) {
@@ -145,7 +145,7 @@ LyapunovSolution solve_lyapunov(const MatrixXd& A, const MatrixXd& Q) {
   return s;
 }
 
-Certificate certify(const GainSet& gains, const MatrixXd& Q_in, double gravity) {
+Certificate certify(const KangGains& gains, const MatrixXd& Q_in, double gravity) {
   std::vector<std::string> bad = gain_violations(gains);
   Certificate c;
   c.gains = gains;
@@ -168,7 +168,7 @@ Certificate certify(const GainSet& gains, const MatrixXd& Q_in, double gravity) 
     throw std::runtime_error("certify: P not positive definite (lambda_min = " + fmt(c.lambda_min_P) + ")");
   c.K_norm = spectral_norm(c.dyn.K);
 
-  const GainSet& g = gains;
+  const KangGains& g = gains;
   const MatrixXd PB = c.P * c.dyn.B;
   c.eta = sym_eigs(c.Q)(0);
   c.c = spectral_norm(PB);

@@ -14,10 +14,10 @@ bool wrench_applied_as_commanded(control::Actuator actuator, const model::Vehicl
 }
 }  // namespace
 
-std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& c, const ChecksConfig& checks) {
+std::optional<KangClaimsSetup> make_monitor_setup(const sim::FlightSettings& c, const ChecksConfig& checks) {
   if (c.controller.type != sim::ControllerConfig::Type::Kang) return std::nullopt;
   const control::KangParams& k = c.controller.kang;
-  GainSet g;
+  KangGains g;
   g.K_v = k.K_v;
   g.K_x = k.K_x;
   g.K_i = k.K_i;
@@ -33,7 +33,7 @@ std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& c, con
     throw util::ConfigError("checks.lyapunov_Q", "must be " + std::to_string(dim) + "x" + std::to_string(dim) +
                                                      " for " + (dim == 9 ? "position" : "velocity") + " mode (got " +
                                                      std::to_string(Q.rows()) + "x" + std::to_string(Q.cols()) + ")");
-  MonitorSetup m;
+  KangClaimsSetup m;
   try {
     m.certificate = certify(g, Q, c.vehicle.gravity);
   } catch (const std::invalid_argument& e) {
@@ -53,9 +53,9 @@ std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& c, con
   return m;
 }
 
-std::optional<LeeMonitorSetup> make_lee_monitor_setup(const sim::FlightSettings& c, const ChecksConfig& checks) {
+std::optional<LeeClaimsSetup> make_lee_monitor_setup(const sim::FlightSettings& c, const ChecksConfig& checks) {
   if (c.controller.type != sim::ControllerConfig::Type::Lee) return std::nullopt;
-  LeeMonitorSetup s;
+  LeeClaimsSetup s;
   s.gains = c.controller.lee;
   s.vehicle = c.vehicle;
   s.checks = checks;
@@ -78,7 +78,7 @@ FlightEnd to_flight_end(sim::FlightStatus s) {
   return FlightEnd::SolverFailure;
 }
 
-void ClaimsObserver::on_finish(const sim::FlightResult& result) {
+void KangClaimsObserver::on_finish(const sim::FlightResult& result) {
   const sim::FinalErrors fe = sim::final_errors(result);
   result_ = monitor_.finish(to_flight_end(result.status), fe.position_error, fe.velocity_error, fe.attitude_error_deg,
                             fe.body_rate_error);
@@ -109,7 +109,7 @@ CheckedFlight CheckedSimulator::fly(const sim::InitialStateConfig& x0, sim::Traj
     static_cast<sim::FlightResult&>(f) = sim_.fly(x0, log, extra);
     return f;
   }
-  ClaimsObserver claims(*model_->monitor_setup());
+  KangClaimsObserver claims(*model_->monitor_setup());
   sim::Observers observers;
   observers.reserve(1 + extra.size());
   observers.push_back(&claims);

@@ -17,7 +17,7 @@ namespace {
 Tristate inside_if(bool inside) { return inside ? Tristate::True : Tristate::False; }
 }  // namespace
 
-bool LeeMonitorResult::no_claim_fails_inside() const {
+bool LeeClaimsResult::no_claim_fails_inside() const {
   for (int i = 0; i < kLeeClaimCount; ++i)
     if (assumptions[i] == Tristate::True && claims[i].fails()) return false;
   return true;
@@ -63,9 +63,9 @@ void LeeMonitor::observe(double t, const model::StateVector& x, const control::D
 
 void LeeMonitor::observe_controller_failure(double /*t*/) { controller_failed_ = true; }
 
-LeeMonitorResult LeeMonitor::finish(FlightEnd end, double pos_err, double vel_err, double att_err_deg, double rate_err) {
+LeeClaimsResult LeeMonitor::finish(FlightEnd end, double pos_err, double vel_err, double att_err_deg, double rate_err) {
   const ChecksConfig& c = setup_->checks;
-  LeeMonitorResult& r = r_;
+  LeeClaimsResult& r = r_;
   r.end = controller_failed_ && end == FlightEnd::Ok ? FlightEnd::ControllerFailure : end;
   r.ideal_actuator = setup_->ideal_actuator;
   r.fit = fit_.result();
@@ -128,7 +128,7 @@ nlohmann::json condition_json(const LeeCondition& c) {
 }
 }  // namespace
 
-void add_to_summary(const LeeMonitorSetup& setup, const LeeMonitorResult& r, nlohmann::json& j) {
+void add_to_summary(const LeeClaimsSetup& setup, const LeeClaimsResult& r, nlohmann::json& j) {
   using nlohmann::json;
   const LeeConditions& k = r.conditions;
   json claims = json::object();

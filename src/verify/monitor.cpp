@@ -41,25 +41,25 @@ double decay_rate_uncertainty(std::size_t n, double W, double ripple) {
   return ripple * abs_sum / sq_sum;
 }
 
-bool MonitorResult::all_claims_hold() const {
+bool KangClaimsResult::all_claims_hold() const {
   for (const Verdict& v : claims)
     if (!v.holds()) return false;
   return true;
 }
 
-bool MonitorResult::theorem2_claims_hold() const {
+bool KangClaimsResult::theorem2_claims_hold() const {
   for (int i = 0; i < kClaimCount; ++i)
     if (kTheorem2Claim[i] && !claims[i].holds()) return false;
   return true;
 }
 
-bool MonitorResult::any_theorem2_claim_fails() const {
+bool KangClaimsResult::any_theorem2_claim_fails() const {
   for (int i = 0; i < kClaimCount; ++i)
     if (kTheorem2Claim[i] && claims[i].fails()) return true;
   return false;
 }
 
-double lyapunov_value(const MonitorSetup& s, const control::KangDiagnostics& d) {
+double lyapunov_value(const KangClaimsSetup& s, const control::KangDiagnostics& d) {
   const Eigen::Vector3d& w = d.w_tilde_r_B;
   // eᵀ P e over the first e_dim entries (the rest of e and of the padded P are zero). Fixed-size lazy
   // products: Eigen would send the 9×9 product to its generic gemv (4× the instructions).
@@ -73,11 +73,11 @@ double lyapunov_value(const MonitorSetup& s, const control::KangDiagnostics& d) 
   return 0.5 * w.dot(s.inertia.cwiseProduct(w)) + 2.0 * s.k_q * (1.0 - d.q_tilde.w()) + e_term;
 }
 
-FlightMonitor::FlightMonitor(const MonitorSetup& setup)
+KangMonitor::KangMonitor(const KangClaimsSetup& setup)
     : setup_(&setup), attitude_bound_(setup.checks.converged_attitude_deg * math::kPi / 180.0),
       fit_(setup.checks.lyapunov_floor) {}
 
-double FlightMonitor::observe(double t, const control::KangDiagnostics& d) {
+double KangMonitor::observe(double t, const control::KangDiagnostics& d) {
   const Eigen::Vector3d& a_d = d.a_d_W;
   const ChecksConfig& c = setup_->checks;
   const double V = lyapunov_value(*setup_, d);
@@ -161,7 +161,7 @@ double FlightMonitor::observe(double t, const control::KangDiagnostics& d) {
   return V;
 }
 
-void FlightMonitor::observe_controller_failure(double t, double ud_norm) {
+void KangMonitor::observe_controller_failure(double t, double ud_norm) {
   controller_failed_ = true;
   if (!(ud_norm >= r_.min_ud_norm)) {  // also takes a NaN ‖u_d‖
     r_.min_ud_norm = ud_norm;
@@ -172,10 +172,10 @@ void FlightMonitor::observe_controller_failure(double t, double ud_norm) {
 using detail::holds_if;
 using detail::not_judged;
 
-MonitorResult FlightMonitor::finish(FlightEnd end, double pos_err, double vel_err, double att_err, double rate_err) {
+KangClaimsResult KangMonitor::finish(FlightEnd end, double pos_err, double vel_err, double att_err, double rate_err) {
   const ChecksConfig& c = setup_->checks;
   const Certificate& cert = setup_->certificate;
-  MonitorResult& r = r_;
+  KangClaimsResult& r = r_;
   r.end = end;
   r.fit = fit_.result();
   r.fit_uncertainty = decay_rate_uncertainty(r.fit.points, r.fit.t_end - r.fit.t_start, c.lyapunov_rise_tolerance);
@@ -276,7 +276,7 @@ namespace {
 json tristate_json(Tristate t) { return t == Tristate::Unknown ? json(nullptr) : json(t == Tristate::True); }
 }  // namespace
 
-void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, json& j) {
+void add_to_summary(const KangClaimsSetup& setup, const KangClaimsResult& r, json& j) {
   const ChecksConfig& c = setup.checks;
   j["min_ud_norm"] = util::finite_or_null(r.min_ud_norm);
   j["min_qtilde0"] = util::finite_or_null(r.min_qtilde0);

@@ -75,8 +75,8 @@ struct ContinuousLoop {
     return a;
   }
 
-  control::LawTerms terms(double t, const Aug& a) const {
-    control::LawTerms o;
+  control::KangLawTerms terms(double t, const Aug& a) const {
+    control::KangLawTerms o;
     const model::StateVector x = a.head<13>();
     const math::Quat qd = math::quat(a[13], a[14], a[15], a[16]);
     REQUIRE(ctrl->law(t, x, st.dt, a.segment<3>(17), qd, Vector4d::Zero(), o));
@@ -84,7 +84,7 @@ struct ContinuousLoop {
   }
 
   Aug rhs(double t, const Aug& a) const {
-    const control::LawTerms o = terms(t, a);
+    const control::KangLawTerms o = terms(t, a);
     model::PlantInput u;
     u.f_t = o.f_t;
     u.tau_B = o.tau_B;
@@ -137,7 +137,7 @@ SCENARIO("Analytic derivatives match central differences along the continuous cl
         a = loop.flow(0.0, a, t_mid);
         const double d = 1e-4;
         const ContinuousLoop::Aug ap = loop.flow(t_mid, a, d), am = loop.flow(t_mid, a, -d);
-        const control::LawTerms o = loop.terms(t_mid, a), op = loop.terms(t_mid + d, ap),
+        const control::KangLawTerms o = loop.terms(t_mid, a), op = loop.terms(t_mid + d, ap),
                                 om = loop.terms(t_mid - d, am);
         auto fd = [&](auto get) { return decltype(get(o))((get(op) - get(om)) / (2 * d)); };
         WHEN("each analytic derivative is compared with the difference quotient of its signal") {
@@ -181,7 +181,7 @@ SCENARIO("Closed-loop identity (19) along the continuous closed loop", "[control
       for (int i = 0; i < 8; ++i) {
         a = loop.flow(t, a, 0.1);
         t += 0.1;
-        const control::LawTerms o = loop.terms(t, a), op = loop.terms(t + d, loop.flow(t, a, d)),
+        const control::KangLawTerms o = loop.terms(t, a), op = loop.terms(t + d, loop.flow(t, a, d)),
                                 om = loop.terms(t - d, loop.flow(t, a, -d));
         const Vector3d wtr_dot = (op.w_tilde_r_B - om.w_tilde_r_B) / (2 * d);
         const Vector3d w = a.segment<3>(model::StateIndex::kBodyRate);

@@ -218,7 +218,7 @@ SCENARIO("A claim's margin is negative exactly when the monitor says it fails", 
     CHECK(holds_seen[verify::kQtilde0Bounded] >= 39);
   }
   THEN("a claim not judged has margin +inf, never a violation") {
-    verify::MonitorResult m;  // default: every claim not judged
+    verify::KangClaimsResult m;  // default: every claim not judged
     for (int c = 0; c < verify::kClaimCount; ++c) CHECK(claim_margin(m, c, checks) == INFINITY);
   }
   THEN("the search objective penalises flights outside the assumptions and never counts them") {

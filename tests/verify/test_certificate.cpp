@@ -17,8 +17,8 @@ using Eigen::VectorXd;
 
 namespace {
 
-GainSet sim_gains(bool position = false) {
-  GainSet g;
+KangGains sim_gains(bool position = false) {
+  KangGains g;
   g.K_v = Vector3d::Constant(2.5);
   g.K_x = Vector3d::Constant(4.0);
   g.K_i = Vector3d::Constant(position ? 2.0 : 0.0);
@@ -30,8 +30,8 @@ GainSet sim_gains(bool position = false) {
   return g;
 }
 
-GainSet impl_gains(bool position = false) {
-  GainSet g = sim_gains(position);
+KangGains impl_gains(bool position = false) {
+  KangGains g = sim_gains(position);
   g.k_q = 0.8846;
   g.lambda_q = 0.012;
   g.lambda_u = 0.0343;
@@ -60,7 +60,7 @@ MatrixXd axis_block(const MatrixXd& P, int a) {
   return S;
 }
 
-bool message_contains(const GainSet& g, const std::string& needle) {
+bool message_contains(const KangGains& g, const std::string& needle) {
   try {
     certify(g);
   } catch (const std::invalid_argument& e) {
@@ -94,7 +94,7 @@ Vector3d rnd3(Lcg& r) {
 struct VPair {
   double V, Vdot;
 };
-VPair lyapunov_pair(const GainSet& g, const MatrixXd& P, const MatrixXd& B, const MatrixXd& Q, const Vector3d& wr,
+VPair lyapunov_pair(const KangGains& g, const MatrixXd& P, const MatrixXd& B, const MatrixXd& Q, const Vector3d& wr,
                     double q0, const Vector3d& qv, const VectorXd& e, double nu) {
   const double V = 0.5 * wr.dot(g.inertia.asDiagonal() * wr) + 2.0 * g.k_q * (1.0 - q0) + e.dot(P * e);
   const VectorXd BtPe = B.transpose() * P * e;
@@ -108,7 +108,7 @@ VPair lyapunov_pair(const GainSet& g, const MatrixXd& P, const MatrixXd& B, cons
 
 SCENARIO("Error dynamics follow SPEC §4's layout", "[verify][certificate]") {
   GIVEN("velocity-mode gains with distinct per-axis values") {
-    GainSet g = sim_gains();
+    KangGains g = sim_gains();
     g.K_x = Vector3d(4, 5, 6);
     g.K_v = Vector3d(2.5, 3, 3.5);
     const ErrorDynamics d = error_dynamics(g);
@@ -192,7 +192,7 @@ SCENARIO("Velocity mode P matches SPEC §7 and the hand-derived closed form", "[
     }
   }
   GIVEN("distinct gains per axis and a diagonal non-identity Q") {
-    GainSet g = sim_gains();
+    KangGains g = sim_gains();
     g.K_x = Vector3d(1.0, 7.0, 0.3);
     g.K_v = Vector3d(0.5, 4.0, 9.0);
     VectorXd qd(6);
@@ -258,7 +258,7 @@ SCENARIO("Theorem 2 gain condition and Theorem 1 rates for the paper's gain sets
 }
 
 SCENARIO("V̇ ≤ −γV holds on (36) with Lemma 2's worst ũ, and γ is tight where it should be", "[verify][certificate]") {
-  const auto check_rate = [](const GainSet& g, double tight_rate_e) {
+  const auto check_rate = [](const KangGains& g, double tight_rate_e) {
     const Certificate c = certify(g);
     REQUIRE(c.gain_condition);
     const MatrixXd& P = c.P;
@@ -304,7 +304,7 @@ SCENARIO("V̇ ≤ −γV holds on (36) with Lemma 2's worst ũ, and γ is tight 
     check_rate(sim_gains(), (1.0 - 0.3125 / (0.3426 * 1.9684)) / lmax);
   }
   GIVEN("λ_q = 1 and λ_u = 0.2 (the e-term binds)") {
-    GainSet g = sim_gains();
+    KangGains g = sim_gains();
     g.lambda_q = 1.0;
     g.lambda_u = 0.2;
     const double lmax = (1.5625 + std::sqrt(1.5625 * 1.5625 - 4.0 * 0.3125)) / 2.0;
@@ -327,7 +327,7 @@ SCENARIO("Q scaling (D15): P → sP, c → sc, ratio → ratio/s", "[verify][cer
     CHECK(c.gain_ratio == Approx(base.gain_ratio / s).epsilon(1e-12));
     CHECK(c.lambda_u_min == Approx(s * base.lambda_u_min).epsilon(1e-12));
   }
-  GainSet g = sim_gains(true);  // fails at Q = I (ratio 0.38) …
+  KangGains g = sim_gains(true);  // fails at Q = I (ratio 0.38) …
   const Certificate small = certify(g, 0.3 * MatrixXd::Identity(9, 9));
   CHECK(small.gain_condition);  // … and holds at Q = 0.3 I: ratio 0.38/0.3 = 1.27 (D15)
   CHECK(small.gain_ratio == Approx(certify(g).gain_ratio / 0.3).epsilon(1e-12));
@@ -335,7 +335,7 @@ SCENARIO("Q scaling (D15): P → sP, c → sc, ratio → ratio/s", "[verify][cer
 
 SCENARIO("The refined e-condition is implied by the paper's and equivalent for Q = I", "[verify][certificate]") {
   for (const double lu : {0.05, 0.15, 0.158, 0.16, 0.3, 1.0}) {
-    GainSet g = sim_gains();
+    KangGains g = sim_gains();
     g.lambda_u = lu;
     const Certificate c = certify(g);
     CHECK(c.refined_condition == c.gain_condition);
@@ -345,7 +345,7 @@ SCENARIO("The refined e-condition is implied by the paper's and equivalent for Q
   for (int k = 0; k < 200; ++k) {
     MatrixXd R(6, 6);
     for (int i = 0; i < 36; ++i) R(i / 6, i % 6) = rnd();
-    GainSet g = sim_gains();
+    KangGains g = sim_gains();
     g.lambda_u = 0.5 * (rnd() + 1.0);
     const Certificate c = certify(g, R * R.transpose() + 0.1 * MatrixXd::Identity(6, 6));
     if (c.gain_condition) CHECK(c.refined_condition);
@@ -355,14 +355,14 @@ SCENARIO("The refined e-condition is implied by the paper's and equivalent for Q
 
 SCENARIO("Non-Hurwitz or invalid gains are refused naming the field", "[verify][certificate]") {
   GIVEN("k_v ≤ 0 on axis 1") {
-    GainSet g = sim_gains();
+    KangGains g = sim_gains();
     g.K_v[1] = 0.0;
     CHECK(contains(gain_violations(g), "controller.K_v[1]: must be > 0 (got 0)"));
     CHECK_THROWS_AS(certify(g), std::invalid_argument);
     CHECK(message_contains(g, "controller.K_v[1]"));
   }
   GIVEN("k_i ≥ k_v k_x") {
-    GainSet g = sim_gains(true);
+    KangGains g = sim_gains(true);
     g.K_i[1] = 12.0;
     const auto v = gain_violations(g);
     REQUIRE(v.size() == 1);
@@ -375,7 +375,7 @@ SCENARIO("Non-Hurwitz or invalid gains are refused naming the field", "[verify][
     CHECK_NOTHROW(certify(g));
   }
   GIVEN("mixed K_i = [2, 0, 2]") {
-    GainSet g = sim_gains(true);
+    KangGains g = sim_gains(true);
     g.K_i[1] = 0.0;
     const auto v = gain_violations(g);
     REQUIRE(v.size() == 1);
@@ -384,7 +384,7 @@ SCENARIO("Non-Hurwitz or invalid gains are refused naming the field", "[verify][
     CHECK_THROWS_AS(certify(g), std::invalid_argument);
   }
   GIVEN("other fields") {
-    GainSet g = sim_gains();
+    KangGains g = sim_gains();
     g.k_q = -1;
     g.lambda_q = 0;
     g.lambda_u = -0.1;
@@ -406,7 +406,7 @@ SCENARIO("Non-Hurwitz or invalid gains are refused naming the field", "[verify][
       Lcg rnd{7};
       int hurwitz = 0, not_hurwitz = 0;
       for (int k = 0; k < 500; ++k) {
-        GainSet g = sim_gains(true);
+        KangGains g = sim_gains(true);
         for (int a = 0; a < 3; ++a) {
           g.K_v[a] = 2.6 + 2.5 * rnd();  // mostly positive
           g.K_x[a] = (k % 10 == 0 ? -1.0 : 1.0) * (2.6 + 2.5 * rnd());

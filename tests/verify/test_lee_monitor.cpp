@@ -40,8 +40,8 @@ control::LeeParams prop2_gains(const model::VehicleParams& v) {
   return p;
 }
 
-verify::LeeMonitorSetup setup_for(const io::Config& c, const control::LeeParams& gains, double psi1, double e_x_max) {
-  verify::LeeMonitorSetup s;
+verify::LeeClaimsSetup setup_for(const io::Config& c, const control::LeeParams& gains, double psi1, double e_x_max) {
+  verify::LeeClaimsSetup s;
   s.gains = gains;
   s.vehicle = c.vehicle;
   s.options.psi1 = psi1;
@@ -51,7 +51,7 @@ verify::LeeMonitorSetup setup_for(const io::Config& c, const control::LeeParams&
 }
 
 /// Flies `flown` (its own gains) from its initial state and judges it with `setup`.
-verify::LeeMonitorResult judge(const io::Config& flown, const verify::LeeMonitorSetup& setup,
+verify::LeeClaimsResult judge(const io::Config& flown, const verify::LeeClaimsSetup& setup,
                                sim::FlightStatus* status = nullptr) {
   sim::Simulator sim(std::make_shared<const sim::FlightModel>(flown));
   verify::LeeClaimsObserver obs(setup);
@@ -81,7 +81,7 @@ SCENARIO("Lee monitor: a 30 degree recovery with the paper's gains", "[verify][l
       REQUIRE(f.status == sim::FlightStatus::Ok);
       REQUIRE(f.lee);
       REQUIRE_FALSE(f.monitor);  // Kang's monitor is Kang's only
-      const verify::LeeMonitorResult& r = *f.lee;
+      const verify::LeeClaimsResult& r = *f.lee;
       const control::LeeParams& k = c.controller.lee;
       THEN("Psi(0) is 1 - cos 30 deg and equals the law's trace form of Psi") {
         CHECK(r.initial.Psi == Approx(1.0 - std::cos(30.0 * math::kPi / 180.0)).epsilon(1e-12));
@@ -149,9 +149,9 @@ SCENARIO("Lee monitor: gains that satisfy Prop. 2 and a start inside it hold eve
   // At the hover point, tilted 0.1 degrees: the level condition admits little with k_R this large (3 mm
   // of e_x already tilts R_d(0) by 1.1 degrees, and k_R Psi(0) alone is then 14x the bound).
   start(c, 0.0, 0.1);
-  const verify::LeeMonitorSetup s = setup_for(c, c.controller.lee, 0.02, 0.05);
+  const verify::LeeClaimsSetup s = setup_for(c, c.controller.lee, 0.02, 0.05);
   sim::FlightStatus status{};
-  const verify::LeeMonitorResult r = judge(c, s, &status);
+  const verify::LeeClaimsResult r = judge(c, s, &status);
   REQUIRE(status == sim::FlightStatus::Ok);
   INFO("level " << r.conditions.level.value << " < " << r.conditions.level.bound << "; e_x " << r.initial.e_x << " e_v "
                 << r.initial.e_v << " Psi " << r.initial.Psi << " e_Omega " << r.initial.e_Omega);
@@ -170,12 +170,12 @@ SCENARIO("Lee monitor negative control: weak attitude gains break Prop. 1's leve
   GIVEN("a level start spinning at 2 rad/s, judged for the paper's gains (inside Prop. 1)") {
     io::Config flown = lee_config();
     start(flown, 0.0, 0.0, 0.0, 2.0);
-    const verify::LeeMonitorSetup s = setup_for(flown, flown.controller.lee, 0.5, 1.0);
+    const verify::LeeClaimsSetup s = setup_for(flown, flown.controller.lee, 0.5, 1.0);
     WHEN("the vehicle flies k_R / 25 and k_Omega / 50 (lightly damped)") {
       flown.controller.lee.k_R /= 25.0;
       flown.controller.lee.k_Omega /= 50.0;
       sim::FlightStatus status{};
-      const verify::LeeMonitorResult r = judge(flown, s, &status);
+      const verify::LeeClaimsResult r = judge(flown, s, &status);
       THEN("the flight is healthy and inside, and attitude_error_bounded fails") {
         REQUIRE(status == sim::FlightStatus::Ok);
         REQUIRE(r.assumptions[verify::kLeeAttitudeBounded] == Tristate::True);
@@ -191,12 +191,12 @@ SCENARIO("Lee monitor negative control: no position feedback breaks the bound on
     io::Config flown = lee_config();
     flown.controller.lee = prop2_gains(flown.vehicle);
     start(flown, 0.003, 0.1, 0.03);
-    const verify::LeeMonitorSetup s = setup_for(flown, flown.controller.lee, 0.02, 0.05);
+    const verify::LeeClaimsSetup s = setup_for(flown, flown.controller.lee, 0.02, 0.05);
     WHEN("the vehicle flies k_x = k_v = 0 (attitude gains kept)") {
       flown.controller.lee.k_x = 0.0;
       flown.controller.lee.k_v = 0.0;
       sim::FlightStatus status{};
-      const verify::LeeMonitorResult r = judge(flown, s, &status);
+      const verify::LeeClaimsResult r = judge(flown, s, &status);
       THEN("the flight is healthy and inside, and position_error_bounded fails") {
         REQUIRE(status == sim::FlightStatus::Ok);
         REQUIRE(r.assumptions[verify::kLeePositionBounded] == Tristate::True);
@@ -212,11 +212,11 @@ SCENARIO("Lee monitor negative control: no position gain stops the exponential d
     io::Config flown = lee_config();
     flown.controller.lee = prop2_gains(flown.vehicle);
     start(flown, 0.003, 0.1);
-    const verify::LeeMonitorSetup s = setup_for(flown, flown.controller.lee, 0.02, 0.05);
+    const verify::LeeClaimsSetup s = setup_for(flown, flown.controller.lee, 0.02, 0.05);
     WHEN("the vehicle flies k_x = 0: e_x stays at 3 mm, E at 9e-6, above the floor") {
       flown.controller.lee.k_x = 0.0;
       sim::FlightStatus status{};
-      const verify::LeeMonitorResult r = judge(flown, s, &status);
+      const verify::LeeClaimsResult r = judge(flown, s, &status);
       THEN("the flight is healthy and inside, the e_x bound holds, and exponential_decay fails") {
         REQUIRE(status == sim::FlightStatus::Ok);
         REQUIRE(r.assumptions[verify::kLeeExponentialDecay] == Tristate::True);
@@ -233,11 +233,11 @@ SCENARIO("Lee monitor negative control: no position gain leaves a 0.5 m error, c
     io::Config flown = lee_config();
     flown.controller.lee = prop2_gains(flown.vehicle);
     start(flown, 0.5, 0.0);
-    const verify::LeeMonitorSetup s = setup_for(flown, flown.controller.lee, 0.02, 0.05);
+    const verify::LeeClaimsSetup s = setup_for(flown, flown.controller.lee, 0.02, 0.05);
     WHEN("the vehicle flies k_x = 0") {
       flown.controller.lee.k_x = 0.0;
       sim::FlightStatus status{};
-      const verify::LeeMonitorResult r = judge(flown, s, &status);
+      const verify::LeeClaimsResult r = judge(flown, s, &status);
       THEN("the flight is healthy and inside Prop. 3 (outside Prop. 2: e_x(0) > e_xmax), and converged fails") {
         REQUIRE(status == sim::FlightStatus::Ok);
         REQUIRE(r.assumptions[verify::kLeeConverged] == Tristate::True);
@@ -254,8 +254,8 @@ SCENARIO("Lee monitor: k_R = 0 bounds nothing, so the attitude claim is judged a
   start(c, 0.0, 0.0);  // hover: e_Omega(0) = 0 exactly, the 0/0 case of the formula
   c.controller.lee.k_R = 0.0;
   c.simulation.duration = 0.5;
-  verify::LeeMonitorSetup s = setup_for(c, c.controller.lee, 0.5, 1.0);
-  const verify::LeeMonitorResult r = judge(c, s);
+  verify::LeeClaimsSetup s = setup_for(c, c.controller.lee, 0.5, 1.0);
+  const verify::LeeClaimsResult r = judge(c, s);
   CHECK(std::isinf(r.psi_bound));
   CHECK(r.claims[verify::kLeeAttitudeBounded].threshold == 2.0);
   CHECK(r.initial.e_Omega == 0.0);

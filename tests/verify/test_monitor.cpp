@@ -1,4 +1,4 @@
-// FlightMonitor and lyapunov_value on synthetic diagnostics, against numbers computed by hand (issue 14):
+// KangMonitor and lyapunov_value on synthetic diagnostics, against numbers computed by hand (issue 14):
 // no flight is simulated, so each verdict rule is reached directly and its value checked.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -14,8 +14,8 @@ using verify::Outcome;
 namespace {
 
 /// The paper's simulation gains (Table IV) on the Table I vehicle: the gain condition holds, γ > 0.
-verify::MonitorSetup setup_for_tests() {
-  verify::GainSet g;
+verify::KangClaimsSetup setup_for_tests() {
+  verify::KangGains g;
   g.K_v = Eigen::Vector3d::Constant(2.5);
   g.K_x = Eigen::Vector3d::Constant(4.0);
   g.k_q = 1.9684;
@@ -23,7 +23,7 @@ verify::MonitorSetup setup_for_tests() {
   g.lambda_u = 0.3426;
   g.K_omega = Eigen::Vector3d::Constant(0.2263);
   g.inertia = Eigen::Vector3d(0.0181, 0.0181, 0.0362);
-  verify::MonitorSetup s;
+  verify::KangClaimsSetup s;
   s.certificate = verify::certify(g);
   s.inertia = g.inertia;
   s.k_q = g.k_q;
@@ -33,7 +33,7 @@ verify::MonitorSetup setup_for_tests() {
 }
 
 /// A hover sample whose V is exactly `V` (all of it in the ω̃_r term: ½ I_xx w², e = 0, q̃ = 1).
-control::KangDiagnostics sample_with_V(const verify::MonitorSetup& s, double V, double ud_norm = 9.806, double qtilde0 = 1.0) {
+control::KangDiagnostics sample_with_V(const verify::KangClaimsSetup& s, double V, double ud_norm = 9.806, double qtilde0 = 1.0) {
   control::KangDiagnostics d;
   d.has_law = true;
   d.e_dim = 6;
@@ -48,8 +48,8 @@ control::KangDiagnostics sample_with_V(const verify::MonitorSetup& s, double V, 
 }
 
 /// Feeds V(t) = V0 e^{−rate t} at 400 Hz for `duration` seconds.
-verify::FlightMonitor decaying(const verify::MonitorSetup& s, double V0, double rate, double duration) {
-  verify::FlightMonitor m(s);
+verify::KangMonitor decaying(const verify::KangClaimsSetup& s, double V0, double rate, double duration) {
+  verify::KangMonitor m(s);
   const double T = 1.0 / 400;
   for (long k = 0; k * T <= duration + 1e-12; ++k) m.observe(k * T, sample_with_V(s, V0 * std::exp(-rate * k * T)));
   return m;
@@ -71,7 +71,7 @@ double brute_force_slope_bound(int n, double h, double eps) {
 }  // namespace
 
 SCENARIO("lyapunov_value is V of (34) for hand-computed diagnostics", "[verify][monitor]") {
-  verify::MonitorSetup s;
+  verify::KangClaimsSetup s;
   s.inertia = Eigen::Vector3d(0.02, 0.03, 0.04);
   s.k_q = 2.0;
   GIVEN("velocity mode (e of dimension 6) with P = diag(1..6)") {
@@ -114,12 +114,12 @@ SCENARIO("decay_rate_uncertainty is the worst-case slope change of a bounded rip
   CHECK(verify::decay_rate_uncertainty(4001, 10.0, 0.01) == Approx(3 * 0.01 / 10.0).epsilon(1e-3));
 }
 
-SCENARIO("FlightMonitor judges the decay claim only on decisive evidence", "[verify][monitor]") {
-  const verify::MonitorSetup s = setup_for_tests();
+SCENARIO("KangMonitor judges the decay claim only on decisive evidence", "[verify][monitor]") {
+  const verify::KangClaimsSetup s = setup_for_tests();
   const double floor = s.checks.lyapunov_floor, gmin = s.checks.min_decay_rate;
   GIVEN("V decaying exactly at 2 1/s from 0.1") {
-    verify::FlightMonitor m = decaying(s, 0.1, 2.0, 10.0);
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    verify::KangMonitor m = decaying(s, 0.1, 2.0, 10.0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
     THEN("the fitted rate is 2, the fit stops at the floor, and the claim holds") {
       CHECK(r.fit.rate == Approx(2.0).epsilon(1e-9));
       CHECK(r.fit.t_end == Approx(std::log(0.1 / floor) / 2.0).margin(1.0 / 400));
@@ -134,8 +134,8 @@ SCENARIO("FlightMonitor judges the decay claim only on decisive evidence", "[ver
     }
   }
   GIVEN("V decaying at 0.01 1/s (below min_decay_rate) over 10 s") {
-    verify::FlightMonitor m = decaying(s, 0.1, 0.01, 10.0);
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    verify::KangMonitor m = decaying(s, 0.1, 0.01, 10.0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
     THEN("the rate is decisively too slow: the claim fails") {
       CHECK(r.fit.rate == Approx(0.01).epsilon(1e-6));
       CHECK(r.fit_uncertainty < gmin - 0.01);
@@ -143,10 +143,10 @@ SCENARIO("FlightMonitor judges the decay claim only on decisive evidence", "[ver
     }
   }
   GIVEN("V lifted just over the floor for three samples (issue 14 case 1: a DT start from rest)") {
-    verify::FlightMonitor m(s);
+    verify::KangMonitor m(s);
     const double V[] = {8e-32, 1.0003e-6, 1.00025e-6, 1.0001e-6, 0.9e-6, 0.5e-6};
     for (int k = 0; k < 6; ++k) m.observe(k / 400.0, sample_with_V(s, V[k]));
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
     THEN("a 3-point, 5 ms fit cannot decide: not judged, never a failure") {
       CHECK(r.fit.points == 3);
       CHECK(r.fit_uncertainty > 1.0);
@@ -158,12 +158,12 @@ SCENARIO("FlightMonitor judges the decay claim only on decisive evidence", "[ver
     }
   }
   GIVEN("V flat at its peak for 60 s, then a fast drop (rate fine overall, envelope violated)") {
-    verify::FlightMonitor m(s);
+    verify::KangMonitor m(s);
     const double T = 1.0 / 400;
     long k = 0;
     for (; k * T < 60.0; ++k) m.observe(k * T, sample_with_V(s, 0.1));
     for (long j = 0; j < 4000; ++j, ++k) m.observe(k * T, sample_with_V(s, 0.1 * std::exp(-5.0 * j * T)));
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
     THEN("the envelope V <= C V_peak exp(-γ_min (t - t_peak)) fails: 60 s x 0.05 1/s > ln 10") {
       CHECK(r.envelope_log_excess > std::log(s.checks.decay_envelope_factor));
       CHECK(r.exponential_decay().outcome == Outcome::Fails);
@@ -171,8 +171,8 @@ SCENARIO("FlightMonitor judges the decay claim only on decisive evidence", "[ver
     }
   }
   GIVEN("V that never exceeds the floor") {
-    verify::FlightMonitor m = decaying(s, 1e-9, 1.0, 1.0);
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    verify::KangMonitor m = decaying(s, 1e-9, 1.0, 1.0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
     THEN("nothing to decay: decay and monotonicity are not judged, not vacuously holding") {
       CHECK(r.exponential_decay().outcome == Outcome::NotJudged);
       CHECK(r.lyapunov_nonincreasing().outcome == Outcome::NotJudged);
@@ -183,17 +183,17 @@ SCENARIO("FlightMonitor judges the decay claim only on decisive evidence", "[ver
   }
 }
 
-SCENARIO("FlightMonitor judges ‖u_d‖, q̃0, V's rises and convergence against hand-set values", "[verify][monitor]") {
-  const verify::MonitorSetup s = setup_for_tests();
+SCENARIO("KangMonitor judges ‖u_d‖, q̃0, V's rises and convergence against hand-set values", "[verify][monitor]") {
+  const verify::KangClaimsSetup s = setup_for_tests();
   GIVEN("a flight whose ‖u_d‖ dips to 0.05 at t = 0.5 s and whose V rises by 2 % once") {
-    verify::FlightMonitor m(s);
+    verify::KangMonitor m(s);
     for (int k = 0; k <= 400; ++k) {
       const double t = k / 400.0;
       double V = 0.1 * std::exp(-t);
       if (k == 100) V *= 1.02 * std::exp(1.0 / 400);  // 2 % above the previous sample
       m.observe(t, sample_with_V(s, V, k == 200 ? 0.05 : 9.0));
     }
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0.002, 0.001, 0.5, 0.001);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0.002, 0.001, 0.5, 0.001);
     THEN("‖u_d‖'s claim fails with the dip as its value and time") {
       CHECK(r.ud_bounded_away_from_zero().outcome == Outcome::Fails);
       CHECK(r.ud_bounded_away_from_zero().value == 0.05);
@@ -215,8 +215,8 @@ SCENARIO("FlightMonitor judges ‖u_d‖, q̃0, V's rises and convergence agains
     }
   }
   GIVEN("a flight that ends with a 3 deg attitude error and small position error") {
-    verify::FlightMonitor m = decaying(s, 0.1, 2.0, 2.0);
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0.001, 0.001, 3.0, 0.001);
+    verify::KangMonitor m = decaying(s, 0.1, 2.0, 2.0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0.001, 0.001, 3.0, 0.001);
     THEN("converged fails and names the attitude error, not the position error") {
       CHECK(r.converged().outcome == Outcome::Fails);
       CHECK(std::string(r.converged_quantity) == "attitude_error_deg");
@@ -225,10 +225,10 @@ SCENARIO("FlightMonitor judges ‖u_d‖, q̃0, V's rises and convergence agains
     }
   }
   GIVEN("a q̃0 dip to 0.02") {
-    verify::FlightMonitor m(s);
+    verify::KangMonitor m(s);
     m.observe(0.0, sample_with_V(s, 0.1));
     m.observe(0.0025, sample_with_V(s, 0.1, 9.0, 0.02));
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
     THEN("q̃0's claim fails with value 0.02") {
       CHECK(r.qtilde0_bounded_away_from_zero().outcome == Outcome::Fails);
       CHECK(r.min_qtilde0 == Approx(0.02));
@@ -238,10 +238,10 @@ SCENARIO("FlightMonitor judges ‖u_d‖, q̃0, V's rises and convergence agains
 }
 
 SCENARIO("How a flight ends decides what can be judged", "[verify][monitor]") {
-  const verify::MonitorSetup s = setup_for_tests();
+  const verify::KangClaimsSetup s = setup_for_tests();
   GIVEN("a solver failure") {
-    verify::FlightMonitor m = decaying(s, 0.1, 2.0, 1.0);
-    const verify::MonitorResult r = m.finish(FlightEnd::SolverFailure, 0, 0, 0, 0);
+    verify::KangMonitor m = decaying(s, 0.1, 2.0, 1.0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::SolverFailure, 0, 0, 0, 0);
     THEN("no claim is judged, none fails") {
       for (const verify::Verdict& v : r.claims) {
         CHECK(v.outcome == Outcome::NotJudged);
@@ -251,8 +251,8 @@ SCENARIO("How a flight ends decides what can be judged", "[verify][monitor]") {
     }
   }
   GIVEN("a flight that diverged after samples with healthy ‖u_d‖ and q̃0") {
-    verify::FlightMonitor m = decaying(s, 0.1, -1.0, 1.0);  // V growing
-    const verify::MonitorResult r = m.finish(FlightEnd::Diverged, 1e5, 1e3, 90, 1e4);
+    verify::KangMonitor m = decaying(s, 0.1, -1.0, 1.0);  // V growing
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Diverged, 1e5, 1e3, 90, 1e4);
     THEN("it fails convergence and decay; ‖u_d‖ and q̃0 are judged on the samples flown") {
       CHECK(r.converged().outcome == Outcome::Fails);
       CHECK(r.exponential_decay().outcome == Outcome::Fails);
@@ -262,10 +262,10 @@ SCENARIO("How a flight ends decides what can be judged", "[verify][monitor]") {
     }
   }
   GIVEN("a controller failure (‖u_d‖ below 1e-9) after one sample") {
-    verify::FlightMonitor m(s);
+    verify::KangMonitor m(s);
     m.observe(0.0, sample_with_V(s, 0.1));
     m.observe_controller_failure(0.0025, 1e-12);
-    const verify::MonitorResult r = m.finish(FlightEnd::ControllerFailure, 0, 0, 0, 0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::ControllerFailure, 0, 0, 0, 0);
     THEN("‖u_d‖'s claim fails with the failing sample's value") {
       CHECK(r.ud_bounded_away_from_zero().outcome == Outcome::Fails);
       CHECK(r.min_ud_norm == 1e-12);
@@ -273,8 +273,8 @@ SCENARIO("How a flight ends decides what can be judged", "[verify][monitor]") {
     }
   }
   GIVEN("a flight that ended before its first sample") {
-    verify::FlightMonitor m(s);
-    const verify::MonitorResult r = m.finish(FlightEnd::Diverged, 0, 0, 0, 0);
+    verify::KangMonitor m(s);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Diverged, 0, 0, 0, 0);
     THEN("‖ω̃(0)‖ ≤ bound is unknown, so the run is not inside, and ‖u_d‖, q̃0 are not judged") {
       CHECK(r.assume_omega == verify::Tristate::Unknown);
       CHECK(r.assumptions == verify::Tristate::Unknown);
@@ -284,8 +284,8 @@ SCENARIO("How a flight ends decides what can be judged", "[verify][monitor]") {
     }
   }
   GIVEN("a healthy flight with ω̃(0) = 0") {
-    verify::FlightMonitor m = decaying(s, 0.1, 2.0, 1.0);
-    const verify::MonitorResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    verify::KangMonitor m = decaying(s, 0.1, 2.0, 1.0);
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
     THEN("it is inside, with the certificate's bound for δ = 0.1, q_min = 0.05 at u_min = g") {
       CHECK(r.assumptions_hold());
       CHECK(r.omega_tilde0_bound == Approx(verify::omega_tilde_bound(s.certificate, 9.806, 0.1, 0.05)));

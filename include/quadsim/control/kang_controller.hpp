@@ -25,7 +25,7 @@
 namespace quadsim::control {
 
 /// Every intermediate of one evaluation of the law (SPEC §4 symbols; inertial unless _B).
-struct LawTerms {
+struct KangLawTerms {
   math::Quat q_WB = math::Quat::Identity();   ///< measured attitude, normalised (set by thrust_terms)
   Eigen::Matrix3d R_WB = Eigen::Matrix3d::Identity();  ///< R(q_WB), computed once per sample
   DesiredSignals desired;
@@ -103,11 +103,11 @@ class KangController {
   /// computes q_d itself), integral w, and rotor speeds Ω⁻ for G_a. Not valid for mode P. Used by
   /// update() and by tests that evaluate the law inside the right-hand side (no hold).
   bool law(double t, const model::StateVector& x, const DtShaping& dt, const Eigen::Vector3d& w_int,
-           const math::Quat& q_d, const Eigen::Vector4d& rotor_prev, LawTerms& out) const;
+           const math::Quat& q_d, const Eigen::Vector4d& rotor_prev, KangLawTerms& out) const;
 
   /// Steps 1–5 only (desired signals, errors, u_d and n with derivatives). Returns false if ν < 1e-9.
   bool thrust_terms(double t, const model::StateVector& x, const DtShaping& dt, const Eigen::Vector3d& w_int,
-                    LawTerms& out) const;
+                    KangLawTerms& out) const;
 
   const KangParams& params() const { return params_; }
   const Reference& reference() const { return reference_; }
@@ -125,17 +125,17 @@ class KangController {
   kang::TransportReference transport_;  ///< step 6, mode T
 
   /// Step 6 of mode T: q_d at this sample (k = 0: from n and ψ_d; then transported). Other modes: q_d⁻.
-  math::Quat transported_attitude(const State& state, const LawTerms& terms) const;
+  math::Quat transported_attitude(const State& state, const KangLawTerms& terms) const;
   /// Steps 6–10 of modes T and E for a given q_d (mode E computes its own); after thrust_terms.
   void attitude_law(const model::StateVector& x, const math::Quat& q_d, const Eigen::Vector4d& rotor_prev,
-                    LawTerms& out) const;
+                    KangLawTerms& out) const;
   /// SPEC §5: mode P's attitude error and torque; after thrust_terms.
-  void paper_law(const model::StateVector& x, const State& state, LawTerms& out) const;
+  void paper_law(const model::StateVector& x, const State& state, KangLawTerms& out) const;
   /// Steps 9–10: the torque law on `in`, its terms stored in `out`.
-  void torque(const kang::TorqueLawInput& in, LawTerms& out) const;
+  void torque(const kang::TorqueLawInput& in, KangLawTerms& out) const;
   /// The diagnostics of a sample whose law succeeded (q̃, rates, the full attitude and rate errors).
-  void law_diagnostics(const model::StateVector& x, const LawTerms& terms, KangDiagnostics& diag) const;
-  void actuate(const LawTerms& terms, ControlOutput& out) const;
+  void law_diagnostics(const model::StateVector& x, const KangLawTerms& terms, KangDiagnostics& diag) const;
+  void actuate(const KangLawTerms& terms, ControlOutput& out) const;
 };
 
 }  // namespace quadsim::control

@@ -27,7 +27,7 @@ struct CompareEntry {
   std::shared_ptr<const sim::FlightModel> model;  ///< built from it
   nlohmann::json resolved;                        ///< its resolved config (recorded in the report)
   /// Lee only: the set-up of Lee's claims monitor (verify/lee_monitor.hpp), flown beside the metrics.
-  std::optional<verify::LeeMonitorSetup> lee_monitor;
+  std::optional<verify::LeeClaimsSetup> lee_monitor;
 };
 
 /// What every configuration shares: the sampled starts, the recovery criteria, the tilt bins.

@@ -29,7 +29,7 @@ int claim_index(const std::string& name);
 /// when the claim is not judged (a solver failure, nothing to decay): never a violation. A failure
 /// without a distance (a NaN value, a flight that diverged or whose controller failed, for the
 /// claims that fail outright then) is −inf; a failure whose distance rounds to 0 is −2^−1074.
-double claim_margin(const verify::MonitorResult& m, int claim, const verify::ChecksConfig& checks);
+double claim_margin(const verify::KangClaimsResult& m, int claim, const verify::ChecksConfig& checks);
 
 /// What one flight of a search tells about one claim.
 struct FalsifyFlight {
@@ -37,7 +37,7 @@ struct FalsifyFlight {
   std::string message;
   verify::Verdict verdict;           ///< the claim's verdict (outcome, value, threshold)
   double margin = std::numeric_limits<double>::infinity();  ///< claim_margin
-  /// Theorem 2's assumptions for this flight (MonitorResult::assumptions).
+  /// Theorem 2's assumptions for this flight (KangClaimsResult::assumptions).
   verify::Tristate assumptions = verify::Tristate::Unknown;
   double omega_tilde0 = std::numeric_limits<double>::quiet_NaN();        ///< ‖ω̃(0)‖ [rad/s]
   double omega_tilde0_bound = std::numeric_limits<double>::quiet_NaN();  ///< its certified bound [rad/s]

@@ -40,7 +40,7 @@ using model::kStandardGravity;  ///< g of SPEC §1 [m/s²], defined once in mode
 
 /// Diagonal gains per axis (SPEC §1). K_i all zero ⇒ velocity mode (6-state e = [x̃; ṽ]); otherwise position mode
 /// (9-state e = [w; x̃; ṽ]) and every k_i must be nonzero (D8: a mixed mode is not defined).
-struct GainSet {
+struct KangGains {
   Eigen::Vector3d K_v = Eigen::Vector3d::Zero();      ///< velocity gain [1/s]
   Eigen::Vector3d K_x = Eigen::Vector3d::Zero();      ///< position gain [1/s²]
   Eigen::Vector3d K_i = Eigen::Vector3d::Zero();      ///< integral gain [1/s³]
@@ -63,13 +63,13 @@ struct ErrorDynamics {
 };
 
 /// Builds A, B, K for the mode selected by gains.K_i (no validation; see gain_violations()).
-ErrorDynamics error_dynamics(const GainSet& gains);
+ErrorDynamics error_dynamics(const KangGains& gains);
 
 /// Every violated precondition, one message each, naming the config key and the rule, e.g.
 /// "controller.K_i[1]: must satisfy 0 < k_i < k_v*k_x = 10 (got 12)". Empty ⇔ valid. Rules: per axis k_v > 0,
 /// k_x > 0 (velocity-mode Hurwitz); position mode additionally 0 < k_i < k_v k_x (Routh for s³ + k_v s² + k_x s + k_i)
 /// on every axis; k_q > 0, λ_q > 0, λ_u ≥ 0, K_ω > 0, vehicle.inertia > 0. NaN violates every rule.
-std::vector<std::string> gain_violations(const GainSet& gains);
+std::vector<std::string> gain_violations(const KangGains& gains);
 
 /// Why Q is not a valid weight of (35) (empty string if it is): must be dim×dim, finite, symmetric, positive definite.
 std::string q_violation(const Eigen::MatrixXd& Q, int dim);
@@ -88,7 +88,7 @@ inline constexpr double kLyapunovTolerance = 1e-10;
 
 /// The certificate. All rates in 1/s, bounds in rad/s.
 struct Certificate {
-  GainSet gains;
+  KangGains gains;
   ErrorDynamics dyn;
   Eigen::MatrixXd Q, P;
   double residual = 0.0;                      ///< relative Frobenius residual of (35)
@@ -127,7 +127,7 @@ struct Certificate {
 
 /// Certifies a configuration. Q empty ⇒ identity of the mode's dimension (SPEC §4 Monitor).
 /// Throws std::invalid_argument listing every violation (gain_violations(), then q_violation()).
-Certificate certify(const GainSet& gains, const Eigen::MatrixXd& Q = Eigen::MatrixXd(),
+Certificate certify(const KangGains& gains, const Eigen::MatrixXd& Q = Eigen::MatrixXd(),
                     double gravity = kStandardGravity);
 
 /// Largest ‖ω̃(0)‖ [rad/s] certified by the proof of Theorem 2 (DT shaping ⇒ e(0) = 0, q̃(0) = 1, so

@@ -22,11 +22,11 @@ namespace quadsim::verify {
 /// The claims-monitor set-up of a flight: Kang's certificate and thresholds, or nullopt for a
 /// controller without the paper's claims. Throws util::ConfigError naming `checks.lyapunov_Q` (wrong
 /// size, or no certificate for that Q) or `controller` (gains outside the theorem's assumptions).
-std::optional<MonitorSetup> make_monitor_setup(const sim::FlightSettings& flight, const ChecksConfig& checks);
+std::optional<KangClaimsSetup> make_monitor_setup(const sim::FlightSettings& flight, const ChecksConfig& checks);
 
 /// The Lee monitor's set-up of a flight (its gains, vehicle and checks' thresholds; ψ1 and e_xmax at
 /// LeeConditionOptions' defaults), or nullopt for another controller.
-std::optional<LeeMonitorSetup> make_lee_monitor_setup(const sim::FlightSettings& flight, const ChecksConfig& checks);
+std::optional<LeeClaimsSetup> make_lee_monitor_setup(const sim::FlightSettings& flight, const ChecksConfig& checks);
 
 /// An immutable flight model with the claims monitor set-up of its controller; shared between threads.
 class CheckedModel {
@@ -39,35 +39,35 @@ class CheckedModel {
   const sim::FlightSettings& config() const { return flight_->config(); }
   const ChecksConfig& checks() const { return checks_; }
   /// The certificate and thresholds of the claims monitor (kang controller only).
-  const std::optional<MonitorSetup>& monitor_setup() const { return monitor_; }
+  const std::optional<KangClaimsSetup>& monitor_setup() const { return monitor_; }
   /// The set-up of the Lee monitor (lee controller only).
-  const std::optional<LeeMonitorSetup>& lee_monitor_setup() const { return lee_monitor_; }
+  const std::optional<LeeClaimsSetup>& lee_monitor_setup() const { return lee_monitor_; }
 
  private:
   std::shared_ptr<const sim::FlightModel> flight_;
   ChecksConfig checks_;
-  std::optional<MonitorSetup> monitor_;
-  std::optional<LeeMonitorSetup> lee_monitor_;
+  std::optional<KangClaimsSetup> monitor_;
+  std::optional<LeeClaimsSetup> lee_monitor_;
 };
 
 /// A flight's result with the claims monitor's verdicts (monitor: Kang's, lee: Lee's; empty otherwise).
 struct CheckedFlight : sim::FlightResult {
-  std::optional<MonitorResult> monitor;
-  std::optional<LeeMonitorResult> lee;
+  std::optional<KangClaimsResult> monitor;
+  std::optional<LeeClaimsResult> lee;
 };
 
-/// The Theorem 1/2 monitor as an observer of the sampled loop: FlightMonitor fed by the loop, its
+/// The Theorem 1/2 monitor as an observer of the sampled loop: KangMonitor fed by the loop, its
 /// verdicts taken at the flight's end, V (34) offered to trajectory.csv's V column.
-class ClaimsObserver final : public sim::FlightObserver {
+class KangClaimsObserver final : public sim::FlightObserver {
  public:
   /// `setup` must outlive the observer. Starts a flight: any previous flight's state is dropped.
-  explicit ClaimsObserver(const MonitorSetup& setup) : setup_(&setup), monitor_(setup) {}
+  explicit KangClaimsObserver(const KangClaimsSetup& setup) : setup_(&setup), monitor_(setup) {}
 
   /// Throws std::logic_error if the flight's controller is not Kang's (make_monitor_setup gives no set-up
   /// for another controller, so this is a wiring error).
   void on_sample(const sim::Sample& s) override {
     const control::KangDiagnostics* kang = s.detail.get<control::KangDiagnostics>();
-    if (!kang) throw std::logic_error("ClaimsObserver: the flight's controller is not the Kang controller");
+    if (!kang) throw std::logic_error("KangClaimsObserver: the flight's controller is not the Kang controller");
     V_ = monitor_.observe(s.t, *kang);
   }
   void on_controller_failure(double t, const control::Diagnostics& diag) override {
@@ -78,13 +78,13 @@ class ClaimsObserver final : public sim::FlightObserver {
   double logged_value() const override { return V_; }
 
   /// The verdicts, after on_finish.
-  const MonitorResult& result() const { return result_; }
-  const MonitorSetup& setup() const { return *setup_; }
+  const KangClaimsResult& result() const { return result_; }
+  const KangClaimsSetup& setup() const { return *setup_; }
 
  private:
-  const MonitorSetup* setup_;
-  FlightMonitor monitor_;
-  MonitorResult result_;
+  const KangClaimsSetup* setup_;
+  KangMonitor monitor_;
+  KangClaimsResult result_;
   double V_ = std::numeric_limits<double>::quiet_NaN();
 };
 

@@ -52,7 +52,7 @@
 namespace quadsim::verify {
 
 /// Everything the Lee monitor needs that does not change during a flight.
-struct LeeMonitorSetup {
+struct LeeClaimsSetup {
   control::LeeParams gains;          ///< k_x, k_v, k_R, k_Ω the propositions are evaluated for
   model::VehicleParams vehicle;      ///< m [kg], J [kg m²]
   LeeConditionOptions options;       ///< ψ1, e_xmax [m] (B is measured along the flight)
@@ -60,7 +60,7 @@ struct LeeMonitorSetup {
   bool ideal_actuator = false;       ///< actuator "ideal" and no rotor lag
 };
 
-/// The claims, in report order (index into LeeMonitorResult::claims).
+/// The claims, in report order (index into LeeClaimsResult::claims).
 enum LeeClaimIndex : int { kLeeAttitudeBounded = 0, kLeePositionBounded = 1, kLeeExponentialDecay = 2, kLeeConverged = 3 };
 inline constexpr int kLeeClaimCount = 4;
 /// The names of the claims, in report order.
@@ -70,7 +70,7 @@ inline constexpr const char* kLeeClaimNames[kLeeClaimCount] = {"attitude_error_b
 inline constexpr const char* kLeeClaimSource[kLeeClaimCount] = {"Prop. 1", "Prop. 2", "Prop. 2", "Prop. 3"};
 
 /// What the Lee monitor found over one flight. Errors in SI units; Ψ dimensionless; times [s].
-struct LeeMonitorResult {
+struct LeeClaimsResult {
   long samples = 0;
   FlightEnd end = FlightEnd::Ok;
   LeeInitialErrors initial;            ///< the errors at the first sample
@@ -94,24 +94,24 @@ struct LeeMonitorResult {
 
 /// Writes summary["lee_claims"]: per claim its verdict (as Kang's claims), proposition and assumptions
 /// (inside / outside / unknown), plus the initial errors, B, the conditions' values and the fit.
-void add_to_summary(const LeeMonitorSetup& setup, const LeeMonitorResult& r, nlohmann::json& summary);
+void add_to_summary(const LeeClaimsSetup& setup, const LeeClaimsResult& r, nlohmann::json& summary);
 
 /// Accumulates one Lee flight. observe() allocates nothing.
 class LeeMonitor {
  public:
   /// `setup` must outlive the monitor.
-  explicit LeeMonitor(const LeeMonitorSetup& setup) : setup_(&setup) {}
+  explicit LeeMonitor(const LeeClaimsSetup& setup) : setup_(&setup) {}
 
   /// One controller sample at t with the measured state (q normalised) and the Lee law's generic diagnostics.
   void observe(double t, const model::StateVector& x, const control::Diagnostics& d);
   /// The law failed at t (b3_d or b2_d undefined): the flight ends there.
   void observe_controller_failure(double t);
   /// The verdicts: `end` and the final errors (position [m], velocity [m/s], attitude [deg], body rate [rad/s]).
-  LeeMonitorResult finish(FlightEnd end, double pos_err, double vel_err, double att_err_deg, double rate_err);
+  LeeClaimsResult finish(FlightEnd end, double pos_err, double vel_err, double att_err_deg, double rate_err);
 
  private:
-  const LeeMonitorSetup* setup_;
-  LeeMonitorResult r_;
+  const LeeClaimsSetup* setup_;
+  LeeClaimsResult r_;
   double log_E_peak_ = -std::numeric_limits<double>::infinity();
   LogLinearFit fit_;
   bool controller_failed_ = false;
@@ -121,16 +121,16 @@ class LeeMonitor {
 class LeeClaimsObserver final : public sim::FlightObserver {
  public:
   /// `setup` must outlive the observer. Starts a flight.
-  explicit LeeClaimsObserver(const LeeMonitorSetup& setup) : monitor_(setup) {}
+  explicit LeeClaimsObserver(const LeeClaimsSetup& setup) : monitor_(setup) {}
   void on_sample(const sim::Sample& s) override { monitor_.observe(s.t, s.x, s.diag); }
   void on_controller_failure(double t, const control::Diagnostics&) override { monitor_.observe_controller_failure(t); }
   void on_finish(const sim::FlightResult& result) override;
   /// The verdicts, after on_finish.
-  const LeeMonitorResult& result() const { return result_; }
+  const LeeClaimsResult& result() const { return result_; }
 
  private:
   LeeMonitor monitor_;
-  LeeMonitorResult result_;
+  LeeClaimsResult result_;
 };
 
 }  // namespace quadsim::verify

@@ -4,7 +4,7 @@
 // P, ‖u_d‖ and q̃0. V may rise slightly between samples because of the zero-order hold; it jumps at the
 // sign-rule flips of q̃ (D7), which are counted separately and excluded from the monotonicity check.
 //
-// MonitorSetup is immutable and shared by all threads; FlightMonitor is the per-run state (no
+// KangClaimsSetup is immutable and shared by all threads; KangMonitor is the per-run state (no
 // allocation per sample).
 #pragma once
 
@@ -22,7 +22,7 @@
 namespace quadsim::verify {
 
 /// Everything the monitor needs that does not change during a flight.
-struct MonitorSetup {
+struct KangClaimsSetup {
   Certificate certificate;
   ChecksConfig checks;
   Eigen::Vector3d inertia;           ///< I_f diagonal [kg m²]
@@ -67,7 +67,7 @@ constexpr const char* assumptions_name(Tristate t) {
   return t == Tristate::True ? "inside" : t == Tristate::False ? "outside" : "unknown";
 }
 
-/// The claims, in report order (index into MonitorResult::claims).
+/// The claims, in report order (index into KangClaimsResult::claims).
 enum ClaimIndex : int { kUdBounded = 0, kQtilde0Bounded = 1, kExponentialDecay = 2, kLyapunovNonincreasing = 3, kConverged = 4 };
 inline constexpr int kClaimCount = 5;
 /// The names of the claims, in report order.
@@ -77,7 +77,7 @@ inline constexpr const char* kClaimNames[kClaimCount] = {"ud_bounded_away_from_z
 /// proof: under the 400 Hz hold V rises by O(T²) (reported, not part of the verdict).
 inline constexpr bool kTheorem2Claim[kClaimCount] = {true, true, true, false, true};
 
-/// Evidence needed for a decay verdict (see FlightMonitor::finish and README "Exponential decay").
+/// Evidence needed for a decay verdict (see KangMonitor::finish and README "Exponential decay").
 /// The fitted rate r of ln V over a window of N samples spanning W seconds is decisive only if no
 /// ripple of relative size ε (the ZOH rise tolerance, `lyapunov_rise_tolerance`) can move it across
 /// γ_min. For a perturbation |δ_i| ≤ ε of ln V on N equally spaced samples the least-squares slope
@@ -85,9 +85,9 @@ inline constexpr bool kTheorem2Claim[kClaimCount] = {true, true, true, false, tr
 /// Returns that bound [1/s]; +inf for N < 3 or W ≤ 0.
 double decay_rate_uncertainty(std::size_t points, double window_s, double ripple);
 
-/// What FlightMonitor found over one Kang flight: V's extremes, the minima of ‖u_d‖ [m/s²] and q̃0 and
+/// What KangMonitor found over one Kang flight: V's extremes, the minima of ‖u_d‖ [m/s²] and q̃0 and
 /// their times [s], the decay fit, Theorem 2's assumptions and the verdict on each claim.
-struct MonitorResult {
+struct KangClaimsResult {
   long samples = 0;
   double V0 = 0.0, V_final = 0.0;
   double V_peak = 0.0, t_peak = 0.0;  ///< largest V of the flight and its time
@@ -137,10 +137,10 @@ struct MonitorResult {
 };
 
 /// The claims monitor of Kang's law: observe() each controller sample's KangDiagnostics in order, then
-/// finish() gives the MonitorResult. Allocates nothing per sample.
-class FlightMonitor {
+/// finish() gives the KangClaimsResult. Allocates nothing per sample.
+class KangMonitor {
  public:
-  explicit FlightMonitor(const MonitorSetup& setup);
+  explicit KangMonitor(const KangClaimsSetup& setup);
 
   /// Call once per controller sample, in order, with the Kang controller's diagnostics. Returns V at this sample.
   double observe(double t, const control::KangDiagnostics& diag);
@@ -153,13 +153,13 @@ class FlightMonitor {
   /// Rules (README "Reading a verdict"): a solver failure judges nothing; a flight that diverged or
   /// whose controller failed fails `converged` and `exponential_decay`, and its ‖u_d‖, q̃0 and V-rise
   /// claims are judged on the samples it flew.
-  MonitorResult finish(FlightEnd end, double position_error, double velocity_error, double attitude_error_deg,
+  KangClaimsResult finish(FlightEnd end, double position_error, double velocity_error, double attitude_error_deg,
                        double body_rate_error);
 
  private:
-  const MonitorSetup* setup_;
+  const KangClaimsSetup* setup_;
   math::AngleBound attitude_bound_;  ///< checks.converged_attitude_deg
-  MonitorResult r_;
+  KangClaimsResult r_;
   LogLinearFit fit_;
   double V_prev_ = 0.0;
   double V_peak_ = -1.0, t_peak_ = 0.0;
@@ -176,10 +176,10 @@ class FlightMonitor {
 };
 
 /// V (34) of one sample.
-double lyapunov_value(const MonitorSetup& setup, const control::KangDiagnostics& diag);
+double lyapunov_value(const KangClaimsSetup& setup, const control::KangDiagnostics& diag);
 
 /// `claims`, `lyapunov` and the top-level keys of summary.json for this result.
-void add_to_summary(const MonitorSetup& setup, const MonitorResult& r, nlohmann::json& summary);
+void add_to_summary(const KangClaimsSetup& setup, const KangClaimsResult& r, nlohmann::json& summary);
 
 /// JSON of one verdict: {holds: true|false|null, verdict, value, threshold[, reason][, quantity]}.
 nlohmann::json to_json(const Verdict& v);
