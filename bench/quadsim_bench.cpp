@@ -579,9 +579,9 @@ volatile double g_sink = 0;  // keeps the replayed commands alive
 // thread CPU seconds of the update loop; `allocs` gets the heap allocations made inside it.
 template <class C>
 double replay_once(const C& ctrl, const std::vector<quadsim::model::StateVector>& xs, double T,
-                   const std::optional<quadsim::verify::KangClaimsSetup>* monitor, quadsim::bench::AllocCounts& allocs) {
+                   const quadsim::verify::KangClaimsSetup* monitor, quadsim::bench::AllocCounts& allocs) {
   std::optional<quadsim::verify::KangMonitor> mon;
-  if (monitor && *monitor) mon.emplace(**monitor);
+  if (monitor) mon.emplace(*monitor);
   typename C::State cs = ctrl.initial_state(xs.front(), 0.0);
   quadsim::control::ControlOutput out;
   typename C::DiagnosticsType diag;
@@ -697,7 +697,7 @@ json bench_controllers(const Config& base, const std::vector<std::pair<std::stri
         case 0: return replay_once(std::get<quadsim::control::KangController>(v), xs[0], T, nullptr, a);
         case 1: return replay_once(std::get<quadsim::control::LeeController>(v), xs[1], T, nullptr, a);
         case 2: return replay_once(std::get<quadsim::control::Px4Controller>(v), xs[2], T, nullptr, a);
-        default: return replay_once(std::get<quadsim::control::KangController>(v), xs[3], T, &models[0]->monitor_setup(), a);
+        default: return replay_once(std::get<quadsim::control::KangController>(v), xs[3], T, models[0]->monitor_setup(), a);
       }
     };
     const std::size_t nr = replay_names.size();

@@ -94,7 +94,7 @@ int cmd_compare(const CompareArgs& a) {
     e.resolved.erase("initial_state");
     const auto checked = make_model(config, path);
     e.model = checked->flight_ptr();  // compare judges recovery, not Kang's claims
-    e.lee_monitor = checked->lee_monitor_setup();  // Lee's propositions, per run
+    if (const auto* lee = checked->lee_monitor_setup()) e.lee_monitor = *lee;  // Lee's propositions, per run
     entries.push_back(std::move(e));
   }
   if (n) settings.sampling.n = *n;

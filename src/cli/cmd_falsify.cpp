@@ -32,10 +32,35 @@ struct FalsifyArgs {
   bool threads_given = false, inside_only = false, go_on = false, quiet = false, progress = false, json = false;
 };
 
+/// Every claim any controller's claim set has, per set: "kang: a, b; lee: c, d; generic (every controller): e, f".
 std::string claim_list() {
-  std::string s;
-  for (const char* n : verify::kClaimNames) s += (s.empty() ? "" : ", ") + std::string(n);
-  return s;
+  auto join = [](const char* const* names, int n) {
+    std::string s;
+    for (int i = 0; i < n; ++i) s += (s.empty() ? "" : ", ") + std::string(names[i]);
+    return s;
+  };
+  return "kang: " + join(verify::kClaimNames, verify::kClaimCount) + "; lee: " +
+         join(verify::kLeeClaimNames, verify::kLeeClaimCount) + "; generic (every controller): " +
+         join(verify::kGenericClaimNames, verify::kGenericClaimCount);
+}
+
+/// The claim is some claim set's (checked before the config is read; membership in this controller's set after).
+bool known_claim(const std::string& name) {
+  for (const char* n : verify::kClaimNames) if (name == n) return true;
+  for (const char* n : verify::kLeeClaimNames) if (name == n) return true;
+  for (const char* n : verify::kGenericClaimNames) if (name == n) return true;
+  return false;
+}
+
+/// claim_index on the model, or a usage error naming the set and its claims.
+int claim_of_model(const verify::CheckedModel& model, const std::string& name, const std::string& source) {
+  const int c = montecarlo::claim_index(model, name);
+  if (c >= 0) return c;
+  std::string set;
+  for (const std::string& n : model.claim_names()) set += (set.empty() ? "" : ", ") + n;
+  throw io::ConfigError("--claim", "\"" + name + "\" is not in this controller's claim set (" +
+                                       std::string(model.claim_set_name()) + " and the generic claims: " + set + ")")
+      .with_source(source);
 }
 
 std::string method_list() {
@@ -47,8 +72,7 @@ std::string method_list() {
 int cmd_falsify(const FalsifyArgs& a) {
   if (a.quiet && a.progress) throw io::ConfigError("", "-q/--quiet and --progress are mutually exclusive");
   // Every option is checked (and named) before the config is read or anything flies.
-  const int claim = montecarlo::claim_index(a.claim);
-  if (claim < 0) throw io::ConfigError("--claim", "must be one of " + claim_list() + " (got \"" + a.claim + "\")");
+  if (!known_claim(a.claim)) throw io::ConfigError("--claim", "must be one of " + claim_list() + " (got \"" + a.claim + "\")");
   const std::optional<montecarlo::SearchMethod> method = montecarlo::search_method_from(a.method);
   if (!method) throw io::ConfigError("--method", "must be one of " + method_list() + " (got \"" + a.method + "\")");
   const std::uint64_t budget = numeric_option("--budget", a.budget, 1, kMaxBudget);
@@ -75,10 +99,6 @@ int cmd_falsify(const FalsifyArgs& a) {
   } catch (const io::ConfigError& e) {
     throw e.with_source(source);
   }
-  if (config.controller.type != io::ControllerConfig::Type::Kang)
-    throw io::ConfigError("controller.type", std::string("falsify needs the \"kang\" controller (got \"") +
-                                                 io::to_string(config.controller.type) + "\"): its claims are Theorem 2's")
-        .with_source(source);
   // As montecarlo: the search flies the study's space, not the config's initial_state.
   json resolved = io::to_json(config);
   resolved.erase("initial_state");
@@ -98,6 +118,7 @@ int cmd_falsify(const FalsifyArgs& a) {
                                         "radii)").with_source(source);
   probe_writable(a.output);
   auto model = make_model(config, source);
+  const int claim = claim_of_model(*model, a.claim, source);
 
   montecarlo::FalsifyEvaluator ev(model, mc.sampler, claim, a.inside_only, threads);
   install_interrupt_handlers();
@@ -270,7 +291,7 @@ int cmd_falsify(const FalsifyArgs& a) {
 Command add_falsify(CLI::App& app) {
   auto a = std::make_shared<FalsifyArgs>();
   std::string claims_help, methods_help;
-  for (const char* n : verify::kClaimNames) claims_help += std::string("  ") + n + "\n";
+  claims_help = "  " + claim_list() + "\n";
   for (const auto& m : montecarlo::search_methods()) {
     std::string name = m.name;
     name.resize(12, ' ');

@@ -169,9 +169,6 @@ int cmd_montecarlo(const McArgs& a) {
   if (bound && bound->cap == 0) bound->cap = s.mc.n;  // the cap: --max-n, else -n or montecarlo.n
   const std::string target = output_of(a);
   check_report_path(target);
-  if (s.config.controller.type != io::ControllerConfig::Type::Kang)
-    throw io::ConfigError("controller.type", std::string("montecarlo needs the \"kang\" controller (got \"") +
-                                                 io::to_string(s.config.controller.type) + "\"); quadsim compare flies any controller").with_source(s.source);
   probe_writable(target);  // an unwritable output is refused before flying for minutes
   auto model = make_model(s.config, s.source);
 

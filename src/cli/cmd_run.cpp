@@ -40,6 +40,10 @@ void print_run(std::ostream& os, const nlohmann::json& s, const std::string& sou
       labelled[name + " [" + c.value("proposition", std::string("?")) + ", " + c.value("assumptions", std::string("?")) + "]"] = c;
     print_run_claims(os, labelled);
   }
+  if (s.contains("generic_claims") && s["generic_claims"].contains("claims")) {
+    os << "generic claims (against the reference itself, every controller; docs/verdicts.md \"Generic claims\"):\n";
+    print_run_claims(os, s["generic_claims"]["claims"]);
+  }
   const nlohmann::json& f = s.at("final");
   os << "final errors: position " << number_cell(f.value("position_error", nlohmann::json())) << " m, velocity "
      << number_cell(f.value("velocity_error", nlohmann::json())) << " m/s, attitude "
@@ -125,16 +129,12 @@ int cmd_run(const RunArgs& a) {
   verify::CheckedSimulator simulator(model);
   sim::TrajectoryLog log;
   const bool closed_loop = config.controller.type != io::ControllerConfig::Type::OpenLoop;
-  verify::FlightMetricsObserver metrics(config.reference, verify::RecoveryCriteria{}, config.vehicle.max_rotor_speed,
-                                        1.0 / config.controller.rate_hz);
   const auto t0 = std::chrono::steady_clock::now();
-  const verify::CheckedFlight r =
-      simulator.fly(config.initial_state, &log, closed_loop ? sim::Observers{&metrics} : sim::Observers{});
+  const verify::CheckedFlight r = simulator.fly(config.initial_state, &log);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   nlohmann::json summary = io::flight_summary(r, *model, config);
   if (closed_loop) {  // controller-independent, against the reference (verify/flight_metrics.hpp)
-    verify::FlightMetrics m = metrics.finish();
-    m.recovered = m.recovered && r.status == sim::FlightStatus::Ok;
+    const verify::FlightMetrics& m = r.metrics;  // the generic claims' (recovered with the status applied)
     const auto fin = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
     const verify::RecoveryCriteria crit;
     summary["recovery"] = {{"recovered", m.recovered},

@@ -68,13 +68,38 @@ void print_study_claims(std::ostream& os, const nlohmann::json& report) {
   t.print(os);
 }
 
+namespace {
+
+/// What the study's verdict is about, from the report's claim set (reports before it are Kang's).
+std::string statement_of(const nlohmann::json& rep) {
+  const std::string set = rep.contains("claim_set") ? rep["claim_set"].value("name", std::string("kang")) : "kang";
+  return set == "kang" ? "Theorem 2" : set == "lee" ? "Lee's propositions" : "the controller's own claims (it has none)";
+}
+
+/// The generic claims' tallies: holds / fails / not judged with the 95 % interval of the fraction holding.
+void print_generic_claims(std::ostream& os, const nlohmann::json& rep) {
+  if (!rep.contains("generic_claims")) return;
+  os << "generic claims (runs; against the reference itself, every controller; docs/verdicts.md \"Generic claims\"):\n";
+  for (const auto& [name, c] : rep["generic_claims"]["claims"].items()) {
+    const nlohmann::json& ci = c["interval_95"]["fraction"];
+    os << "  " << name << ": holds " << c.value("holds", 0) << ", fails " << c.value("fails", 0) << ", not judged "
+       << c.value("not_judged", 0);
+    if (ci.is_array()) os << "; fraction holding " << number_cell(c["fraction"]) << " [" << number_cell(ci[0]) << ", "
+                          << number_cell(ci[1]) << "]";
+    os << '\n';
+  }
+}
+
+}  // namespace
+
 void print_study(std::ostream& os, const nlohmann::json& rep, const std::string& report_path) {
   const auto& v = rep.at("verdict");
+  const std::string statement = statement_of(rep);
   const std::string status = v.at("status").get<std::string>();
   const auto& in = rep.at("inside_assumptions");
   const std::uint64_t runs = rep.at("shard").at("end").get<std::uint64_t>() - rep.at("shard").at("begin").get<std::uint64_t>();
   os << report_path << ": " << rep.value("finished", std::uint64_t{0}) << " of " << runs << " runs"
-     << (rep.value("complete", false) ? "" : " (INCOMPLETE: complete=false)") << "; inside Theorem 2's assumptions: "
+     << (rep.value("complete", false) ? "" : " (INCOMPLETE: complete=false)") << "; inside " << statement << (statement == "Theorem 2" ? "'s" : "'") << " assumptions: "
      << in.value("count", std::uint64_t{0}) << " (outside " << in.value("outside", std::uint64_t{0}) << ", unknown "
      << in.value("unknown", std::uint64_t{0}) << ")\n";
   std::string detail;
@@ -87,7 +112,7 @@ void print_study(std::ostream& os, const nlohmann::json& rep, const std::string&
     detail = "no failed claim inside";
   const std::uint64_t numerical = v.value("numerical_failures", std::uint64_t{0});
   if (numerical) detail += "; " + std::to_string(numerical) + " solver failure(s), not judged";
-  os << (rep.value("complete", false) ? "verdict" : "verdict so far") << ": Theorem 2 " << (status == "holds" ? "holds" : status == "fails" ? "FAILS" : "is INCONCLUSIVE") << " ("
+  os << (rep.value("complete", false) ? "verdict" : "verdict so far") << ": " << statement << " " << (status == "holds" ? "holds" : status == "fails" ? "FAILS" : "is INCONCLUSIVE") << " ("
      << detail << ")\n";
   // How sure: the bound in words (README "How sure is the verdict?").
   if (v.contains("failure_probability_inside") && v["failure_probability_inside"].is_object())
@@ -96,6 +121,7 @@ void print_study(std::ostream& os, const nlohmann::json& rep, const std::string&
     os << "  " << text(v["numerical_failure_probability"], "text") << '\n';
   os << "claims (runs; README \"Claims\"):\n";
   print_study_claims(os, rep);
+  print_generic_claims(os, rep);
 }
 
 }  // namespace quadsim::cli

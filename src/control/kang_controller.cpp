@@ -236,7 +236,12 @@ __attribute__((flatten)) bool KangController::update(double t, const model::Stat
   diag.ud_norm = o.nu;
   diag.e = o.e;
   diag.e_dim = o.e_dim;
-  if (!ok) return false;
+  if (!ok) {
+    diag.failure = ControllerFailure::ThrustBelowFloor;  // the law's only failure (step 3)
+    diag.failure_value = o.nu;
+    diag.failure_floor = kMinThrust;
+    return false;
+  }
   law_diagnostics(x, o, diag);
 
   actuate(o, out);

@@ -270,6 +270,13 @@ verify::ChecksConfig parse_checks(const JsonObject& o) {
   c.converged_velocity = o.positive("converged_velocity", c.converged_velocity);
   c.converged_attitude_deg = o.positive("converged_attitude_deg", c.converged_attitude_deg);
   c.converged_body_rate = o.positive("converged_body_rate", c.converged_body_rate);
+  if (auto t = o.optional_object("tracking")) {
+    c.tracking_given = true;
+    c.tracking.settling_time = t->nonnegative("settling_time", c.tracking.settling_time);
+    c.tracking.position = t->positive("position", c.tracking.position);
+    c.tracking.velocity = t->positive("velocity", c.tracking.velocity);
+    t->finish();
+  }
   o.finish();
   return c;
 }

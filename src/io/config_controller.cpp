@@ -19,12 +19,12 @@ const char* actuator_name(control::Actuator a) { return a == control::Actuator::
 
 ControllerConfig parse_controller(const JsonObject& o, const model::VehicleParams& vehicle) {
   ControllerConfig c;
-#define QUADSIM_CONTROLLER_NAME_(E, name, C) #name,
+#define QUADSIM_CONTROLLER_NAME_(E, name, C, S) #name,
   const std::string type = o.choice("type", {QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_NAME_)});
 #undef QUADSIM_CONTROLLER_NAME_
   c.rate_hz = o.positive("rate_hz", c.rate_hz);
   if (c.rate_hz > sim::kMaxControllerRateHz) o.fail("rate_hz", "must be <= 1e5 Hz (got " + fmt(c.rate_hz) + ")");
-#define QUADSIM_PARSE_CONTROLLER_(E, name, C) \
+#define QUADSIM_PARSE_CONTROLLER_(E, name, C, S) \
   if (type == #name) {                        \
     c.type = ControllerConfig::Type::E;       \
     parse_params(o, vehicle, c.name);         \
@@ -38,7 +38,7 @@ ControllerConfig parse_controller(const JsonObject& o, const model::VehicleParam
 nlohmann::json controller_json(const ControllerConfig& c) {
   nlohmann::json j;
   switch (c.type) {
-#define QUADSIM_WRITE_CONTROLLER_(E, name, C) \
+#define QUADSIM_WRITE_CONTROLLER_(E, name, C, S) \
   case ControllerConfig::Type::E: j = params_json(c.name); break;
     QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_WRITE_CONTROLLER_)
 #undef QUADSIM_WRITE_CONTROLLER_

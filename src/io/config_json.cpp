@@ -112,6 +112,10 @@ json to_json(const Config& c) {
   // Recorded only when set, so configs that do not use them resolve (and hash) as before.
   if (!std::isnan(ck.omega_bound_min_ud_norm)) j["checks"]["omega_bound_min_ud_norm"] = ck.omega_bound_min_ud_norm;
   if (!std::isnan(ck.omega_bound_min_qtilde0)) j["checks"]["omega_bound_min_qtilde0"] = ck.omega_bound_min_qtilde0;
+  if (ck.tracking_given)
+    j["checks"]["tracking"] = {{"settling_time", ck.tracking.settling_time},
+                               {"position", ck.tracking.position},
+                               {"velocity", ck.tracking.velocity}};
   return j;
 }
 

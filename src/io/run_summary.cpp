@@ -41,6 +41,9 @@ json flight_summary(const verify::CheckedFlight& r, const verify::CheckedModel& 
     j["certificate"] = verify::to_json(model.monitor_setup()->certificate);
   }
   if (r.lee && model.lee_monitor_setup()) verify::add_to_summary(*model.lee_monitor_setup(), *r.lee, j);
+  // Every controller: its claim set's verdicts in the generic form, and the generic claims.
+  j["claim_set"] = verify::to_json(r.claims);
+  j["generic_claims"] = verify::to_json(r.generic);
   j["notes"] = config.notes;
   j["config"] = to_json(config);
   return j;

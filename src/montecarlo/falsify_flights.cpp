@@ -66,15 +66,53 @@ double claim_margin(const verify::KangClaimsResult& m, int claim, const verify::
   return std::isnan(raw) || raw < 0 ? 0.0 : raw;  // holds (a NaN or negative here would be a rounding tie)
 }
 
+int claim_index(const verify::CheckedModel& model, const std::string& name) {
+  const std::vector<std::string> names = model.claim_names();
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+double generic_claim_margin(const verify::ClaimVerdict& c, bool larger_is_worse) {
+  const verify::Verdict& v = c.verdict;
+  if (!v.judged()) return kInf;
+  const double raw = larger_is_worse ? (v.threshold - v.value) / scale(v.threshold) : (v.value - v.threshold) / scale(v.threshold);
+  if (v.fails()) {
+    if (std::isnan(raw)) return -kInf;
+    return raw < 0 ? raw : kTinyNegative;
+  }
+  return std::isnan(raw) || raw < 0 ? 0.0 : raw;
+}
+
+namespace {
+
+/// A claim that is not Kang's own, judged from the flight's generic verdicts.
+void judge_generic(const verify::CheckedModel& model, const verify::CheckedFlight& f, int claim, FalsifyFlight& r) {
+  const int own = model.own_claim_count();
+  const bool is_own = claim < own;
+  const verify::ClaimVerdict& c = is_own ? f.claims.claims[claim] : f.generic.claims[claim - own];
+  // The generic claims' values (a fraction of a bound, a max error) are all "larger is worse".
+  const bool larger_is_worse = is_own ? model.own_claim_larger_is_worse(claim) : true;
+  r.verdict = c.verdict;
+  r.margin = generic_claim_margin(c, larger_is_worse);
+  r.assumptions = c.assumptions;
+  r.min_ud_norm = f.metrics.min_ud_norm;
+}
+
+}  // namespace
+
 FalsifyFlight fly_falsify(verify::CheckedSimulator& simulator, const sim::InitialStateConfig& x0, int claim) {
   FalsifyFlight r;
-  const auto& setup = simulator.model().monitor_setup();
-  if (!setup) throw std::invalid_argument("falsify: the model has no monitor (controller \"kang\" only)");
+  const verify::CheckedModel& model = simulator.model();
+  const auto* setup = model.monitor_setup();
+  const bool kang_claim = setup && claim < verify::kClaimCount;
   try {
     const verify::CheckedFlight f = simulator.fly(x0);
     r.status = sim::to_string(f.status);
     r.message = f.message;
-    if (f.monitor) {
+    if (!kang_claim) {
+      if (f.claims.claim_count == model.own_claim_count()) judge_generic(model, f, claim, r);
+    } else if (f.monitor) {
       const verify::KangClaimsResult& m = *f.monitor;
       r.verdict = m.claims[claim];
       r.margin = claim_margin(m, claim, setup->checks);
@@ -102,8 +140,8 @@ FalsifyEvaluator::FalsifyEvaluator(std::shared_ptr<const verify::CheckedModel> m
                                    bool inside_only, unsigned threads)
     : model_(std::move(model)), space_(sampler), claim_(claim), inside_only_(inside_only),
       threads_(threads ? threads : default_thread_count()) {
-  if (claim < 0 || claim >= verify::kClaimCount) throw std::invalid_argument("falsify: unknown claim");
-  if (!model_ || !model_->monitor_setup()) throw std::invalid_argument("falsify: the model has no monitor (controller \"kang\" only)");
+  if (!model_) throw std::invalid_argument("falsify: no model");
+  if (claim < 0 || claim >= static_cast<int>(model_->claim_names().size())) throw std::invalid_argument("falsify: unknown claim");
   sims_.resize(threads_);
 }
 

@@ -110,10 +110,6 @@ RefinementClass classify_refinement(const std::vector<RateFlight>& f) {
 RateRefinement refine_rate(const sim::FlightSettings& flight, const verify::ChecksConfig& checks,
                            const sim::InitialStateConfig& x0, const std::string& claim_name, int levels, unsigned threads,
                            const std::atomic<bool>* stop) {
-  const int claim = claim_index(claim_name);
-  if (claim < 0) throw std::invalid_argument("rate refinement: unknown claim \"" + claim_name + "\"");
-  if (flight.controller.type != sim::ControllerConfig::Type::Kang)
-    throw std::invalid_argument("rate refinement: the claims are monitored for controller \"kang\" only");
   if (levels < 1 || levels > kMaxRefinementLevels)
     throw std::invalid_argument("rate refinement: levels must be in [1, " + std::to_string(kMaxRefinementLevels) + "] (got " +
                                 std::to_string(levels) + ")");
@@ -139,6 +135,8 @@ RateRefinement refine_rate(const sim::FlightSettings& flight, const verify::Chec
     s.simulation.max_total_steps = steps >= static_cast<double>(sim::kMaxTotalSteps) ? sim::kMaxTotalSteps : static_cast<long>(steps);
     models.push_back(std::make_shared<const verify::CheckedModel>(s, checks));
   }
+  const int claim = claim_index(*models.front(), claim_name);
+  if (claim < 0) throw std::invalid_argument("rate refinement: no claim \"" + claim_name + "\" in the controller's claim set");
   // Highest rate first: the longest flight starts at once, the rest fill the other workers.
   const std::size_t n = out.flights.size();
   std::vector<char> done;

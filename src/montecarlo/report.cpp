@@ -59,17 +59,6 @@ json distribution(std::vector<double> v) {
           {"median", pct(50)}, {"p95", pct(95)},   {"max", v.back()}};
 }
 
-namespace {
-
-json initial_state_json(const MonteCarloConfig& mc, std::uint64_t index) {
-  const sim::InitialStateConfig s = initial_state_of(mc, index);
-  return {{"position", util::json_array(s.position_W)},
-          {"velocity", util::json_array(s.velocity_W)},
-          {"body_rate", util::json_array(s.body_rate_B)},
-          {"attitude", {{"quaternion", {s.attitude_WB.w(), s.attitude_WB.x(), s.attitude_WB.y(), s.attitude_WB.z()}}}}};
-}
-
-}  // namespace
 
 json build_report(const verify::CheckedModel& model, const json& resolved, const MonteCarloConfig& mc,
                   const std::vector<RunRecord>& records, bool complete, std::uint64_t shard_index,
@@ -97,8 +86,8 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
     inside += r->inside();
     outside += r->assumptions == Tristate::False;
     unknown += r->assumptions == Tristate::Unknown;
-    inside_failed += r->inside() && r->theorem2_fails();
-    outside_failed += !r->inside() && r->theorem2_fails();
+    inside_failed += r->fails_inside();
+    outside_failed += r->fails_outside();
     ok += r->status == "ok";
     status_counts[r->status]++;
   }
@@ -116,21 +105,29 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
   json claims;
   bool any_fails = false, all_hold = true;
   json inconclusive = json::array();
-  for (int c = 0; c < kClaims; ++c) {
-    std::size_t h = 0, f = 0, hi = 0, fi = 0;
+  const bool kang = model.monitor_setup() != nullptr;
+  const int n_claims = model.own_claim_count();
+  for (int c = 0; c < n_claims; ++c) {
+    const char* name = model.own_claim_name(c);
+    // Inside this claim's assumptions (Kang: the run's, the same for every claim; Lee: its proposition's).
+    std::size_t h = 0, f = 0, hi = 0, fi = 0, inside_c = 0;
     for (const RunRecord* r : done) {
+      const bool in = r->claim_assumptions[c] == Tristate::True;
+      inside_c += in;
       h += r->claim[c] == Outcome::Holds;
       f += r->claim[c] == Outcome::Fails;
-      hi += r->inside() && r->claim[c] == Outcome::Holds;
-      fi += r->inside() && r->claim[c] == Outcome::Fails;
+      hi += in && r->claim[c] == Outcome::Holds;
+      fi += in && r->claim[c] == Outcome::Fails;
     }
     const char* status = fi > 0 ? "fails" : hi > 0 ? "holds" : "inconclusive";
-    if (verify::kTheorem2Claim[c]) {
+    const bool in_statement = model.own_claim_in_statement(c);
+    if (in_statement) {
       any_fails = any_fails || fi > 0;
       all_hold = all_hold && fi == 0 && hi > 0;
-      if (fi == 0 && hi == 0) inconclusive.push_back(verify::kClaimNames[c]);
+      if (fi == 0 && hi == 0) inconclusive.push_back(name);
     }
-    claims[verify::kClaimNames[c]] = {{"holds_all", h},
+    json& entry = claims[name];
+    entry = {{"holds_all", h},
                                       {"fails_all", f},
                                       {"not_judged_all", done.size() - h - f},
                                       {"judged_all", h + f},
@@ -138,27 +135,28 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
                                       {"fraction_all", fraction(h, h + f)},
                                       {"holds_inside", hi},
                                       {"fails_inside", fi},
-                                      {"not_judged_inside", inside - hi - fi},
+                                      {"not_judged_inside", inside_c - hi - fi},
                                       {"judged_inside", hi + fi},
-                                      {"inside", inside},
+                                      {"inside", inside_c},
                                       {"fraction_inside", fraction(hi, hi + fi)},
                                       {"holds_outside", h - hi},
                                       {"fails_outside", f - fi},
-                                      {"not_judged_outside", (done.size() - inside) - (h - hi) - (f - fi)},
-                                      {"not_inside", done.size() - inside},
+                                      {"not_judged_outside", (done.size() - inside_c) - (h - hi) - (f - fi)},
+                                      {"not_inside", done.size() - inside_c},
                                       {"status_inside", status},
-                                      {"part_of_theorem2", verify::kTheorem2Claim[c]}};
+                                      {"part_of_theorem2", kang && in_statement}};
+    if (!kang) entry["part_of_statement"] = in_statement;
     // Each count of the probability it estimates: *_all of all runs (total), *_inside of the runs
     // inside (inside), *_outside of the others (not_inside), fraction_* of the judged runs.
-    const std::size_t n_all = done.size(), n_out = done.size() - inside;
-    claims[verify::kClaimNames[c]]["interval_95"] = {
+    const std::size_t n_all = done.size(), n_out = done.size() - inside_c;
+    entry["interval_95"] = {
         {"holds_all", ci95(h, n_all)},
         {"fails_all", ci95(f, n_all)},
         {"not_judged_all", ci95(n_all - h - f, n_all)},
         {"fraction_all", ci95(h, h + f)},
-        {"holds_inside", ci95(hi, inside)},
-        {"fails_inside", ci95(fi, inside)},
-        {"not_judged_inside", ci95(inside - hi - fi, inside)},
+        {"holds_inside", ci95(hi, inside_c)},
+        {"fails_inside", ci95(fi, inside_c)},
+        {"not_judged_inside", ci95(inside_c - hi - fi, inside_c)},
         {"fraction_inside", ci95(hi, hi + fi)},
         {"holds_outside", ci95(h - hi, n_out)},
         {"fails_outside", ci95(f - fi, n_out)},
@@ -173,8 +171,8 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
                                               {"outside", ci95(outside, done.size())},
                                               {"unknown", ci95(unknown, done.size())}};
   json names = json::array();
-  for (int c = 0; c < kClaims; ++c)
-    if (verify::kTheorem2Claim[c]) names.push_back(verify::kClaimNames[c]);
+  for (int c = 0; c < n_claims; ++c)
+    if (model.own_claim_in_statement(c)) names.push_back(model.own_claim_name(c));
   const char* status = any_fails ? "fails" : (all_hold && inside > 0) ? "holds" : "inconclusive";
   rep["verdict"] = {
       {"status", status},
@@ -231,54 +229,7 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
                           {"body_rate_error", distribution(collect(&RunRecord::body_rate_error))},
                           {"max_relative_increase", distribution(collect(&RunRecord::max_relative_increase))}};
 
-  // Worst runs per claim: failed runs first (inside the assumptions before outside), then by value.
-  struct Key {
-    double RunRecord::*field;
-    bool larger_is_worse;
-  };
-  const Key keys[kClaims] = {{&RunRecord::min_ud_norm, false},
-                             {&RunRecord::min_qtilde0, false},
-                             {&RunRecord::decay_rate, false},
-                             {&RunRecord::max_relative_increase, true},
-                             {&RunRecord::converged_ratio, true}};
-  json worst;
-  for (int c = 0; c < kClaims; ++c) {
-    std::vector<const RunRecord*> v = done;
-    const Key k = keys[c];
-    auto badness = [&](const RunRecord* r) {
-      const double x = r->*k.field;
-      if (!std::isfinite(x)) return std::numeric_limits<double>::infinity();
-      return k.larger_is_worse ? x : -x;
-    };
-    std::stable_sort(v.begin(), v.end(), [&](const RunRecord* a, const RunRecord* b) {
-      // fails inside, fails outside, not judged, holds
-      auto rank = [&](const RunRecord* r) {
-        return r->claim[c] == Outcome::Fails ? (r->inside() ? 0 : 1) : r->claim[c] == Outcome::NotJudged ? 2 : 3;
-      };
-      const int ra = rank(a), rb = rank(b);
-      if (ra != rb) return ra < rb;
-      const double ba = badness(a), bb = badness(b);
-      if (ba != bb) return ba > bb;
-      return a->index < b->index;
-    });
-    json list = json::array();
-    for (int i = 0; i < mc.worst_runs && i < static_cast<int>(v.size()); ++i) {
-      const RunRecord* r = v[i];
-      json item = {{"index", r->index},
-                      {"holds", outcome_json(r->claim[c])},
-                      {"verdict", verify::to_string(r->claim[c])},
-                      {"inside_assumptions", r->inside()},
-                      {"assumptions", assumptions_name(r->assumptions)},
-                      {"status", r->status},
-                      {"value", util::finite_or_null(r->*k.field)},
-                      {"initial_state", initial_state_json(mc, r->index)},
-                      {"replay", "quadsim run --replay REPORT --index " + std::to_string(r->index) + " --output DIR"}};
-      if (c == verify::kConverged) item["quantity"] = r->converged_quantity;
-      list.push_back(item);
-    }
-    worst[verify::kClaimNames[c]] = list;
-  }
-  rep["worst_runs"] = worst;
+  rep["worst_runs"] = worst_runs_json(model, mc, done);
 
   json failures = json::array();
   for (const RunRecord* r : done)
@@ -293,59 +244,10 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
                                     {"solver_failure", ci95(status_counts["solver_failure"], done.size())},
                                     {"controller_failure", ci95(status_counts["controller_failure"], done.size())}};
 
-  // Compact per-run table (one array per column): enough to rebuild every aggregate (merge) and to plot.
-  json t;
-  std::vector<std::string> cols = {"index", "status", "message", "inside_assumptions", "assumptions", "all_claims_hold",
-                                   "theorem2_claims_hold", "failed_claims", "not_judged", "converged_quantity"};
-  for (const auto& c : cols) t[c] = json::array();
-  for (int c = 0; c < kClaims; ++c) t[std::string("claim_") + verify::kClaimNames[c]] = json::array();
-  for (const auto& [name, f] : kNumericColumns) t[name] = json::array();
-  t["steps"] = json::array();
-  t["rhs_evals"] = json::array();
-  for (const RunRecord* r : done) {
-    t["index"].push_back(r->index);
-    t["status"].push_back(r->status);
-    t["message"].push_back(r->message);
-    t["inside_assumptions"].push_back(r->inside());
-    t["assumptions"].push_back(assumptions_name(r->assumptions));
-    t["not_judged"].push_back(r->not_judged);
-    t["converged_quantity"].push_back(r->converged_quantity);
-    t["all_claims_hold"].push_back(r->all_claims());
-    t["theorem2_claims_hold"].push_back(r->theorem2_claims());
-    std::string failed;
-    for (int c = 0; c < kClaims; ++c) {
-      t[std::string("claim_") + verify::kClaimNames[c]].push_back(outcome_json(r->claim[c]));
-      if (r->claim[c] == Outcome::Fails) failed += (failed.empty() ? "" : ",") + std::string(verify::kClaimNames[c]);
-    }
-    t["failed_claims"].push_back(failed);
-    for (const auto& [name, f] : kNumericColumns) t[name].push_back(util::finite_or_null(r->*f));
-    t["steps"].push_back(r->steps);
-    t["rhs_evals"].push_back(r->rhs_evals);
-  }
-  rep["runs"] = t;
+  rep["runs"] = runs_table_json(model, done);
+  add_generic_claims(model, done, rep);
   rep["timing"] = timing;
   return rep;
-}
-
-std::vector<RunRecord> records_from_report(const json& rep) {
-  const json& t = rep.at("runs");
-  const std::size_t n = t.at("index").size();
-  std::vector<RunRecord> out(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    RunRecord& r = out[i];
-    r.done = true;
-    r.index = t["index"][i].get<std::uint64_t>();
-    r.status = t["status"][i].get<std::string>();
-    r.message = t["message"][i].get<std::string>();
-    r.assumptions = assumptions_from(t.at("assumptions")[i].get<std::string>());
-    r.not_judged = t.at("not_judged")[i].get<std::string>();
-    r.converged_quantity = t.at("converged_quantity")[i].get<std::string>();
-    for (int c = 0; c < kClaims; ++c) r.claim[c] = outcome_from(t[std::string("claim_") + verify::kClaimNames[c]][i]);
-    for (const auto& [name, f] : kNumericColumns) r.*f = get_num(t[name][i]);
-    r.steps = t["steps"][i].get<long>();
-    r.rhs_evals = t["rhs_evals"][i].get<long>();
-  }
-  return out;
 }
 
 }  // namespace quadsim::montecarlo

@@ -12,7 +12,6 @@
 namespace quadsim::montecarlo::report_detail {
 using nlohmann::json;
 inline double get_num(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
-constexpr int kClaims = verify::kClaimCount;
 using verify::Outcome;
 using verify::Tristate;
 
@@ -47,4 +46,25 @@ inline const std::pair<const char*, double RunRecord::*> kNumericColumns[] = {
     {"t_end", &RunRecord::t_end},
     {"converged_ratio", &RunRecord::converged_ratio},
     {"decay_rate_uncertainty", &RunRecord::decay_rate_uncertainty}};
+
+// The generic claims' numeric columns (every controller; verify/generic_claims.hpp).
+inline const std::pair<const char*, double RunRecord::*> kGenericNumericColumns[] = {
+    {"recovery_ratio", &RunRecord::recovery_ratio},
+    {"max_position_error", &RunRecord::max_position_error},
+    {"max_velocity_error", &RunRecord::max_velocity_error},
+    {"rms_position_error", &RunRecord::rms_position_error},
+    {"rms_velocity_error", &RunRecord::rms_velocity_error},
+    {"peak_rotor_speed", &RunRecord::peak_rotor_speed},
+    {"time_at_rotor_limit", &RunRecord::time_at_rotor_limit},
+    {"altitude_lost", &RunRecord::altitude_lost}};
+
+/// The initial state of run `index` as the report lists it.
+json initial_state_json(const MonteCarloConfig& mc, std::uint64_t index);
+/// worst_runs: per claim of the model's claim set, failed runs first, then by value.
+json worst_runs_json(const verify::CheckedModel& model, const MonteCarloConfig& mc, const std::vector<const RunRecord*>& done);
+/// The per-run table (one array per column): enough to rebuild every aggregate (merge) and to plot.
+json runs_table_json(const verify::CheckedModel& model, const std::vector<const RunRecord*>& done);
+/// rep["claim_set"] (the set's name, claims and sources) and rep["generic_claims"] (tallies, intervals,
+/// distributions of the generic claims over the runs).
+void add_generic_claims(const verify::CheckedModel& model, const std::vector<const RunRecord*>& done, json& rep);
 }  // namespace quadsim::montecarlo::report_detail

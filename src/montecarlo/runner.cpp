@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <ctime>
 #include <memory>
+#include <string_view>
 #include <unistd.h>
 
 #include "quadsim/montecarlo/fly_state.hpp"
@@ -15,27 +16,78 @@
 namespace quadsim::montecarlo {
 
 namespace {
-constexpr int kClaims = verify::kClaimCount;
 using verify::Outcome;
+using verify::Tristate;
 }  // namespace
 
 bool RunRecord::all_claims() const {
-  for (Outcome c : claim)
+  for (int c = 0; c < claim_count; ++c)
+    if (claim[c] != Outcome::Holds) return false;
+  return true;
+}
+
+bool RunRecord::generic_claims() const {
+  for (Outcome c : generic)
     if (c != Outcome::Holds) return false;
   return true;
 }
 
 bool RunRecord::theorem2_claims() const {
-  for (int c = 0; c < kClaims; ++c)
-    if (verify::kTheorem2Claim[c] && claim[c] != Outcome::Holds) return false;
+  for (int c = 0; c < claim_count; ++c)
+    if ((theorem_mask >> c & 1u) && claim[c] != Outcome::Holds) return false;
   return true;
 }
 
 bool RunRecord::theorem2_fails() const {
-  for (int c = 0; c < kClaims; ++c)
-    if (verify::kTheorem2Claim[c] && claim[c] == Outcome::Fails) return true;
+  for (int c = 0; c < claim_count; ++c)
+    if ((theorem_mask >> c & 1u) && claim[c] == Outcome::Fails) return true;
   return false;
 }
+
+bool RunRecord::fails_inside() const {
+  for (int c = 0; c < claim_count; ++c)
+    if ((theorem_mask >> c & 1u) && claim[c] == Outcome::Fails && claim_assumptions[c] == Tristate::True) return true;
+  return false;
+}
+
+bool RunRecord::fails_outside() const {
+  for (int c = 0; c < claim_count; ++c)
+    if ((theorem_mask >> c & 1u) && claim[c] == Outcome::Fails && claim_assumptions[c] != Tristate::True) return true;
+  return false;
+}
+
+namespace {
+
+/// The claim set's verdicts (generic form) and the generic claims into the record.
+void record_claims(const verify::CheckedFlight& f, RunRecord& r) {
+  r.claim_count = f.claims.claim_count;
+  r.theorem_mask = 0;
+  bool any_false = false, all_true = r.claim_count > 0;
+  for (int c = 0; c < f.claims.claim_count; ++c) {
+    const verify::ClaimVerdict& v = f.claims.claims[c];
+    r.claim[c] = v.verdict.outcome;
+    r.claim_value[c] = v.verdict.value;
+    r.claim_assumptions[c] = v.assumptions;
+    if (std::string_view(v.source) != "proof") r.theorem_mask |= 1u << c;
+    any_false = any_false || v.assumptions == Tristate::False;
+    all_true = all_true && v.assumptions == Tristate::True;
+    if (!v.verdict.judged())
+      r.not_judged += (r.not_judged.empty() ? "" : "; ") + std::string(v.name) + ": " + v.verdict.reason;
+  }
+  r.assumptions = any_false ? Tristate::False : all_true ? Tristate::True : Tristate::Unknown;
+  for (int g = 0; g < verify::kGenericClaimCount; ++g) r.generic[g] = f.generic.claims[g].verdict.outcome;
+  const verify::FlightMetrics& m = f.metrics;
+  r.recovery_ratio = m.final_recovery_ratio;
+  r.max_position_error = m.max_position_error;
+  r.max_velocity_error = m.max_velocity_error;
+  r.rms_position_error = m.rms_position_error;
+  r.rms_velocity_error = m.rms_velocity_error;
+  r.peak_rotor_speed = m.peak_rotor_speed;
+  r.time_at_rotor_limit = m.time_at_rotor_limit;
+  r.altitude_lost = m.altitude_lost;
+}
+
+}  // namespace
 
 sim::InitialStateConfig to_initial_state(const InitialCondition& ic) {
   sim::InitialStateConfig s;
@@ -56,6 +108,7 @@ RunRecord fly_state(verify::CheckedSimulator& simulator, const sim::InitialState
   r.tilt0_deg = math::tilt_angle(x0.attitude_WB) * 180.0 / math::kPi;
   r.body_rate0 = x0.body_rate_B.norm();
   r.speed0 = x0.velocity_W.norm();
+  r.claim_count = simulator.model().own_claim_count();  // also for a flight that throws
   try {
     const verify::CheckedFlight f = simulator.fly(x0);
     r.status = sim::to_string(f.status);
@@ -68,14 +121,9 @@ RunRecord fly_state(verify::CheckedSimulator& simulator, const sim::InitialState
     r.velocity_error = fe.velocity_error;
     r.attitude_error_deg = fe.attitude_error_deg;
     r.body_rate_error = fe.body_rate_error;
-    if (f.monitor) {
+    record_claims(f, r);
+    if (f.monitor) {  // Kang's monitor detail
       const verify::KangClaimsResult& m = *f.monitor;
-      for (int c = 0; c < kClaims; ++c) {
-        r.claim[c] = m.claims[c].outcome;
-        if (!m.claims[c].judged())
-          r.not_judged += (r.not_judged.empty() ? "" : "; ") + std::string(verify::kClaimNames[c]) + ": " + m.claims[c].reason;
-      }
-      r.assumptions = m.assumptions;
       r.converged_quantity = m.converged_quantity;
       r.converged_ratio = m.converged_ratio;
       r.decay_rate_uncertainty = m.fit_uncertainty;

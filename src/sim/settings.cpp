@@ -6,7 +6,7 @@ namespace quadsim::sim {
 
 const char* to_string(ControllerConfig::Type type) {
   switch (type) {
-#define QUADSIM_CONTROLLER_NAME_(E, name, C) \
+#define QUADSIM_CONTROLLER_NAME_(E, name, C, S) \
   case ControllerConfig::Type::E: return #name;
     QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_NAME_)
 #undef QUADSIM_CONTROLLER_NAME_

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <type_traits>
 
@@ -39,11 +40,41 @@ const char* divergence_reason(const model::StateVector& x, const DivergenceLimit
 
 namespace {
 
+/// A floor as people write it: %g without the exponent's leading zero (1e-9, not 1e-09).
+std::string floor_text(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  std::string s(buf);
+  const std::size_t e = s.find("e-0");
+  if (e != std::string::npos) s.erase(e + 2, 1);
+  return s;
+}
+
+/// What stopped the flight when the controller's update() returned false, from the reason it gave.
+std::string controller_failure_message(double t, const control::Diagnostics& diag) {
+  std::ostringstream msg;
+  msg << "controller failed at t = " << t << " s";
+  switch (diag.failure) {
+    case control::ControllerFailure::ThrustBelowFloor:
+      msg << ": desired thrust |u_d| = " << diag.failure_value << " m/s^2 below " << floor_text(diag.failure_floor)
+          << " (SPEC step 3)";
+      break;
+    case control::ControllerFailure::HeadingUndefined:
+      msg << ": desired heading undefined, |b3_d x b1c| = " << diag.failure_value << " below "
+          << floor_text(diag.failure_floor) << " (the desired body z axis is parallel to the heading direction)";
+      break;
+    case control::ControllerFailure::None:
+      msg << " (no reason given by the controller)";
+      break;
+  }
+  return msg.str();
+}
+
 /// The configured controller, built from its Params member and the flight's context (sim/controllers.hpp).
 ControllerVariant make_controller(const FlightSettings& c, const model::QuadrotorPlant& plant) {
   const control::ControllerContext ctx{plant, c.reference, c.dt_shaping, 1.0 / c.controller.rate_hz};
   switch (c.controller.type) {
-#define QUADSIM_MAKE_CONTROLLER_(E, name, C) \
+#define QUADSIM_MAKE_CONTROLLER_(E, name, C, S) \
   case ControllerConfig::Type::E:            \
     return ControllerVariant(std::in_place_type<C>, ctx, c.controller.name);
     QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_MAKE_CONTROLLER_)
@@ -212,10 +243,7 @@ FlightResult run_loop(const FlightModel& m, const Controller& ctrl, Integrator& 
     if (!ctrl.update(t, x_body, cs, out, diag)) {
       for (FlightObserver* o : observers) o->on_controller_failure(t, diag);
       res.status = FlightStatus::ControllerFailure;
-      std::ostringstream msg;
-      msg << "controller failed at t = " << t << " s: desired thrust |u_d| = " << diag.ud_norm
-          << " m/s^2 below 1e-9 (SPEC step 3)";
-      res.message = msg.str();
+      res.message = controller_failure_message(t, diag);
       break;
     }
     res.samples = k + 1;

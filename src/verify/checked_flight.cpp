@@ -63,9 +63,63 @@ std::optional<LeeClaimsSetup> make_lee_monitor_setup(const sim::FlightSettings& 
   return s;
 }
 
+ClaimSetVariant make_claim_set(const sim::FlightSettings& flight, const ChecksConfig& checks) {
+  using Type = sim::ControllerConfig::Type;
+  switch (flight.controller.type) {
+#define QUADSIM_MAKE_CLAIM_SET_(E, name, C, S) \
+  case Type::E:                                \
+    return ClaimSetVariant(std::in_place_index<static_cast<std::size_t>(Type::E)>, flight, checks);
+    QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_MAKE_CLAIM_SET_)
+#undef QUADSIM_MAKE_CLAIM_SET_
+  }
+  throw std::invalid_argument("controller.type: unknown");
+}
+
 CheckedModel::CheckedModel(const sim::FlightSettings& flight, const ChecksConfig& checks)
-    : checks_(checks), monitor_(make_monitor_setup(flight, checks)), lee_monitor_(make_lee_monitor_setup(flight, checks)) {
+    : checks_(checks), claims_(make_claim_set(flight, checks)), generic_(make_generic_claims_setup(flight, checks)) {
   flight_ = std::make_shared<const sim::FlightModel>(flight);  // after the set-up: config errors first
+}
+
+const char* CheckedModel::claim_set_name() const {
+  return std::visit([](const auto& set) { return std::decay_t<decltype(set)>::kName; }, claims_);
+}
+
+int CheckedModel::own_claim_count() const {
+  return std::visit([](const auto& set) { return std::decay_t<decltype(set)>::count(); }, claims_);
+}
+
+const char* CheckedModel::own_claim_name(int i) const {
+  return std::visit([i](const auto& set) { return std::decay_t<decltype(set)>::names()[i]; }, claims_);
+}
+
+bool CheckedModel::own_claim_in_statement(int i) const {
+  return std::visit([i](const auto& set) { return std::decay_t<decltype(set)>::in_statement(i); }, claims_);
+}
+
+bool CheckedModel::own_claim_larger_is_worse(int i) const {
+  return std::visit([i](const auto& set) { return std::decay_t<decltype(set)>::larger_is_worse(i); }, claims_);
+}
+
+std::vector<std::string> CheckedModel::claim_names() const {
+  std::vector<std::string> names;
+  std::visit(
+      [&](const auto& set) {
+        using Set = std::decay_t<decltype(set)>;
+        for (int i = 0; i < Set::count(); ++i) names.emplace_back(Set::names()[i]);
+      },
+      claims_);
+  for (const char* n : kGenericClaimNames) names.emplace_back(n);
+  return names;
+}
+
+const KangClaimsSetup* CheckedModel::monitor_setup() const {
+  const KangClaims* k = std::get_if<static_cast<std::size_t>(sim::ControllerConfig::Type::Kang)>(&claims_);
+  return k ? &k->setup() : nullptr;
+}
+
+const LeeClaimsSetup* CheckedModel::lee_monitor_setup() const {
+  const LeeClaims* l = std::get_if<static_cast<std::size_t>(sim::ControllerConfig::Type::Lee)>(&claims_);
+  return l ? &l->setup() : nullptr;
 }
 
 FlightEnd to_flight_end(sim::FlightStatus s) {
@@ -90,35 +144,45 @@ void LeeClaimsObserver::on_finish(const sim::FlightResult& result) {
                             fe.body_rate_error);
 }
 
-CheckedFlight CheckedSimulator::fly(const sim::InitialStateConfig& x0, sim::TrajectoryLog* log,
-                                    const sim::Observers& extra) {
+namespace {
+void store_detail(CheckedFlight& f, const KangClaimsResult& r) { f.monitor = r; }
+void store_detail(CheckedFlight& f, const LeeClaimsResult& r) { f.lee = r; }
+}  // namespace
+
+template <class Set>
+CheckedFlight CheckedSimulator::fly_with(const Set& set, const sim::InitialStateConfig& x0, sim::TrajectoryLog* log,
+                                         const sim::Observers& extra) {
   CheckedFlight f;
-  if (model_->lee_monitor_setup()) {
-    LeeClaimsObserver lee(*model_->lee_monitor_setup());
-    sim::Observers observers;
-    observers.reserve(1 + extra.size());
-    observers.push_back(&lee);
+  GenericClaimsObserver generic(model_->generic_setup());
+  sim::Observers observers;
+  observers.reserve(2 + extra.size());
+  if constexpr (Set::kHasOwnClaims) {
+    typename Set::Observer own = set.observer();
+    observers.push_back(&own);
+    observers.push_back(&generic);
+    observers.insert(observers.end(), extra.begin(), extra.end());
+    if (log) log->set_value_source(&own);
+    static_cast<sim::FlightResult&>(f) = sim_.fly(x0, log, observers);
+    if (log) log->set_value_source(nullptr);  // `own` ends here
+    const typename Set::Detail detail = Set::detail(own);
+    f.claims = set.claims(detail);
+    store_detail(f, detail);
+  } else {
+    (void)set;
+    observers.push_back(&generic);
     observers.insert(observers.end(), extra.begin(), extra.end());
     if (log) log->set_value_source(nullptr);
     static_cast<sim::FlightResult&>(f) = sim_.fly(x0, log, observers);
-    f.lee = lee.result();
-    return f;
+    f.claims.set = Set::kName;
   }
-  if (!model_->monitor_setup()) {
-    if (log) log->set_value_source(nullptr);
-    static_cast<sim::FlightResult&>(f) = sim_.fly(x0, log, extra);
-    return f;
-  }
-  KangClaimsObserver claims(*model_->monitor_setup());
-  sim::Observers observers;
-  observers.reserve(1 + extra.size());
-  observers.push_back(&claims);
-  observers.insert(observers.end(), extra.begin(), extra.end());
-  if (log) log->set_value_source(&claims);
-  static_cast<sim::FlightResult&>(f) = sim_.fly(x0, log, observers);
-  if (log) log->set_value_source(nullptr);  // `claims` ends here
-  f.monitor = claims.result();
+  f.generic = generic.result();
+  f.metrics = generic.metrics();
   return f;
+}
+
+CheckedFlight CheckedSimulator::fly(const sim::InitialStateConfig& x0, sim::TrajectoryLog* log,
+                                    const sim::Observers& extra) {
+  return std::visit([&](const auto& set) { return fly_with(set, x0, log, extra); }, model_->claim_set());
 }
 
 }  // namespace quadsim::verify

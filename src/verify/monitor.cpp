@@ -13,23 +13,6 @@ namespace quadsim::verify {
 
 using nlohmann::json;
 
-const char* to_string(Outcome o) {
-  switch (o) {
-    case Outcome::Holds: return "holds";
-    case Outcome::Fails: return "fails";
-    case Outcome::NotJudged: return "not_judged";
-  }
-  return "not_judged";
-}
-
-json to_json(const Verdict& v) {
-  json j = {{"holds", v.judged() ? json(v.holds()) : json(nullptr)},
-            {"verdict", to_string(v.outcome)},
-            {"value", util::finite_or_null(v.value)},
-            {"threshold", util::finite_or_null(v.threshold)}};
-  if (*v.reason) j["reason"] = v.reason;
-  return j;
-}
 
 double decay_rate_uncertainty(std::size_t n, double W, double ripple) {
   if (n < 3 || !(W > 0.0)) return std::numeric_limits<double>::infinity();

@@ -3,6 +3,8 @@
 // --inside-only, the rate refinement of the best flight, and the usage errors (exit 2, option named,
 // nothing written).
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <fstream>
 
 #include "quadsim/montecarlo/batch.hpp"
 #include "sandbox.hpp"
@@ -216,5 +218,41 @@ SCENARIO("falsify refuses bad options before flying, naming them", "[cli][falsif
     for (const char* word : {"ud_bounded_away_from_zero", "nelder-mead", "cross-entropy", "margin", "--inside-only", "Exit codes",
                              "--refine-rate", "sampled_data", "persists"})
       CHECK(contains(h.out, word));
+  }
+}
+
+SCENARIO("falsify searches any controller's claim set and the generic claims; a claim outside the set is refused",
+         "[cli][falsify][claim_sets]") {
+  Sandbox box;
+  json lee = json::parse(slurp(std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/lee.json"));
+  lee["simulation"]["duration"] = 6.0;
+  lee["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
+  std::ofstream(box.path("lee.json")) << lee.dump(2);
+  GIVEN("Lee's Prop. 1 claim and the generic tracking claim") {
+    for (const char* claim : {"attitude_error_bounded", "tracking_error_bounded"}) {
+      const Result r = box.quadsim(std::string("falsify -c lee.json --claim ") + claim +
+                                   " --budget 40 -s 1 -j 2 --refine-rate 0 -o out/" + claim + ".json");
+      INFO(r.out << r.err);
+      THEN(std::string(claim) + ": a search runs and its best flight has a margin of the verdict's sign") {
+        REQUIRE((r.code == 0 || r.code == 3));
+        const json rep = box.load(std::string("out/") + claim + ".json");
+        CHECK(rep["claim"] == claim);
+        const json& best = rep["best"];
+        REQUIRE(best.is_object());
+        const double m = best["margin"].get<double>();
+        CHECK((best["verdict"] == "fails") == (m < 0));
+        if (best["verdict"] == "fails" && std::isfinite(m)) CHECK(r.code == 3);
+      }
+    }
+  }
+  GIVEN("a Kang claim asked of the Lee controller") {
+    const Result r = box.quadsim("falsify -c lee.json --claim ud_bounded_away_from_zero --budget 10 -o out/x.json");
+    THEN("exit 2, naming the option and listing Lee's set, nothing written") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "--claim"));
+      CHECK(contains(r.err, "is not in this controller's claim set"));
+      CHECK(contains(r.err, "attitude_error_bounded"));
+      CHECK_FALSE(box.exists("out/x.json"));
+    }
   }
 }

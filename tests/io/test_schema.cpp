@@ -354,7 +354,7 @@ TEST_CASE("the schema validator itself rejects what it should", "[io][schema]") 
 TEST_CASE("each registered controller has its schema fragment, and there is no other", "[io][schema]") {
   // The registry (sim/controllers.hpp) is the one list of controllers; tools/build_schema.py assembles
   // whatever fragments it finds, so a missing or stray fragment would otherwise go unnoticed.
-#define QUADSIM_CONTROLLER_SPELLING_(E, name, C) #name,
+#define QUADSIM_CONTROLLER_SPELLING_(E, name, C, S) #name,
   const std::set<std::string> registered = {QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_SPELLING_)};
 #undef QUADSIM_CONTROLLER_SPELLING_
   const std::string suffix = ".schema.json";

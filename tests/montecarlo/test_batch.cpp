@@ -289,3 +289,61 @@ SCENARIO("Every count of a report carries its exact 95 % interval, and the verdi
   CHECK(m["verdict"]["failure_probability_inside"] == fp);
   CHECK(m["claims"] == rep["claims"]);
 }
+
+namespace {
+// A compare config as a small, fast study (short flights, RK4).
+std::string small_study_of(const std::string& dir, const std::string& compare_config, const char* name) {
+  json doc = load(std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/" + compare_config);
+  doc["simulation"]["duration"] = 6.0;
+  doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
+  doc["montecarlo"] = {{"n", 16}, {"seed", 3}};
+  const std::string p = dir + "/" + name + ".json";
+  std::ofstream(p) << doc.dump(2);
+  return p;
+}
+}  // namespace
+
+SCENARIO("Lee and PX4 studies: their claim sets and the generic claims, deterministic across threads, shards, merge, export",
+         "[montecarlo][determinism][claim_sets]") {
+  const std::string d = tmpdir();
+  for (const auto& [file, set] : {std::pair<std::string, std::string>{"lee.json", "lee"}, {"px4.json", "generic"}}) {
+    const std::string cfg = small_study_of(d, file, set.c_str());
+    GIVEN("the " + file + " study flown on 1 and 2 threads and as two shards") {
+      const int e1 = sh(bin + " montecarlo -q -c " + cfg + " -j 1 -o " + d + "/" + set + "1.json");
+      REQUIRE((e1 == 0 || e1 == 3));
+      REQUIRE(sh(bin + " montecarlo -q -c " + cfg + " -j 2 -o " + d + "/" + set + "2.json") == e1);
+      for (const char* k : {"1", "2"}) {
+        const int es = sh(bin + " montecarlo -q -c " + cfg + " --shard " + k + "/2 -o " + d + "/" + set + "s" + k + ".json");
+        REQUIRE((es == 0 || es == 3));  // 3: a claim failed inside (the report is written)
+      }
+      REQUIRE(sh(bin + " merge " + d + "/" + set + "s1.json " + d + "/" + set + "s2.json -o " + d + "/" + set +
+                 "m.json 2>/dev/null") == e1);
+      const json r1 = strip_timing(load(d + "/" + set + "1.json"));
+      THEN("the reports agree byte for byte, and carry the set's claims and the generic claims") {
+        CHECK(r1.dump() == strip_timing(load(d + "/" + set + "2.json")).dump());
+        CHECK(r1.dump() == strip_timing(load(d + "/" + set + "m.json")).dump());
+        CHECK(r1["claim_set"]["name"] == set);
+        CHECK(r1["generic_claims"]["claims"]["recovered"]["total"] == 16);
+        CHECK(r1["runs"]["generic_recovered"].size() == 16);
+        if (set == "lee") {
+          CHECK(r1["claims"].contains("attitude_error_bounded"));
+          CHECK(r1["runs"].contains("assumptions_attitude_error_bounded"));
+          CHECK_FALSE(r1["claims"].contains("ud_bounded_away_from_zero"));
+          CHECK_FALSE(r1.contains("certificate"));
+        } else {
+          CHECK(r1["claims"].empty());
+        }
+      }
+      AND_THEN("export writes one row per run with the generic columns") {
+        REQUIRE(sh(bin + " export " + d + "/" + set + "1.json --csv " + d + "/" + set + ".csv 2>/dev/null") == 0);
+        std::ifstream in(d + "/" + set + ".csv");
+        std::string header, line;
+        std::getline(in, header);
+        int rows = 0;
+        while (std::getline(in, line)) ++rows;
+        CHECK(rows == 16);
+        CHECK(header.find("generic_tracking_error_bounded") != std::string::npos);
+      }
+    }
+  }
+}

@@ -130,7 +130,7 @@ SCENARIO("The observers of a flight get the controller's own diagnostics through
     }
     WHEN("Kang's claims observer is wired to the Lee flight by mistake") {
       const verify::CheckedModel checked(kang, kang.checks);
-      REQUIRE(checked.monitor_setup().has_value());
+      REQUIRE(checked.monitor_setup() != nullptr);
       verify::KangClaimsObserver claims(*checked.monitor_setup());
       sim::Simulator sl(std::make_shared<const sim::FlightModel>(lee));
       THEN("it refuses the first sample instead of reading Lee's diagnostics as Kang's") {

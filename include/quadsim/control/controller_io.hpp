@@ -20,6 +20,13 @@ struct ControlOutput {
 /// monitors and logs read (not used by the plant). A controller's own quantities (Kang's q̃, ω̃_r, e)
 /// live in a type derived from this one beside that controller (its `DiagnosticsType`), reached through
 /// a DetailRef by the observer that knows the controller.
+/// Why a controller's update() returned false (the flight then ends with status controller_failure).
+enum class ControllerFailure : unsigned char {
+  None,              ///< update() succeeded
+  ThrustBelowFloor,  ///< the desired thrust vector's norm (ud_norm) is below the law's floor: no direction
+  HeadingUndefined,  ///< the desired body z axis is parallel to the heading direction: no desired yaw axis
+};
+
 struct Diagnostics {
   /// The tracking fields are set (x_d_W .. psi_d, u_d_W, ud_norm, w_tilde_B, attitude_error,
   /// rate_error): every closed-loop controller (Kang, Lee, PX4); false for the open loop.
@@ -39,6 +46,10 @@ struct Diagnostics {
   /// Rotation angle of attitude_error [deg], NaN where undefined.
   double attitude_error_deg() const { return math::rotation_angle(attitude_error) * 180.0 / math::kPi; }
   double rate_error = 0.0;  ///< |ω − ω_d| against the same desired attitude [rad/s]
+  /// Set by update() when it returns false: what stopped the law (None otherwise).
+  ControllerFailure failure = ControllerFailure::None;
+  /// The quantity that fell below its floor (ud_norm, or ‖b3_d × b1c‖ for HeadingUndefined) and the floor.
+  double failure_value = 0.0, failure_floor = 0.0;
 };
 
 /// The controller-specific columns of trajectory.csv (qtilde0..3, wtr_x..z, qtilde_flip): an attitude

@@ -52,21 +52,41 @@ struct RunRecord {
   /// Theorem 2's assumptions: inside (all known and true), outside, or unknown (not evaluable).
   verify::Tristate assumptions = verify::Tristate::Unknown;
   bool inside() const { return assumptions == verify::Tristate::True; }
-  /// verify::kClaimNames order.
-  verify::Outcome claim[verify::kClaimCount] = {verify::Outcome::NotJudged, verify::Outcome::NotJudged,
-                                                verify::Outcome::NotJudged, verify::Outcome::NotJudged,
-                                                verify::Outcome::NotJudged};
+  static constexpr int kMaxClaims = verify::ClaimsResult::kMaxClaims;
+  /// The claim set's claims, in its order (its names: verify::CheckedModel::claim_set; Kang's are
+  /// verify::kClaimNames): the outcome, the verdict's value, and whether the run is inside that claim's
+  /// assumptions (Kang: the run's `assumptions` for every claim; Lee: each proposition's).
+  int claim_count = verify::kClaimCount;
+  verify::Outcome claim[kMaxClaims] = {verify::Outcome::NotJudged, verify::Outcome::NotJudged, verify::Outcome::NotJudged,
+                                       verify::Outcome::NotJudged, verify::Outcome::NotJudged, verify::Outcome::NotJudged,
+                                       verify::Outcome::NotJudged, verify::Outcome::NotJudged};
+  verify::Tristate claim_assumptions[kMaxClaims] = {verify::Tristate::Unknown, verify::Tristate::Unknown,
+                                                    verify::Tristate::Unknown, verify::Tristate::Unknown,
+                                                    verify::Tristate::Unknown, verify::Tristate::Unknown,
+                                                    verify::Tristate::Unknown, verify::Tristate::Unknown};
+  double claim_value[kMaxClaims] = {0, 0, 0, 0, 0, 0, 0, 0};
+  /// Bit c set: claim c belongs to the theorem's (or proposition's) statement (Kang: verify::kTheorem2Claim).
+  unsigned theorem_mask = 0b10111;
+  /// The generic claims (verify::kGenericClaimNames order) and their metrics (verify/generic_claims.hpp).
+  verify::Outcome generic[verify::kGenericClaimCount] = {verify::Outcome::NotJudged, verify::Outcome::NotJudged};
+  double recovery_ratio = 0, max_position_error = 0, max_velocity_error = 0, rms_position_error = 0,
+         rms_velocity_error = 0, peak_rotor_speed = 0, time_at_rotor_limit = 0, altitude_lost = 0;
   std::string not_judged;  ///< "claim: reason; ..." for the claims not judged
   std::string converged_quantity;  ///< the final error nearest to failing (its ratio is converged_ratio)
   double min_ud_norm = 0, min_qtilde0 = 0, decay_rate = 0, r_squared = 0, max_relative_increase = 0;
   double convergence_time = 0, position_error = 0, velocity_error = 0, attitude_error_deg = 0, body_rate_error = 0;
   double omega_tilde0 = 0, omega_tilde0_bound = 0, t_end = 0, converged_ratio = 0, decay_rate_uncertainty = 0;
   long steps = 0, rhs_evals = 0;
-  bool all_claims() const;  ///< every claim holds
-  /// Every claim of Theorem 2's statement (verify::kTheorem2Claim) holds.
+  bool all_claims() const;  ///< every claim of the claim set holds
+  bool generic_claims() const;  ///< every generic claim holds
+  /// Every claim of the theorem's statement (theorem_mask; Kang: verify::kTheorem2Claim) holds.
   bool theorem2_claims() const;
   /// Some Theorem 2 claim fails (not judged is neither).
   bool theorem2_fails() const;
+  /// Some claim of the statement fails while the run is inside that claim's assumptions (Kang: inside()
+  /// and theorem2_fails()); fails_outside: some such claim fails while not inside its assumptions.
+  bool fails_inside() const;
+  bool fails_outside() const;
 };
 
 /// Flies run `index` with `sim` (one per thread). Never throws for a flight failure (it is recorded).

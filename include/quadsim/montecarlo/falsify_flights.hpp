@@ -47,9 +47,19 @@ struct FalsifyFlight {
   bool inside() const { return assumptions == verify::Tristate::True; }
 };
 
-/// Flies `x0` with `sim` (one per thread) and judges `claim`. Never throws for a flight failure (an
-/// exception of the flight is a controller_failure with its message, as fly_run records it).
-/// Precondition: the model monitors the claims (controller "kang").
+/// The claim called `name` on `model`: an index into model.claim_names() (the claim set's own claims,
+/// then the generic ones), or −1 when the controller's claim set has no such claim.
+int claim_index(const verify::CheckedModel& model, const std::string& name);
+
+/// The margin of any claim in its generic form: (threshold − value)/|threshold| for a claim whose larger
+/// value is worse, (value − threshold)/|threshold| otherwise; −inf for a failure without a distance (a
+/// NaN value); −2^−1074 for a failure whose distance is not negative (a failure by another rule: the
+/// flight stopped, a decay envelope left); +inf when not judged. The sign is always the verdict's.
+double generic_claim_margin(const verify::ClaimVerdict& c, bool larger_is_worse);
+
+/// Flies `x0` with `sim` (one per thread) and judges claim `claim` (claim_index(model, name)): Kang's own
+/// claims by claim_margin, every other claim by generic_claim_margin. Never throws for a flight failure
+/// (an exception of the flight is a controller_failure with its message, as fly_run records it).
 FalsifyFlight fly_falsify(verify::CheckedSimulator& sim, const sim::InitialStateConfig& x0, int claim);
 
 /// The search objective of a flight. Plain: the margin, counting. Inside-only: the margin if the

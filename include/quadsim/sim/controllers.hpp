@@ -4,7 +4,8 @@
 // controller's Params), and the class, which control/controller.hpp describes.
 //
 // Adding a controller: its own files under control/ (its parse/write under src/io/controllers/, its
-// JSON-schema fragment configs/schema/controllers/<config_name>.schema.json), one line here and two
+// JSON-schema fragment configs/schema/controllers/<config_name>.schema.json), one line here (naming its
+// claim set: GenericClaimSet if it has no theorem of its own) and two
 // declarations in src/io/controllers.hpp; then run tools/build_schema.py, which assembles the shipped
 // schema (the fuzz dictionary's keys are derived from it). tests/io/test_schema.cpp requires one
 // fragment per entry here and checks the schema against the parser.
@@ -17,12 +18,15 @@
 #include "quadsim/control/open_loop.hpp"
 #include "quadsim/control/px4/px4_controller.hpp"
 
-// X(Enumerator, config_name, Class), in the order of ControllerConfig::Type and of the variant.
-#define QUADSIM_FOR_EACH_CONTROLLER(X)           \
-  X(OpenLoop, open_loop, control::OpenLoopController) \
-  X(Kang, kang, control::KangController)         \
-  X(Lee, lee, control::LeeController)            \
-  X(Px4, px4, control::Px4Controller)
+// X(Enumerator, config_name, Class, ClaimSet), in the order of ControllerConfig::Type and of the variant.
+// ClaimSet names the controller's own claims (verify/claim_sets.hpp: a theorem's, or GenericClaimSet for
+// a law without one); it is a verify:: name, expanded only in verify (sim ignores the fourth column).
+// Every controller's flights are also judged by the generic claims (verify/generic_claims.hpp).
+#define QUADSIM_FOR_EACH_CONTROLLER(X)                                \
+  X(OpenLoop, open_loop, control::OpenLoopController, GenericClaimSet) \
+  X(Kang, kang, control::KangController, KangClaims)                  \
+  X(Lee, lee, control::LeeController, LeeClaims)                      \
+  X(Px4, px4, control::Px4Controller, GenericClaimSet)
 
 namespace quadsim::sim {
 namespace detail {
@@ -32,7 +36,7 @@ struct VariantOfRest {
 };
 }  // namespace detail
 
-#define QUADSIM_CONTROLLER_CLASS_(E, name, C) , C
+#define QUADSIM_CONTROLLER_CLASS_(E, name, C, S) , C
 /// One of the registered controllers (closed set: the sampled loop is compiled once per controller, with
 /// no virtual call per sample).
 using ControllerVariant = typename detail::VariantOfRest<void QUADSIM_FOR_EACH_CONTROLLER(QUADSIM_CONTROLLER_CLASS_)>::type;

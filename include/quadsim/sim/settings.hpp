@@ -54,8 +54,8 @@ struct SimulationConfig {
   long max_total_steps = 20'000'000;  ///< integrator step budget for one flight
 };
 
-#define QUADSIM_CONTROLLER_ENUM_(E, name, C) E,
-#define QUADSIM_CONTROLLER_PARAMS_(E, name, C) C::Params name;
+#define QUADSIM_CONTROLLER_ENUM_(E, name, C, S) E,
+#define QUADSIM_CONTROLLER_PARAMS_(E, name, C, S) C::Params name;
 /// Section `controller`: which law flies, at what rate, with which parameters. One member per registered
 /// controller (sim/controllers.hpp), named as its `type`: open_loop (held rotor speeds, plant checks),
 /// kang (the paper's law, docs/spec.md §3–§5), lee (Lee, Leok & McClamroch 2010; io's default

@@ -46,7 +46,7 @@ struct KangGains {
   Eigen::Vector3d K_i = Eigen::Vector3d::Zero();      ///< integral gain [1/s³]
   double k_q = 0.0;                                   ///< quaternion gain [N m]
   double lambda_q = 0.0;                              ///< (30) constant part [1/s]
-  double lambda_u = 0.0;                              ///< (30) ‖u_d‖² coefficient [s/m²]
+  double lambda_u = 0.0;                              ///< (30) ‖u_d‖² coefficient [s³/m²]
   Eigen::Vector3d K_omega = Eigen::Vector3d::Zero();  ///< K_ω diagonal [N m s]
   Eigen::Vector3d inertia = Eigen::Vector3d::Zero();  ///< I_f diagonal [kg m²]
 

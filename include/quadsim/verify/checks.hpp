@@ -6,6 +6,14 @@
 
 namespace quadsim::verify {
 
+/// Thresholds of the generic `tracking_error_bounded` claim (config `checks.tracking`): after the settling
+/// time, every sample's errors against the reference stay within the radii (practical stability).
+struct TrackingThresholds {
+  double settling_time = 5.0;  ///< the claim judges the samples with t ≥ this [s]
+  double position = 0.5;       ///< ‖x − x_r‖ radius [m]
+  double velocity = 0.5;       ///< ‖v − v_r‖ radius [m/s]
+};
+
 /// Thresholds and options of the claim checks (the config's `checks` section); units on each field.
 struct ChecksConfig {
   Eigen::MatrixXd lyapunov_Q;          ///< Q of (35); empty ⇒ identity of the mode's dimension
@@ -28,6 +36,10 @@ struct ChecksConfig {
   double converged_velocity = 0.01;    ///< final |v − v_d| [m/s]
   double converged_attitude_deg = 1.0; ///< final full attitude error (incl. heading) [deg]
   double converged_body_rate = 0.01;   ///< final |ω − ω_d| [rad/s]
+  /// The generic claims' thresholds (every controller). Written to the resolved config only when the
+  /// config gives `checks.tracking`, so that configs without it resolve (and hash) as before.
+  TrackingThresholds tracking;
+  bool tracking_given = false;
 };
 
 }  // namespace quadsim::verify

@@ -43,6 +43,15 @@ struct FlightMetrics {
   double torque_effort = 0.0;           ///< ∫ ‖τ_B‖ dt [N m s]
   double thrust_impulse = 0.0;          ///< ∫ f_t dt [N s]
   double tilt0_deg = 0.0;               ///< initial tilt [deg]
+  /// The last sample's worst recovery error as a fraction of its bound (max of ‖x − x_r‖/position, …);
+  /// ≤ 1 iff the last sample is within every bound. NaN before any sample.
+  double final_recovery_ratio = std::numeric_limits<double>::quiet_NaN();
+  // Tracking after the settling time (set_tracking; all NaN / 0 when off or no sample after it):
+  long tracking_samples = 0;                                              ///< samples with t ≥ settling time
+  double max_position_error = std::numeric_limits<double>::quiet_NaN();  ///< max ‖x − x_r‖ after settling [m]
+  double max_velocity_error = std::numeric_limits<double>::quiet_NaN();  ///< max ‖v − v_r‖ after settling [m/s]
+  double rms_position_error = std::numeric_limits<double>::quiet_NaN();  ///< RMS ‖x − x_r‖ after settling [m]
+  double rms_velocity_error = std::numeric_limits<double>::quiet_NaN();  ///< RMS ‖v − v_r‖ after settling [m/s]
 };
 
 /// Accumulates FlightMetrics over the samples of one flight (an observer of the sampled loop; a new
@@ -54,6 +63,10 @@ class FlightMetricsObserver final : public sim::FlightObserver {
   FlightMetricsObserver(const control::Reference& reference, const RecoveryCriteria& criteria, double max_rotor_speed,
                         double period)
       : reference_(&reference), criteria_(criteria), max_rotor_(max_rotor_speed), T_(period) {}
+
+  /// Also measure the errors against the reference at the samples with t ≥ `settling_time` [s] (max and
+  /// RMS); off (+inf) by default.
+  void set_tracking(double settling_time) { settle_ = settling_time; }
 
   /// One controller sample at t: the measured state x (normalised q), the command held over [t, t + T]
   /// (`held` false for the final, unapplied evaluation), the diagnostics.
@@ -69,9 +82,12 @@ class FlightMetricsObserver final : public sim::FlightObserver {
     if (diag.has_tracking) m_.min_ud_norm = std::min(m_.min_ud_norm, diag.ud_norm);
     const control::DesiredSignals r = reference_->evaluate(t);
     const double tilt = math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi;
-    inside_ = (model::position_W(x) - r.x).norm() <= criteria_.position &&
-              (model::velocity_W(x) - r.v).norm() <= criteria_.velocity && tilt <= criteria_.tilt_deg &&
-              model::body_rate_B(x).norm() <= criteria_.body_rate;
+    const double e_x = (model::position_W(x) - r.x).norm(), e_v = (model::velocity_W(x) - r.v).norm();
+    const double w = model::body_rate_B(x).norm();
+    inside_ = e_x <= criteria_.position && e_v <= criteria_.velocity && tilt <= criteria_.tilt_deg &&
+              w <= criteria_.body_rate;
+    last_[0] = e_x, last_[1] = e_v, last_[2] = tilt, last_[3] = w;
+    if (t >= settle_) track(e_x, e_v);
     if (!inside_) last_outside_ = t;
     else if (std::isnan(entered_) || last_outside_ >= entered_) entered_ = t;
     if (!held) return;
@@ -88,18 +104,36 @@ class FlightMetricsObserver final : public sim::FlightObserver {
   FlightMetrics finish() const {
     FlightMetrics m = m_;
     m.recovered = !first_ && inside_;
+    if (!first_)
+      m.final_recovery_ratio = std::max({last_[0] / criteria_.position, last_[1] / criteria_.velocity,
+                                         last_[2] / criteria_.tilt_deg, last_[3] / criteria_.body_rate});
+    if (m.tracking_samples > 0) {
+      m.rms_position_error = std::sqrt(sum_ex2_ / m.tracking_samples);
+      m.rms_velocity_error = std::sqrt(sum_ev2_ / m.tracking_samples);
+    }
     if (m.recovered) m.recovery_time = std::isnan(last_outside_) ? 0.0 : entered_;
     if (!std::isfinite(m.min_ud_norm)) m.min_ud_norm = std::numeric_limits<double>::quiet_NaN();
     return m;
   }
 
  private:
+  void track(double e_x, double e_v) {
+    if (m_.tracking_samples++ == 0) m_.max_position_error = m_.max_velocity_error = 0.0;
+    m_.max_position_error = std::max(m_.max_position_error, e_x);
+    m_.max_velocity_error = std::max(m_.max_velocity_error, e_v);
+    sum_ex2_ += e_x * e_x;
+    sum_ev2_ += e_v * e_v;
+  }
+
   const control::Reference* reference_;
   RecoveryCriteria criteria_;
   double max_rotor_, T_;
   FlightMetrics m_;
   bool first_ = true, inside_ = false;
   double z0_ = 0.0;
+  double last_[4] = {0, 0, 0, 0};  ///< the last sample's ‖x − x_r‖, ‖v − v_r‖, tilt [deg], ‖ω‖
+  double settle_ = std::numeric_limits<double>::infinity();       ///< tracking from this time [s]
+  double sum_ex2_ = 0.0, sum_ev2_ = 0.0;                           ///< Σ e_x², Σ e_v² after settling
   double last_outside_ = std::numeric_limits<double>::quiet_NaN();  ///< last sample outside the bounds
   double entered_ = std::numeric_limits<double>::quiet_NaN();       ///< first sample of the current inside stretch
 };

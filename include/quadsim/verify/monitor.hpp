@@ -17,6 +17,7 @@
 #include "quadsim/control/kang_controller.hpp"
 #include "quadsim/verify/certificate.hpp"
 #include "quadsim/verify/checks.hpp"
+#include "quadsim/verify/claims.hpp"
 #include "quadsim/verify/decay_fit.hpp"
 
 namespace quadsim::verify {
@@ -35,37 +36,6 @@ struct KangClaimsSetup {
   bool smooth_reference = false;     ///< x_d is C⁴ (no raw velocity steps): the proof needs ẍ_d⁽³⁾, x_d⁽⁴⁾
   Eigen::Matrix<double, 9, 9> P = Eigen::Matrix<double, 9, 9>::Zero();  ///< certificate P, zero-padded
 };
-
-/// A claim's outcome for one flight. `NotJudged` means the flight carries no evidence either way
-/// (numerical failure, nothing to decay, a fit window too short to decide); it is never counted as
-/// holding or failing.
-enum class Outcome : unsigned char { Holds, Fails, NotJudged };
-/// "holds", "fails" or "not_judged".
-const char* to_string(Outcome o);
-
-/// One claim's verdict: its outcome, the measured value, the threshold it is judged against, and a
-/// static reason string (why it was not judged, or what made it fail outright; "" otherwise).
-struct Verdict {
-  Outcome outcome = Outcome::NotJudged;
-  double value = std::numeric_limits<double>::quiet_NaN();
-  double threshold = std::numeric_limits<double>::quiet_NaN();
-  const char* reason = "";
-  bool holds() const { return outcome == Outcome::Holds; }
-  bool fails() const { return outcome == Outcome::Fails; }
-  bool judged() const { return outcome != Outcome::NotJudged; }
-};
-
-/// How the flight ended (mirrors sim::FlightStatus; verify does not depend on sim).
-enum class FlightEnd : unsigned char { Ok, Diverged, SolverFailure, ControllerFailure };
-
-/// A Theorem 2 assumption that depends on the flight: true, false, or unknown (cannot be evaluated,
-/// e.g. no controller sample or a bound that is not computable). Unknown is never "inside".
-enum class Tristate : unsigned char { False, True, Unknown };
-
-/// The reports' word for an assumptions verdict: "inside" (True), "outside" (False), "unknown".
-constexpr const char* assumptions_name(Tristate t) {
-  return t == Tristate::True ? "inside" : t == Tristate::False ? "outside" : "unknown";
-}
 
 /// The claims, in report order (index into KangClaimsResult::claims).
 enum ClaimIndex : int { kUdBounded = 0, kQtilde0Bounded = 1, kExponentialDecay = 2, kLyapunovNonincreasing = 3, kConverged = 4 };
@@ -181,7 +151,5 @@ double lyapunov_value(const KangClaimsSetup& setup, const control::KangDiagnosti
 /// `claims`, `lyapunov` and the top-level keys of summary.json for this result.
 void add_to_summary(const KangClaimsSetup& setup, const KangClaimsResult& r, nlohmann::json& summary);
 
-/// JSON of one verdict: {holds: true|false|null, verdict, value, threshold[, reason][, quantity]}.
-nlohmann::json to_json(const Verdict& v);
 
 }  // namespace quadsim::verify

@@ -89,7 +89,12 @@ bool LeeController::law(double t, const model::StateVector& x, const State& /*st
   o.A_W = -p.k_x * o.e_x_W - p.k_v * o.e_v_W + m * d.a;
   o.A_W.z() += m * g;
   o.A_norm = o.A_W.norm();
-  if (!(o.A_norm >= kMinThrust * m)) return false;
+  if (!(o.A_norm >= kMinThrust * m)) {
+    o.failure = ControllerFailure::ThrustBelowFloor;
+    o.failure_value = o.A_norm / m;
+    o.failure_floor = kMinThrust;
+    return false;
+  }
 
   o.q_WB = math::normalized(model::attitude_WB(x));
   o.R_WB = math::rotation(o.q_WB);
@@ -124,7 +129,12 @@ bool LeeController::law(double t, const model::StateVector& x, const State& /*st
   // b2_d = b3_d × b1c/‖·‖ (CDC (14)), b1_d = b2_d × b3_d, with derivatives.
   const Vector3d C = b3d.cross(o.b1c_W);
   const double C_norm = C.norm();
-  if (!(C_norm >= kMinHeading)) return false;
+  if (!(C_norm >= kMinHeading)) {
+    o.failure = ControllerFailure::HeadingUndefined;
+    o.failure_value = C_norm;
+    o.failure_floor = kMinHeading;
+    return false;
+  }
   const Vector3d C_dot = b3d_dot.cross(o.b1c_W) + b3d.cross(b1c_dot);
   const Vector3d C_ddot = b3d_ddot.cross(o.b1c_W) + 2.0 * b3d_dot.cross(b1c_dot) + b3d.cross(b1c_ddot);
   Vector3d b2d, b2d_dot, b2d_ddot;
@@ -174,7 +184,12 @@ bool LeeController::update(double t, const model::StateVector& x, State& state, 
   diag.psi_d = o.desired.psi;
   diag.u_d_W = o.A_W / vehicle_.mass;  // desired thrust vector per unit mass, direction b3_d [m/s²]
   diag.ud_norm = o.A_norm / vehicle_.mass;
-  if (!ok) return false;
+  if (!ok) {
+    diag.failure = o.failure;
+    diag.failure_value = o.failure_value;
+    diag.failure_floor = o.failure_floor;
+    return false;
+  }
 
   control::actuate(vehicle_, mixer_, params_.actuator, o.f, o.M_B, out);
 

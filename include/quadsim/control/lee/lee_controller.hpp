@@ -94,6 +94,8 @@ struct LeeParams {
 /// (the desired frame R_d). SI units.
 struct LeeTerms {
   DesiredSignals desired;                                      ///< x_d .. x_d⁽⁴⁾, ψ_d, ψ̇_d, ψ̈_d
+  ControllerFailure failure = ControllerFailure::None;         ///< why law() returned false
+  double failure_value = 0.0, failure_floor = 0.0;             ///< the quantity below its floor, and the floor
   math::Quat q_WB = math::Quat::Identity();                    ///< measured attitude, normalised
   Eigen::Matrix3d R_WB = Eigen::Matrix3d::Identity();          ///< R = R(q_WB)
   Eigen::Vector3d e_x_W = Eigen::Vector3d::Zero();             ///< e_x = x − x_d [m]
