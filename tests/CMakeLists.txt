@@ -71,6 +71,14 @@ add_test(NAME "tools: the shipped schema is what tools/build_schema.py assembles
 set_tests_properties("tools: the shipped schema is what tools/build_schema.py assembles from its parts"
   PROPERTIES LABELS tools TIMEOUT 60)
 
+# docs/configuration.md is generated from the assembled schema and docs/configuration.intro.md by
+# tools/gen_config_docs.py; --check fails, saying "run tools/gen_config_docs.py", when either changed and
+# the page was not regenerated.
+add_test(NAME "tools: docs/configuration.md is what tools/gen_config_docs.py generates from the schema"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/gen_config_docs.py --check)
+set_tests_properties("tools: docs/configuration.md is what tools/gen_config_docs.py generates from the schema"
+  PROPERTIES LABELS tools TIMEOUT 60)
+
 # The fuzz dictionary tools/fuzz.sh hands to libFuzzer: tests/fuzz/config.dict's hand-written tokens plus
 # every key and choice of the assembled schema (tools/fuzz_dict.py). Run here so the tool and the
 # hand-written file stay usable without a clang fuzz build; it fails when the hand-written file lists a
