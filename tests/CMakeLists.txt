@@ -79,6 +79,17 @@ add_test(NAME "tools: docs/configuration.md is what tools/gen_config_docs.py gen
 set_tests_properties("tools: docs/configuration.md is what tools/gen_config_docs.py generates from the schema"
   PROPERTIES LABELS tools TIMEOUT 60)
 
+# The README stays a guide (at most 250 lines, no table cell over 300 characters) and every relative link
+# of README.md and docs/*.md resolves to a file, and its #anchor to a heading (tools/check_docs.py); the
+# self-test first shows that each rule flags a bad page.
+add_test(NAME "tools: the docs checker flags a long README, a long cell and a broken link (self-test)"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py --self-test)
+add_test(NAME "tools: README.md is a guide and every relative link of README.md and docs/ resolves"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py)
+set_tests_properties("tools: the docs checker flags a long README, a long cell and a broken link (self-test)"
+  "tools: README.md is a guide and every relative link of README.md and docs/ resolves"
+  PROPERTIES LABELS tools TIMEOUT 60)
+
 # The fuzz dictionary tools/fuzz.sh hands to libFuzzer: tests/fuzz/config.dict's hand-written tokens plus
 # every key and choice of the assembled schema (tools/fuzz_dict.py). Run here so the tool and the
 # hand-written file stay usable without a clang fuzz build; it fails when the hand-written file lists a
