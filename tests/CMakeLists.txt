@@ -34,7 +34,7 @@ foreach(dir ${QUADSIM_TEST_DIRS})
     PROPERTIES LABELS ${module} TIMEOUT 900)
 endforeach()
 
-# The README's scale-out recipes, run as written (tests/cli/scale_out.sh): the GNU parallel line
+# The scale-out recipes of docs/scale_out.md, run as written (tests/cli/scale_out.sh): the GNU parallel line
 # (Debian's `parallel`, installed by tools/setup.sh; missing, the test fails) and the Slurm job-array
 # script tools/slurm_montecarlo.sh with a fake array environment. Each merges 4 shards of a 40-run study
 # and requires the report a single run gives.
@@ -46,13 +46,13 @@ set_tests_properties("cli: GNU parallel shards merge to the single run"
   "cli: Slurm job-array script passes --shard K/M and its shards merge to the single run"
   PROPERTIES LABELS cli TIMEOUT 300)
 
-# Every command shown in README.md's fenced code blocks (tests/cli/readme_commands.py): extracted from
-# the README itself, so commands added there are picked up; each block runs in its own temporary copy of
-# the repository layout, in README order, with large Monte-Carlo counts reduced to 20. setup.sh and
+# Every command shown in the fenced code blocks of README.md and docs/*.md (tests/cli/readme_commands.py):
+# extracted from the pages themselves, so commands added there are picked up; each block runs in its own
+# temporary copy of the repository layout, in page order, with large Monte-Carlo counts reduced to 20. setup.sh and
 # sbatch are checked rather than run, ctest/cmake skipped; every reduction and skip is printed.
-add_test(NAME "cli: every command shown in the README runs"
+add_test(NAME "cli: every command shown in the README and docs/ runs"
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/readme_commands.py $<TARGET_FILE:quadsim> ${PROJECT_SOURCE_DIR})
-set_tests_properties("cli: every command shown in the README runs" PROPERTIES LABELS cli TIMEOUT 600)
+set_tests_properties("cli: every command shown in the README and docs/ runs" PROPERTIES LABELS cli TIMEOUT 600)
 
 # Module dependencies point one way (../shared/LAYOUT.md; util <- math <- model <- control <- sim <- verify <-
 # montecarlo <- io <- cli): tools/check_module_deps.py reads every #include "quadsim/<module>/..." and fails

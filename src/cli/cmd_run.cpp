@@ -28,13 +28,13 @@ void print_run(std::ostream& os, const nlohmann::json& s, const std::string& sou
   os << head;
   if (!s.value("message", std::string()).empty()) os << "  " << s["message"].get<std::string>() << '\n';
   if (s.contains("claims") && s["claims"].is_object()) {
-    os << "claims (value against threshold; README \"Claims\"):\n";
+    os << "claims (value against threshold; docs/verdicts.md):\n";
     nlohmann::json claims = s["claims"];
     claims.erase("all_hold");
     print_run_claims(os, claims);
   }
   if (s.contains("lee_claims") && s["lee_claims"].contains("claims")) {
-    os << "Lee's claims (value against threshold; [proposition, this start inside or outside it]; README \"Lee's claims\"):\n";
+    os << "Lee's claims (value against threshold; [proposition, this start inside or outside it]; docs/lee.md):\n";
     nlohmann::json labelled = nlohmann::json::object();
     for (const auto& [name, c] : s["lee_claims"]["claims"].items())
       labelled[name + " [" + c.value("proposition", std::string("?")) + ", " + c.value("assumptions", std::string("?")) + "]"] = c;
@@ -179,7 +179,7 @@ Command add_run(CLI::App& app) {
                                             "bad option, config or output directory (nothing written).\n"
                                             "Example: quadsim run configs/tilt30_recovery.json -o out/tilt30");
   CLI::Option* config_opt =
-      run->add_option("config", a->config, "Configuration file (JSON; see README 'Configuration')")->type_name("CONFIG");
+      run->add_option("config", a->config, "Configuration file (JSON; see docs/configuration.md)")->type_name("CONFIG");
   run->add_option("-o,--output", a->output, "Output directory (created if missing)")->type_name("DIR")->capture_default_str();
   add_set_option(*run);
   CLI::Option* replay_opt =

@@ -94,7 +94,7 @@ void print_study(std::ostream& os, const nlohmann::json& rep, const std::string&
     os << "  " << text(v["failure_probability_inside"], "text") << '\n';
   if (numerical && v.contains("numerical_failure_probability") && v["numerical_failure_probability"].is_object())
     os << "  " << text(v["numerical_failure_probability"], "text") << '\n';
-  os << "claims (runs; README \"Claims\"):\n";
+  os << "claims (runs; docs/verdicts.md):\n";
   print_study_claims(os, rep);
 }
 

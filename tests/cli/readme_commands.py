@@ -1,17 +1,23 @@
 #!/usr/bin/python3
-"""Every command shown in README.md runs (ctest "cli: every command shown in the README runs").
+"""Every command shown in README.md and docs/*.md runs (ctest "cli: every command shown in the README and
+docs/ runs").
 
     readme_commands.py QUADSIM SOURCE_DIR [--readme FILE] [--keep] [--list]
 
-1. Extraction. Every fenced code block of the README whose language is empty, sh, bash, shell or
+0. Pages. README.md, then docs/*.md in name order (a docs/*.intro.md is left out: it is a part that a
+   generated page includes, so its commands are read there). --readme FILE reads that one file instead.
+   The commands are written as run from the repository's root, on every page, so every page's blocks
+   run in the sandbox below alike; "README" below means any of the pages.
+
+1. Extraction. Every fenced code block of a page whose language is empty, sh, bash, shell or
    console is read line by line: `\\` continuations are joined, comments and blank lines dropped, a
    `$ ` prompt stripped. A line is a command of this repository when its first word (after any
    VAR=VALUE assignments) is build/quadsim or quadsim, `bash|sh tools/...`, `tools/...`,
    `python3|/usr/bin/python3 tools/...`, `parallel`, `sbatch`, `ctest`, `cmake`, or a `for` loop that
    calls quadsim. Nothing is listed by name: a command added to the README is picked up by itself.
    Lines of a fenced block that are none of these are printed as ignored. Fewer than
-   MIN_QUADSIM_COMMANDS commands calling quadsim (or MIN_COMMANDS in all) is a failure: the
-   extractor, not the README, is then broken.
+   MIN_QUADSIM_COMMANDS commands calling quadsim (or MIN_COMMANDS in all), over all pages, is a
+   failure: the extractor, not the pages, is then broken.
 
 2. Running. Each README code block gets a fresh temporary directory laid out like the repository:
    configs, tools, tests -> the source tree's (symlinks), build -> the directory of QUADSIM, docs a
@@ -58,7 +64,13 @@ import time
 # joined, comment dropped) -> the reason. Keep it small: a README command is run unless it is here.
 # (bash tools/setup.sh, sbatch, ctest and cmake are handled by kind, see the module docstring.)
 SKIP = {
-    # "tools/bench.sh": "a 10-minute benchmark; tests/bench runs its smoke version",  (example)
+    'BENCH_ARGS="--repeats 7 --mc-flights 600" tools/bench.sh build':
+        "docs/performance.md's benchmark: many minutes, and it rewrites docs/performance.md's tables; "
+        "the ctest bench_smoke runs its smoke version",
+    "build/quadsim montecarlo --importance ce --claim ud_bounded_away_from_zero "
+    "--set 'simulation.integrator={\"type\":\"rk4\",\"substeps\":1}' --is-budget 11000 -o out/is_cv10.json":
+        "docs/performance.md's CV-10 % estimate (67 s wall, its budget is its own and not reduced); "
+        "docs/falsify.md runs the same estimate at the default budget",
 }
 
 # Commands whose README text documents an exit code other than 0 -> (code, the README's reason).
@@ -69,7 +81,7 @@ EXPECTED_EXIT = {
 }
 
 MIN_QUADSIM_COMMANDS = 8   # the README showed 9 commands calling quadsim when this test was written
-MIN_COMMANDS = 15          # ... and 17 commands in all
+MIN_COMMANDS = 15          # ... and 17 commands in all (since spread over README.md and docs/*.md)
 MAX_RUNS = 200             # a montecarlo above this many runs is reduced ...
 REDUCED_RUNS = 20          # ... to this many
 TIMEOUT_S = 180            # per command
@@ -85,11 +97,15 @@ ASSIGNMENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*=")
 
 
 class Command:
-    def __init__(self, text, block, line, lang):
+    def __init__(self, text, block, line, lang, page="README.md"):
         self.text = text      # as in the README (continuations joined, comment dropped)
-        self.block = block    # index of the README code block
-        self.line = line      # README line number of its first line
+        self.block = block    # index of the code block, counted over all pages (a sandbox per block)
+        self.line = line      # line number of its first line in its page
         self.lang = lang
+        self.page = page      # the page it is shown on, relative to the source tree
+
+    def where(self):
+        return f"{self.page}:{self.line}, block {self.block}"
 
     def words(self):
         try:
@@ -140,10 +156,11 @@ def is_repo_command(cmd):
     return first in ("parallel", "sbatch", "ctest", "cmake")
 
 
-def extract(readme_text):
-    """(commands, ignored lines) of the README's fenced shell blocks, in README order."""
+def extract(readme_text, page="README.md", first_block=0):
+    """(commands, ignored lines) of a page's fenced shell blocks, in page order; blocks are numbered
+    from first_block."""
     commands, ignored = [], []
-    block = -1
+    block = first_block - 1
     fence = None          # the open fence's marker, or None outside a block
     lang = ""
     pending, pending_line = "", 0
@@ -174,8 +191,32 @@ def extract(readme_text):
         if not text or text.startswith("#"):
             continue
         text = re.sub(r"\s+", " ", text) if "'" not in text and '"' not in text else text
-        cmd = Command(text, block, pending_line, lang)
+        cmd = Command(text, block, pending_line, lang, page)
         (commands if is_repo_command(cmd) else ignored).append(cmd)
+    return commands, ignored, block + 1
+
+
+def page_files(src, readme=None):
+    """The pages to read: README.md then docs/*.md (no *.intro.md), or just `readme`."""
+    if readme:
+        return [readme]
+    pages = [os.path.join(src, "README.md")]
+    docs = os.path.join(src, "docs")
+    if os.path.isdir(docs):
+        pages += sorted(os.path.join(docs, f) for f in os.listdir(docs)
+                        if f.endswith(".md") and not f.endswith(".intro.md"))
+    return pages
+
+
+def extract_pages(src, files):
+    commands, ignored, nblocks = [], [], 0
+    for path in files:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+        rel = os.path.relpath(path, src) if os.path.realpath(path).startswith(src + os.sep) else path
+        c, i, nblocks = extract(text, rel, nblocks)
+        commands += c
+        ignored += i
     return commands, ignored
 
 
@@ -393,34 +434,33 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("quadsim", help="the quadsim binary (its directory becomes build/)")
     ap.add_argument("source_dir", help="the repository (configs/, tools/, tests/, docs/, README.md)")
-    ap.add_argument("--readme", help="README to read (default SOURCE_DIR/README.md)")
+    ap.add_argument("--readme", help="read only this page (default SOURCE_DIR/README.md and SOURCE_DIR/docs/*.md)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary directories")
     ap.add_argument("--list", action="store_true", help="only list the commands found")
     a = ap.parse_args()
 
     src = os.path.realpath(a.source_dir)
     binary = os.path.realpath(a.quadsim)
-    readme = a.readme or os.path.join(src, "README.md")
     if not os.access(binary, os.X_OK):
         print(f"FAIL: no quadsim binary at {a.quadsim}", file=sys.stderr)
         return 2
-    with open(readme, encoding="utf-8") as f:
-        commands, ignored = extract(f.read())
+    files = page_files(src, a.readme)
+    commands, ignored = extract_pages(src, files)
 
     n_quadsim = sum(c.calls_quadsim() for c in commands)
-    print(f"{len(commands)} commands in the fenced code blocks of {readme} "
+    print(f"{len(commands)} commands in the fenced code blocks of {len(files)} pages "
           f"({n_quadsim} call quadsim):")
     for c in commands:
-        print(f"  [block {c.block}, line {c.line}] {c.text}")
+        print(f"  [{c.where()}] {c.text}")
     for c in ignored:
-        print(f"  ignored, not a command of this repository [line {c.line}]: {c.text}")
+        print(f"  ignored, not a command of this repository [{c.page}:{c.line}]: {c.text}")
     if n_quadsim < MIN_QUADSIM_COMMANDS or len(commands) < MIN_COMMANDS:
         print(f"FAIL: found {n_quadsim} commands calling quadsim (need >= {MIN_QUADSIM_COMMANDS}) and "
               f"{len(commands)} in all (need >= {MIN_COMMANDS}): the extractor is broken")
         return 1
     unknown = [k for k in list(SKIP) + list(EXPECTED_EXIT) if k not in {c.text for c in commands}]
     if unknown:
-        print("FAIL: the SKIP / EXPECTED_EXIT tables name commands the README no longer shows:")
+        print("FAIL: the SKIP / EXPECTED_EXIT tables name commands no page shows any more:")
         for k in unknown:
             print(f"  {k}")
         return 1
@@ -444,7 +484,7 @@ def main():
     workdirs = {}
     before = snapshot(src)
     try:
-        print("\nrunning (one temporary directory per README code block, commands in README order):")
+        print("\nrunning (one temporary directory per code block, commands in page order):")
         for c in commands:
             if c.block not in workdirs:
                 workdirs[c.block] = make_workdir(root, c.block, src, os.path.dirname(binary), pathdir)
@@ -513,7 +553,7 @@ def main():
                 status = "FAIL" if problems else "ok"
             code = "-" if rc is None and kind == "skip" else rc
             print(f"{status:4} exit {code} (expected {expected})  {dt:5.1f} s  "
-                  f"[block {c.block}, line {c.line}] {c.text}")
+                  f"[{c.where()}] {c.text}")
             for note in notes:
                 print(f"       {note}")
             if problems:
@@ -544,9 +584,9 @@ def main():
         for c, text, notes in reduced_list:
             print(f"  {c.text}\n      {'; '.join(notes)}")
     if failures:
-        print("FAILED README commands:")
+        print("FAILED commands:")
         for c, problems in failures:
-            print(f"  [line {c.line}] {c.text}\n      " + "; ".join(problems))
+            print(f"  [{c.where()}] {c.text}\n      " + "; ".join(problems))
         return 1
     return 0
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Scale-out recipes of the README ("Scale-out: shards"), run as written on a small study:
+# Scale-out recipes of docs/scale_out.md, run as written on a small study:
 #   scale_out.sh parallel QUADSIM SOURCE_DIR   the GNU parallel recipe with 4 shards, merged with the
-#                                              README's merge command, equals a single run's report
+#                                              page's merge command, equals a single run's report
 #   scale_out.sh slurm QUADSIM SOURCE_DIR      tools/slurm_montecarlo.sh: bash -n, #SBATCH placement,
 #                                              the exact arguments it passes (recorded by a stub) and its
 #                                              refusals; its 4 array tasks with the real binary, merged,
@@ -15,7 +15,7 @@ set -euo pipefail
 mode="$1"
 bin="$(realpath -m -- "$2")"   # the recipes run in their own directories
 src="$(realpath -m -- "$3")"
-n=40       # runs of the small study (the default config, as in the README)
+n=40       # runs of the small study (the default config, as in docs/scale_out.md)
 m=4        # shards
 python=/usr/bin/python3
 
@@ -83,7 +83,7 @@ single_run() {
     fail "single run: quadsim montecarlo -q -n $n -o single.json exited $?"
 }
 
-# The README's GNU parallel recipe for N runs in M shards with binary Q (the README shows
+# The GNU parallel recipe of docs/scale_out.md for N runs in M shards with binary Q (the page shows
 # N=100000, M=8, Q=build/quadsim). Line 1 flies the shards, line 2 merges them.
 parallel_recipe() {
   printf '%s\n' "parallel -j $2 $3 montecarlo -q -n $1 --shard {}/$2 -o shard{}.json ::: \$(seq 1 $2)" \
@@ -91,10 +91,10 @@ parallel_recipe() {
 }
 
 test_parallel() {
-  local readme="$src/README.md" line qbin rc
-  # The recipe tested here is the README's, character for character.
+  local readme="$src/docs/scale_out.md" line qbin rc
+  # The recipe tested here is the page's, character for character.
   while IFS= read -r line; do
-    grep -qxF -- "$line" "$readme" || fail "README.md no longer shows the recipe this test runs: $line"
+    grep -qxF -- "$line" "$readme" || fail "docs/scale_out.md no longer shows the recipe this test runs: $line"
   done < <(parallel_recipe 100000 8 build/quadsim)
 
   command -v parallel >/dev/null ||
@@ -133,7 +133,7 @@ test_slurm() {
   late="$(awk -v f="$first" 'NR > f && /^#SBATCH/ { print NR ": " $0 }' "$script")"
   [ -z "$late" ] || fail "#SBATCH after the first command (line $first), sbatch ignores: $late"
   grep -q '^#SBATCH --cpus-per-task=' "$script" || fail "$script sets no #SBATCH --cpus-per-task"
-  grep -qF 'tools/slurm_montecarlo.sh' "$src/README.md" || fail "README.md does not point to tools/slurm_montecarlo.sh"
+  grep -qF 'tools/slurm_montecarlo.sh' "$src/docs/scale_out.md" || fail "docs/scale_out.md does not point to tools/slurm_montecarlo.sh"
   local merge_line='build/quadsim merge shard_*.json -o all.json'
   grep -qF -- "#   $merge_line" "$script" || fail "$script no longer documents the merge step: $merge_line"
 

@@ -67,7 +67,7 @@ SCENARIO("run prints a table of its result, --json prints the summary instead", 
       CHECK(contains(r.out, "Lee's claims ("));
       CHECK(contains(r.out, "attitude_error_bounded [Prop. 1, outside]"));  // the saturated actuator: outside
       CHECK(contains(r.out, "converged [Prop. 3, outside]"));
-      CHECK_FALSE(contains(r.out, "README \"Claims\""));  // Kang's table heading
+      CHECK_FALSE(contains(r.out, "claims (value against threshold; docs/verdicts.md)"));  // Kang's table heading
       const json s = box.load("lee/summary.json");
       CHECK(s["lee_claims"]["claims"]["converged"]["verdict"] == "holds");
       CHECK(s["lee_claims"]["ideal_actuator"] == false);
