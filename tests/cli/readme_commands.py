@@ -67,8 +67,8 @@ SKIP = {
     'BENCH_ARGS="--repeats 7 --mc-flights 600" tools/bench.sh build':
         "docs/performance.md's benchmark: many minutes, and it rewrites docs/performance.md's tables; "
         "the ctest bench_smoke runs its smoke version",
-    "build/quadsim montecarlo --importance ce --claim ud_bounded_away_from_zero "
-    "--set 'simulation.integrator={\"type\":\"rk4\",\"substeps\":1}' --is-budget 11000 -o out/is_cv10.json":
+    'build/quadsim montecarlo --importance ce --claim ud_bounded_away_from_zero    '
+    '--set \'simulation.integrator={"type":"rk4","substeps":1}\' --is-budget 11000 -o out/is_cv10.json':
         "docs/performance.md's CV-10 % estimate (67 s wall, its budget is its own and not reduced); "
         "docs/falsify.md runs the same estimate at the default budget",
 }
