@@ -78,6 +78,12 @@ add_test(NAME "tools: docs/configuration.md is what tools/gen_config_docs.py gen
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/gen_config_docs.py --check)
 set_tests_properties("tools: docs/configuration.md is what tools/gen_config_docs.py generates from the schema"
   PROPERTIES LABELS tools TIMEOUT 60)
+# The defaults that page shows are the schema's: each must be what the parser fills in (quadsim config show
+# of small configs reaching every controller, reference and integrator form).
+add_test(NAME "tools: every default of the config schema is what quadsim config show fills in"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/gen_config_docs.py --check-defaults $<TARGET_FILE:quadsim>)
+set_tests_properties("tools: every default of the config schema is what quadsim config show fills in"
+  PROPERTIES LABELS tools TIMEOUT 60)
 
 # The README stays a guide (at most 250 lines, no table cell over 300 characters) and every relative link
 # of README.md and docs/*.md resolves to a file, and its #anchor to a heading (tools/check_docs.py); the

@@ -3,6 +3,8 @@
 
     tools/gen_config_docs.py            write docs/configuration.md (atomically)
     tools/gen_config_docs.py --check    exit 1 if docs/configuration.md is not what the schema gives
+    tools/gen_config_docs.py --check-defaults QUADSIM
+                                        exit 1 if a `default` of the schema is not what the parser fills in
 
 The page is the hand-written docs/configuration.intro.md (the prose that is not about one key),
 then one section per top-level key of configs/schema/quadsim.config.schema.json, in the schema's
@@ -12,7 +14,12 @@ schema's `type`, `default`, `enum` / `minimum` / `maximum` / `minItems` / `maxIt
 single allowed value (controller.type, reference.type, simulation.integrator's type and method)
 becomes one sub-section per branch; any other "oneOf" is listed as its alternatives, and the keys
 of its object alternatives are listed under the same path. Then the rules the schema cannot express
-(its top-level description). Run it after editing the schema's parts (and tools/build_schema.py);
+(its top-level description).
+
+--check-defaults runs `QUADSIM config show` on small configs (each controller, each reference and
+integrator form) and compares every schema `default` on the resolved config's path with the value the
+parser filled in: the page shows the schema's defaults, so they must be the parser's. A default the
+resolved config does not show (a key it leaves out) is listed as unchecked. Run it after editing the schema's parts (and tools/build_schema.py);
 a ctest runs --check. Standard library only (run with /usr/bin/python3).
 """
 
@@ -21,6 +28,7 @@ import difflib
 import json
 import os
 import sys
+import tempfile
 
 import _atomic
 
@@ -230,6 +238,95 @@ class Generator:
         return "\n".join(lines)
 
 
+# Small configs whose resolved form `config show` prints: together they reach each oneOf branch that has
+# defaults (controllers, references, integrators). Each is the base with the overrides applied.
+DEFAULT_PROBES = [
+    {},
+    {"controller": {"type": "lee"}},
+    {"controller": {"type": "px4"}},
+    {"simulation": {"integrator": {"type": "cvode", "method": "bdf"}}},
+    {"simulation": {"integrator": {"type": "rk4"}}},
+    {"reference": {"type": "velocity_steps", "levels": [[0, 0, 0]]}},
+    {"reference": {"type": "sine_velocity", "amplitude": [1, 0, 0], "frequency_hz": 0.5}},
+    {"vehicle": {"max_rotor_speed": 1250.0, "rotor_dynamics": {"time_constant_up": 0.02}}},
+]
+PROBE_BASE = {
+    "vehicle": {"mass": 1.5, "inertia": [0.0181, 0.0181, 0.0362], "arm_length": 0.225,
+                "thrust_coefficient": 1.031e-5, "torque_coefficient": 1.973e-6},
+    "controller": {"type": "kang"},
+}
+
+
+def merged(base, over):
+    """`base` with `over` merged in, object by object."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def default_mismatches(gen, node, value, path, out, unchecked, checked):
+    """Compare the schema's defaults under `node` with the resolved `value` at `path`."""
+    node = gen.resolve(node, path)
+    if "oneOf" in node:
+        disc = gen.discriminator(node["oneOf"], path)
+        if disc and isinstance(value, dict):
+            for obj, label in zip(*disc):
+                if all(value.get(k) == v for k, v in label):
+                    default_mismatches(gen, obj, value, path, out, unchecked, checked)
+        elif isinstance(value, dict):
+            for b in node["oneOf"]:
+                b = gen.resolve(b, path)
+                if b.get("type") == "object" and set(b.get("required", [])) <= set(value):
+                    default_mismatches(gen, b, value, path, out, unchecked, checked)
+        return
+    for k, sub in node.get("properties", {}).items():
+        p = f"{path}.{k}" if path else k
+        rs = gen.resolve(sub, p)
+        if isinstance(value, dict) and k in value:
+            if "default" in rs:
+                checked.add(p)
+                if not same(rs["default"], value[k]):
+                    out.append(f"{p}: the schema's default is {json.dumps(rs['default'])}, "
+                               f"the parser fills in {json.dumps(value[k])}")
+            default_mismatches(gen, sub, value[k], p, out, unchecked, checked)
+        elif "default" in rs:
+            unchecked.add(p)
+
+
+def same(a, b):
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return a == b or abs(a - b) <= 1e-12 * max(abs(a), abs(b))
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    return a == b
+
+
+def check_defaults(quadsim):
+    import subprocess
+    schema = json.load(open(os.path.join(ROOT, SCHEMA), encoding="utf-8"))
+    gen = Generator(schema)
+    problems, unchecked, checked = [], set(), set()
+    with tempfile.TemporaryDirectory() as d:
+        for i, over in enumerate(DEFAULT_PROBES):
+            cfg = merged(PROBE_BASE, over)
+            path = os.path.join(d, f"probe{i}.json")
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump(cfg, f)
+            p = subprocess.run([quadsim, "config", "show", path], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            if p.returncode != 0:
+                problems.append(f"probe {json.dumps(over)}: quadsim config show exited {p.returncode}: "
+                                f"{p.stderr.decode(errors='replace').strip()}")
+                continue
+            resolved = json.loads(p.stdout)
+            miss, unch, seen = [], set(), set()
+            default_mismatches(gen, schema, resolved, "", miss, unch, seen)
+            problems += [f"probe {json.dumps(over)}: {m}" for m in miss]
+            unchecked |= unch
+            checked |= seen
+    return problems, unchecked - checked, len(checked)
+
+
 def generate():
     try:
         with open(os.path.join(ROOT, SCHEMA), encoding="utf-8") as f:
@@ -248,7 +345,22 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true",
                     help="do not write; fail if docs/configuration.md is not what the schema gives")
+    ap.add_argument("--check-defaults", metavar="QUADSIM",
+                    help="fail if a schema default differs from what QUADSIM config show fills in")
     args = ap.parse_args()
+    if args.check_defaults:
+        problems, unchecked, n_checked = check_defaults(args.check_defaults)
+        for p in problems:
+            print(f"gen_config_docs: {p}", file=sys.stderr)
+        if unchecked:
+            print("gen_config_docs: defaults not shown by any resolved config (unchecked): " +
+                  ", ".join(sorted(unchecked)), file=sys.stderr)
+        if problems:
+            print(f"gen_config_docs: {len(problems)} schema default(s) differ from the parser's", file=sys.stderr)
+            return 1
+        print(f"gen_config_docs: all {n_checked} schema defaults the resolved configs show are the parser's",
+              file=sys.stderr)
+        return 0
     try:
         text = generate()
     except SchemaError as e:
