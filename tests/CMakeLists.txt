@@ -34,7 +34,7 @@ foreach(dir ${QUADSIM_TEST_DIRS})
     PROPERTIES LABELS ${module} TIMEOUT 900)
 endforeach()
 
-# The README's scale-out recipes, run as written (tests/cli/scale_out.sh): the GNU parallel line
+# The scale-out recipes of docs/scale_out.md, run as written (tests/cli/scale_out.sh): the GNU parallel line
 # (Debian's `parallel`, installed by tools/setup.sh; missing, the test fails) and the Slurm job-array
 # script tools/slurm_montecarlo.sh with a fake array environment. Each merges 4 shards of a 40-run study
 # and requires the report a single run gives.
@@ -46,13 +46,13 @@ set_tests_properties("cli: GNU parallel shards merge to the single run"
   "cli: Slurm job-array script passes --shard K/M and its shards merge to the single run"
   PROPERTIES LABELS cli TIMEOUT 300)
 
-# Every command shown in README.md's fenced code blocks (tests/cli/readme_commands.py): extracted from
-# the README itself, so commands added there are picked up; each block runs in its own temporary copy of
-# the repository layout, in README order, with large Monte-Carlo counts reduced to 20. setup.sh and
+# Every command shown in the fenced code blocks of README.md and docs/*.md (tests/cli/readme_commands.py):
+# extracted from the pages themselves, so commands added there are picked up; each block runs in its own
+# temporary copy of the repository layout, in page order, with large Monte-Carlo counts reduced to 20. setup.sh and
 # sbatch are checked rather than run, ctest/cmake skipped; every reduction and skip is printed.
-add_test(NAME "cli: every command shown in the README runs"
+add_test(NAME "cli: every command shown in the README and docs/ runs"
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/readme_commands.py $<TARGET_FILE:quadsim> ${PROJECT_SOURCE_DIR})
-set_tests_properties("cli: every command shown in the README runs" PROPERTIES LABELS cli TIMEOUT 600)
+set_tests_properties("cli: every command shown in the README and docs/ runs" PROPERTIES LABELS cli TIMEOUT 600)
 
 # Module dependencies point one way (../shared/LAYOUT.md; util <- math <- model <- control <- sim <- verify <-
 # montecarlo <- io <- cli): tools/check_module_deps.py reads every #include "quadsim/<module>/..." and fails
@@ -69,6 +69,31 @@ set_tests_properties("tools: module dependencies point one way, no cycles" PROPE
 add_test(NAME "tools: the shipped schema is what tools/build_schema.py assembles from its parts"
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/build_schema.py --check)
 set_tests_properties("tools: the shipped schema is what tools/build_schema.py assembles from its parts"
+  PROPERTIES LABELS tools TIMEOUT 60)
+
+# docs/configuration.md is generated from the assembled schema and docs/configuration.intro.md by
+# tools/gen_config_docs.py; --check fails, saying "run tools/gen_config_docs.py", when either changed and
+# the page was not regenerated.
+add_test(NAME "tools: docs/configuration.md is what tools/gen_config_docs.py generates from the schema"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/gen_config_docs.py --check)
+set_tests_properties("tools: docs/configuration.md is what tools/gen_config_docs.py generates from the schema"
+  PROPERTIES LABELS tools TIMEOUT 60)
+# The defaults that page shows are the schema's: each must be what the parser fills in (quadsim config show
+# of small configs reaching every controller, reference and integrator form).
+add_test(NAME "tools: every default of the config schema is what quadsim config show fills in"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/gen_config_docs.py --check-defaults $<TARGET_FILE:quadsim>)
+set_tests_properties("tools: every default of the config schema is what quadsim config show fills in"
+  PROPERTIES LABELS tools TIMEOUT 60)
+
+# The README stays a guide (at most 250 lines, no table cell over 300 characters) and every relative link
+# of README.md and docs/*.md resolves to a file, and its #anchor to a heading (tools/check_docs.py); the
+# self-test first shows that each rule flags a bad page.
+add_test(NAME "tools: the docs checker flags a long README, a long cell and a broken link (self-test)"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py --self-test)
+add_test(NAME "tools: README.md is a guide and every relative link of README.md and docs/ resolves"
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_docs.py)
+set_tests_properties("tools: the docs checker flags a long README, a long cell and a broken link (self-test)"
+  "tools: README.md is a guide and every relative link of README.md and docs/ resolves"
   PROPERTIES LABELS tools TIMEOUT 60)
 
 # The fuzz dictionary tools/fuzz.sh hands to libFuzzer: tests/fuzz/config.dict's hand-written tokens plus

@@ -1,6 +1,6 @@
 // The generic claims: what every controller is judged by, against the reference itself (x_r, v_r, level
 // attitude), not against a controller's own shaped path, so that Kang (with DT shaping), Lee and PX4 are
-// judged by one yardstick (docs/verdicts.md "Generic claims"):
+// judged by one yardstick (docs/claim_sets.md):
 //  * recovered — at the last sample every error against the reference is within checks' recovery bounds
 //    (verify::RecoveryCriteria, the compare study's definition) and the flight ended ok.
 //    value: the last sample's worst error as a fraction of its bound; threshold 1.
