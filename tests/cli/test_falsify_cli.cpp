@@ -221,10 +221,13 @@ SCENARIO("falsify refuses bad options before flying, naming them", "[cli][falsif
   }
 }
 
-SCENARIO("falsify searches any controller's claim set and the generic claims; a claim outside the set is refused",
+SCENARIO("falsify searches any controller's claim set and the generic claims, and refuses a claim outside the set",
          "[cli][falsify][claim_sets]") {
   Sandbox box;
-  json lee = json::parse(slurp(std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/lee.json"));
+  // The resolved config (its vehicle include read), so that the copy flies from the sandbox.
+  const Result shown = box.quadsim("config show " + std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/lee.json");
+  REQUIRE(shown.code == 0);
+  json lee = json::parse(shown.out);
   lee["simulation"]["duration"] = 6.0;
   lee["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
   std::ofstream(box.path("lee.json")) << lee.dump(2);

@@ -53,8 +53,11 @@ SCENARIO("run prints a table of its result, --json prints the summary instead", 
   WHEN("a controller without a claims monitor flies (PX4, hover start)") {
     const Result r = box.quadsim("run " + quote(std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/px4.json") + " -o px4");
     REQUIRE(r.code == 0);
-    THEN("no claim table and no convergence time, but the recovery against the reference") {
-      CHECK_FALSE(contains(r.out, "claims ("));
+    THEN("no claim table of its own and no convergence time, but the generic claims and the recovery") {
+      CHECK_FALSE(contains(r.out, "\nclaims ("));
+      CHECK_FALSE(contains(r.out, "Lee's claims ("));
+      CHECK(contains(r.out, "generic claims ("));
+      CHECK(contains(r.out, "recovered (final_recovery_ratio)"));
       CHECK_FALSE(contains(r.out, "convergence time"));
       CHECK(contains(r.out, "recovery (against the reference, as quadsim compare): recovered at 0 s"));
       CHECK(box.load("px4/summary.json")["recovery"]["altitude_lost"] == 0.0);

@@ -104,7 +104,8 @@ std::vector<json> every_key_docs() {
                     {"min_decay_rate", 0.1},       {"min_fit_r_squared", 0.5},   {"decay_envelope_factor", 5},
                     {"lyapunov_floor", 1e-7},      {"lyapunov_rise_tolerance", 0.02}, {"envelope_tolerance", 1e-5},
                     {"converged_position", 0.02},  {"converged_velocity", 0.02}, {"converged_attitude_deg", 2},
-                    {"converged_body_rate", 0.02}, {"omega_bound_min_ud_norm", 0.1}, {"omega_bound_min_qtilde0", 0.05}};
+                    {"converged_body_rate", 0.02}, {"omega_bound_min_ud_norm", 0.1}, {"omega_bound_min_qtilde0", 0.05},
+                    {"tracking", {{"settling_time", 4}, {"position", 0.3}, {"velocity", 0.4}}}};
   full["montecarlo"] = {{"n", 10}, {"seed", 3}, {"worst_runs", 2},
                         {"attitude", {{"distribution", "tilt_limited"}, {"max_tilt_deg", 90}}},
                         {"position_min", {-1, -1, -1}}, {"position_max", {1, 1, 1}},

@@ -293,7 +293,11 @@ SCENARIO("Every count of a report carries its exact 95 % interval, and the verdi
 namespace {
 // A compare config as a small, fast study (short flights, RK4).
 std::string small_study_of(const std::string& dir, const std::string& compare_config, const char* name) {
-  json doc = load(std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/" + compare_config);
+  // The resolved config (its vehicle include read), so that the copy flies from another folder.
+  const std::string resolved = dir + "/" + name + "_resolved.json";
+  REQUIRE(sh(bin + " config show " + std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/" + compare_config + " > " +
+             resolved) == 0);
+  json doc = load(resolved);
   doc["simulation"]["duration"] = 6.0;
   doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
   doc["montecarlo"] = {{"n", 16}, {"seed", 3}};
@@ -303,7 +307,7 @@ std::string small_study_of(const std::string& dir, const std::string& compare_co
 }
 }  // namespace
 
-SCENARIO("Lee and PX4 studies: their claim sets and the generic claims, deterministic across threads, shards, merge, export",
+SCENARIO("Lee and PX4 studies carry their claim sets and the generic claims, deterministic across threads, shards and merge, exported",
          "[montecarlo][determinism][claim_sets]") {
   const std::string d = tmpdir();
   for (const auto& [file, set] : {std::pair<std::string, std::string>{"lee.json", "lee"}, {"px4.json", "generic"}}) {
