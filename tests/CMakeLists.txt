@@ -88,3 +88,11 @@ add_test(NAME "tools: every public type in include/quadsim has a doc comment"
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_doc_comments.py)
 set_tests_properties("tools: the doc-comment checker flags an undocumented type (self-test)"
   "tools: every public type in include/quadsim has a doc comment" PROPERTIES LABELS tools TIMEOUT 60)
+
+# The Python tools' output paths and their shared module tools/_common.py (tests/tools/test_output_paths.py):
+# a FIFO, a symlink (and one to a missing target), a character device, '-' and /dev/stdout, a directory;
+# a missing numpy or matplotlib exits 2 with an install hint; no tool keeps a loader or atomic write of its own.
+add_test(NAME "tools: output paths of the Python tools (FIFO, symlink, device, -) and tools/_common.py"
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_output_paths.py ${PROJECT_SOURCE_DIR}/tools $<TARGET_FILE:quadsim>)
+set_tests_properties("tools: output paths of the Python tools (FIFO, symlink, device, -) and tools/_common.py"
+  PROPERTIES LABELS tools TIMEOUT 300 ENVIRONMENT PYTHONDONTWRITEBYTECODE=1)

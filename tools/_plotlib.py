@@ -1,21 +1,23 @@
 """Shared helpers for the quadsim plotting tools (tools/plot_*.py).
 
-Only the Python standard library, numpy and matplotlib (Agg backend, no display) are used.
+Only the Python standard library, numpy and matplotlib (Agg backend, no display) are used; loading,
+failing and writing come from _common (one module for every tool). A missing matplotlib exits 2 with
+an install hint, not a traceback.
 
 Exit codes used by the tools:
     0  the PNG was written
     1  runtime failure while rendering or writing the PNG
-    2  usage error or missing/invalid input (argparse errors also exit 2)
+    2  usage error, missing/invalid input, or numpy/matplotlib missing (argparse errors also exit 2)
 """
 
-import json
+import io
 import os
 import sys
 
-import _atomic
+import _common
+from _common import EXIT_INPUT, EXIT_RUNTIME, InputError, fail, load_json, load_report  # noqa: F401 (re-exported)
 
-import matplotlib
-
+matplotlib, = _common.require_modules(os.path.basename(sys.argv[0]) or "plot", "matplotlib")
 matplotlib.use("Agg")  # headless: never try to open a window
 import matplotlib.pyplot as plt  # noqa: E402  (must follow matplotlib.use)
 
@@ -33,53 +35,20 @@ plt.rcParams.update({
     "figure.titlesize": 13,
 })
 
-EXIT_RUNTIME = 1
-EXIT_INPUT = 2
-
-
-class InputError(Exception):
-    """A missing or invalid input file; the tools report it and exit with EXIT_INPUT."""
-
-
-def fail(prog, message, code=EXIT_INPUT):
-    """Print 'prog: error: message' on stderr and exit with `code`."""
-    print(f"{prog}: error: {message}", file=sys.stderr)
-    sys.exit(code)
-
-
-def load_json(path, what):
-    """Read a JSON object from `path`; raise InputError naming `what` if it is missing or malformed."""
-    if not os.path.isfile(path):
-        raise InputError(f"{what} not found: {path}")
-    try:
-        with open(path, "r", encoding="utf-8") as f:
-            doc = json.load(f)
-    except (OSError, ValueError) as e:
-        raise InputError(f"cannot read {what} {path}: {e}") from e
-    if not isinstance(doc, dict):
-        raise InputError(f"{what} {path} is not a JSON object")
-    return doc
-
-
-def load_report(path, schema):
-    """Read a quadsim report and check its schema; raise InputError naming the file otherwise."""
-    doc = load_json(path, "report")
-    if doc.get("schema") != schema:
-        raise InputError(f"{path}: schema is {doc.get('schema')!r}, expected {schema!r}")
-    return doc
-
 
 def save_figure_atomically(fig, path, dpi):
-    """Save `fig` as PNG to `path`: write a temporary file in the same directory, then os.replace it.
+    """Render `fig` as PNG and write it to `path` by _common.write_output: atomically beside a regular file
+    (a temporary in the same directory, then os.replace; links followed), straight through to a device,
+    FIFO or /dev/stdout, and to standard output for '-'.
 
-    A reader therefore never sees a half-written PNG, and a failed render leaves any previous file intact.
+    The PNG is rendered in memory first, so a failed render writes nothing and leaves any previous file intact.
     """
     try:
-        _atomic.replace_atomically(path, lambda f: fig.savefig(f, format="png", dpi=dpi), binary=True, prefix=".plot-")
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi)
     finally:
         plt.close(fig)
-
-
+    _common.write_output(path, lambda f: f.write(buf.getvalue()), binary=True, prefix=".plot-")
 
 
 def positive_int(text):

@@ -42,23 +42,24 @@ import subprocess
 import sys
 import tempfile
 
-import _atomic
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__
+import _common  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMA = "quadsim.counterexample/1"
 
 
 def die(code, msg):
-    print("add_counterexample: " + msg, file=sys.stderr)
-    sys.exit(code)
+    _common.fail("add_counterexample", msg, code, error=False)
 
 
-def load(path):
+def load(path, schema=None, prefix=False, require_object=True):
+    """The JSON document at `path` (with `schema`: a report of that schema); exit 2 naming the file otherwise."""
     try:
-        with open(path) as f:
-            return json.load(f)
-    except (OSError, ValueError) as e:
-        die(2, f"{path}: {e}")
+        doc = _common.load_json(path, "file", require_object=require_object)
+        return _common.check_schema(doc, path, schema, prefix) if schema else doc
+    except _common.InputError as e:
+        die(2, str(e))
 
 
 def report_name(path):
@@ -117,12 +118,14 @@ def case_from(summary, source, case_id, allow_status):
 def write_case(case, out_dir, force):
     if not re.fullmatch(r"[A-Za-z0-9_.-]+", case["id"]):
         die(2, f"--id: {case['id']!r}: letters, digits, _ . - only")
-    os.makedirs(out_dir, exist_ok=True)
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        die(2, f"--out: {out_dir} is not a folder")
     path = os.path.join(out_dir, case["id"] + ".json")
     if os.path.exists(path) and not force:
         die(2, f"{path} exists (--force to replace it)")
-    # atomic: a half-written case is never seen, a failed write leaves no temporary
-    _atomic.write_text_atomically(path, json.dumps(case, indent=1) + "\n", prefix=".tmp_")
+    _common.check_output_path("add_counterexample", path, "--id")
+    # atomic: a half-written case is never seen, a failed write leaves no temporary (the folder is created)
+    _common.write_text(path, json.dumps(case, indent=1) + "\n", prefix=".tmp_")
     v = ", ".join(f"{x['claim']} {x['value']:.4g} < {x['threshold']}" for x in case["violations"])
     print(f"{path}: {case['source']['text']} ({case['assumptions']}): {v}")
 
@@ -150,9 +153,7 @@ def main():
     if a.montecarlo:
         if a.index is None:
             die(2, "--montecarlo needs --index I")
-        rep = load(a.montecarlo)
-        if not str(rep.get("schema", "")).startswith("quadsim.montecarlo/"):
-            die(2, f"{a.montecarlo}: not a Monte-Carlo report (schema {rep.get('schema')!r})")
+        rep = load(a.montecarlo, "quadsim.montecarlo/", prefix=True)
         with tempfile.TemporaryDirectory() as d:
             summary = run_quadsim(a.quadsim, ["run", "--replay", a.montecarlo, "--index", str(a.index), "--json",
                                               "-o", os.path.join(d, "out")])
@@ -163,9 +164,7 @@ def main():
         cid = a.id or f"mc_{h[:8]}_seed{rep.get('seed')}_run{a.index}"
         write_case(case_from(summary, source, cid, a.allow_status), a.out, a.force)
     elif a.importance:
-        rep = load(a.importance)
-        if rep.get("schema") != "quadsim.importance/1":
-            die(2, f"{a.importance}: not an importance report (schema {rep.get('schema')!r})")
+        rep = load(a.importance, "quadsim.importance/1")
         names = list(rep["claims"].keys())
         claim = a.claim or (names[0] if len(names) == 1 else None)
         if claim not in rep["claims"]:
@@ -193,7 +192,7 @@ def main():
         cid = a.id or f"falsify_{h[:8]}"
         write_case(case_from(summary, source, cid, a.allow_status), a.out, a.force)
     else:
-        entries = load(a.state)
+        entries = load(a.state, require_object=False)
         if isinstance(entries, dict):
             entries = [entries]
         if len(entries) > 1 and not a.all:

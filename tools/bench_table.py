@@ -9,9 +9,13 @@ With --write the tables replace the text between the markers <!-- bench:begin --
 <!-- bench:end --> of that file (appended if the markers are missing). Standard library only.
 """
 import argparse
-import json
 import os
 import sys
+
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__
+import _common  # noqa: E402
+
+PROG = "bench_table"
 
 BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
 
@@ -195,7 +199,12 @@ def main():
     ap.add_argument("--write", help="Markdown file whose bench section is replaced")
     ap.add_argument("--command", default="tools/bench.sh", help="the command quoted above the tables")
     a = ap.parse_args()
-    runs = [json.load(open(p)) for p in a.runs]
+    try:
+        runs = [_common.load_json(p, "bench run") for p in a.runs]
+    except _common.InputError as e:
+        _common.fail(PROG, str(e))
+    if a.write:
+        _common.check_output_path(PROG, a.write, "--write")
     text = render(runs, a.command)
     if not a.write:
         sys.stdout.write(text)
@@ -206,8 +215,7 @@ def main():
         doc = doc[: doc.index(BEGIN)] + block + doc[doc.index(END) + len(END):]
     else:
         doc = doc.rstrip("\n") + "\n\n" + block + "\n"
-    with open(a.write, "w") as fh:
-        fh.write(doc)
+    _common.write_text(a.write, doc, prefix=".bench_table-")
 
 
 if __name__ == "__main__":

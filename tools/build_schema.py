@@ -20,7 +20,8 @@ import json
 import os
 import sys
 
-import _atomic
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__
+import _common  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMA_DIR = os.path.join("configs", "schema")
@@ -35,13 +36,11 @@ class PartError(Exception):
 
 
 def load_json(path):
+    """A part, `path` relative to the repository (named so in messages)."""
     try:
-        with open(os.path.join(ROOT, path), encoding="utf-8") as f:
-            return json.load(f)
-    except OSError as e:
-        raise PartError(f"{path}: cannot read: {e.strerror}") from None
-    except json.JSONDecodeError as e:
-        raise PartError(f"{path}:{e.lineno}:{e.colno}: not valid JSON: {e.msg}") from None
+        return _common.load_json(os.path.join(ROOT, path), "schema part", require_object=False, shown=path)
+    except _common.InputError as e:
+        raise PartError(str(e)) from None
 
 
 def refs(node):
@@ -101,7 +100,7 @@ def assemble():
 
 def write_atomically(path, text):
     """Temp file in the same directory, then rename: a reader never sees half a schema."""
-    _atomic.write_text_atomically(os.path.join(ROOT, path), text, prefix=".build_schema.")
+    _common.write_text(os.path.join(ROOT, path), text, prefix=".build_schema.")
 
 
 def main():

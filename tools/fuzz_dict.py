@@ -17,7 +17,8 @@ import os
 import re
 import sys
 
-import _atomic
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__
+import _common  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMA = os.path.join("configs", "schema", "quadsim.config.schema.json")
@@ -81,12 +82,9 @@ def read_hand(path):
 def schema_tokens(path):
     """Every property name and enum string in the schema, as the JSON string a config would spell."""
     try:
-        with open(os.path.join(ROOT, path), encoding="utf-8") as f:
-            schema = json.load(f)
-    except OSError as e:
-        raise DictError(f"{path}: cannot read: {e.strerror}") from None
-    except json.JSONDecodeError as e:
-        raise DictError(f"{path}:{e.lineno}:{e.colno}: not valid JSON: {e.msg}") from None
+        schema = _common.load_json(os.path.join(ROOT, path), "schema", shown=path)
+    except _common.InputError as e:
+        raise DictError(str(e)) from None
     words = set()
 
     def walk(node):
@@ -109,13 +107,14 @@ def schema_tokens(path):
 
 def write_atomically(path, text):
     """Temp file beside the target, then rename: libFuzzer never reads a half-written dictionary."""
-    _atomic.write_text_atomically(path, text, prefix=".fuzz_dict.")
+    _common.write_text(path, text, prefix=".fuzz_dict.")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--output", required=True, help="dictionary to write (in the build directory)")
     args = ap.parse_args()
+    _common.check_output_path("fuzz_dict", args.output)
     try:
         lines, hand = read_hand(HAND)
         generated = schema_tokens(SCHEMA)

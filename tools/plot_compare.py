@@ -7,7 +7,9 @@
 import argparse
 import sys
 
-import _plotlib as pl  # noqa: E402  (headless matplotlib, the shared loader)
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__ when importing the helpers below
+import _common  # noqa: E402
+import _plotlib as pl  # noqa: E402  (headless matplotlib; a missing one exits 2 with an install hint)
 from _plotlib import plt  # noqa: E402
 
 
@@ -50,20 +52,22 @@ def main():
     ap.add_argument("--output", "-o", default="compare.png", help="image file (default compare.png)")
     ap.add_argument("--dpi", type=int, default=110)
     a = ap.parse_args()
+    _common.check_output_path("plot_compare", a.output)
     try:
         rep = pl.load_report(a.report, "quadsim.compare/1")
     except pl.InputError as e:
-        print(f"plot_compare: {e}", file=sys.stderr)
-        return 2
+        _common.fail("plot_compare", str(e), error=False)
     try:
         fig = render(rep)
     except (KeyError, IndexError, TypeError, ValueError) as e:
         # A report of the right schema with a missing or mistyped field: name it, write nothing.
-        print(f"plot_compare: {a.report}: malformed quadsim.compare/1 report ({type(e).__name__}: {e})",
-              file=sys.stderr)
-        return 2
-    pl.save_figure_atomically(fig, a.output, a.dpi)
-    print(f"wrote {a.output}")
+        _common.fail("plot_compare", f"{a.report}: malformed quadsim.compare/1 report ({type(e).__name__}: {e})",
+                     error=False)
+    try:
+        pl.save_figure_atomically(fig, a.output, a.dpi)
+    except (OSError, ValueError, RuntimeError) as e:
+        _common.fail("plot_compare", f"cannot write {a.output}: {e}", _common.EXIT_RUNTIME, error=False)
+    _common.say(f"wrote {a.output}", a.output)
     return 0
 
 

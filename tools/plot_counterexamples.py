@@ -10,12 +10,13 @@ z up); body rate is ‖ω_B(0)‖. Exit 2 for an unreadable input, naming it.
 """
 import argparse
 import glob
-import json
 import math
 import os
 import sys
 
-import _plotlib as pl  # noqa: E402  (headless matplotlib, the shared loader)
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__ when importing the helpers below
+import _common  # noqa: E402
+import _plotlib as pl  # noqa: E402  (headless matplotlib; a missing one exits 2 with an install hint)
 from _plotlib import plt  # noqa: E402
 
 
@@ -30,10 +31,7 @@ def tilt_deg(q):
 def load_corpus(folder):
     cases = []
     for path in sorted(glob.glob(os.path.join(folder, "*.json"))):
-        with open(path) as f:
-            c = json.load(f)
-        if c.get("schema") != "quadsim.counterexample/1":
-            raise ValueError(f"{path}: not a quadsim.counterexample/1 case")
+        c = _common.load_report(path, "quadsim.counterexample/1", "counterexample case")
         s = c["initial_state"]
         cases.append({
             "tilt": tilt_deg(s["attitude"]["quaternion"]),
@@ -52,16 +50,15 @@ def main():
     ap.add_argument("--output", "-o", default="counterexamples.png", help="image file (default counterexamples.png)")
     ap.add_argument("--dpi", type=int, default=110)
     a = ap.parse_args()
+    _common.check_output_path("plot_counterexamples", a.output)
     try:
         rep = pl.load_report(a.report, "quadsim.montecarlo/2")
     except pl.InputError as e:
-        print(f"plot_counterexamples: {e}", file=sys.stderr)
-        return 2
+        _common.fail("plot_counterexamples", str(e), error=False)
     try:
         cases = load_corpus(a.corpus)
-    except (OSError, ValueError, KeyError) as e:
-        print(f"plot_counterexamples: {a.corpus}: {e}", file=sys.stderr)
-        return 2
+    except (pl.InputError, OSError, ValueError, KeyError) as e:
+        _common.fail("plot_counterexamples", f"{a.corpus}: {e}", error=False)
     runs = rep["runs"]
     tilt, rate, where = runs["tilt0_deg"], runs["body_rate0"], runs["assumptions"]
     fails = [t is False for t in runs["theorem2_claims_hold"]]
@@ -96,13 +93,11 @@ def main():
                          fontsize=10)
             ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
-    out_dir = os.path.dirname(a.output)
-    if out_dir:
-        os.makedirs(out_dir, exist_ok=True)
-    tmp = a.output + ".tmp.png"
-    fig.savefig(tmp, dpi=a.dpi)
-    os.replace(tmp, a.output)
-    print(f"wrote {a.output}: {len(cases)} corpus cases over {len(tilt)} runs")
+    try:  # a missing folder is created; written as every tool writes (_common.write_output)
+        pl.save_figure_atomically(fig, a.output, a.dpi)
+    except (OSError, ValueError, RuntimeError) as e:
+        _common.fail("plot_counterexamples", f"cannot write {a.output}: {e}", _common.EXIT_RUNTIME, error=False)
+    _common.say(f"wrote {a.output}: {len(cases)} corpus cases over {len(tilt)} runs", a.output)
     return 0
 
 

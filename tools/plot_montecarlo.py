@@ -20,13 +20,14 @@ import math
 import os
 import sys
 
-import numpy as np
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__ when importing the helpers below
+import _common  # noqa: E402
 
-sys.dont_write_bytecode = True  # keep tools/ free of __pycache__ when importing the helper below
+PROG = "plot_montecarlo.py"
+np, = _common.require_modules(PROG, "numpy")  # missing: exit 2 with an install hint
 import _plotlib as pl  # noqa: E402
 from _plotlib import plt  # noqa: E402
 
-PROG = "plot_montecarlo.py"
 SCHEMA = "quadsim.montecarlo/2"
 SMALL = 9
 
@@ -74,9 +75,7 @@ def as_bool_array(values, name):
 
 def read_report(path):
     """Load and validate the report; return (report dict, runs dict of numpy arrays)."""
-    report = pl.load_json(path, "report")
-    if report.get("schema") != SCHEMA:
-        raise pl.InputError(f"{path}: schema is {report.get('schema')!r}, expected {SCHEMA!r}")
+    report = pl.load_report(path, SCHEMA)
     runs = report.get("runs")
     if not isinstance(runs, dict):
         raise pl.InputError(f"{path}: no 'runs' table")
@@ -307,11 +306,12 @@ def main(argv=None):
     except pl.InputError as e:
         pl.fail(PROG, str(e))
     output = args.output or os.path.splitext(args.report)[0] + ".png"
+    _common.check_output_path(PROG, output)
     try:
         pl.save_figure_atomically(render(report, table), output, args.dpi)
     except (OSError, ValueError, RuntimeError) as e:
         pl.fail(PROG, f"cannot write {output}: {e}", pl.EXIT_RUNTIME)
-    print(f"wrote {output}")
+    _common.say(f"wrote {output}", output)
     return 0
 
 

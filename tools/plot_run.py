@@ -19,13 +19,14 @@ import os
 import sys
 from collections import namedtuple
 
-import numpy as np
+sys.dont_write_bytecode = True  # keep tools/ free of __pycache__ when importing the helpers below
+import _common  # noqa: E402
 
-sys.dont_write_bytecode = True  # keep tools/ free of __pycache__ when importing the helper below
+PROG = "plot_run.py"
+np, = _common.require_modules(PROG, "numpy")  # missing: exit 2 with an install hint
 import _plotlib as pl  # noqa: E402
 from _plotlib import plt  # noqa: E402
 
-PROG = "plot_run.py"
 XYZ_COLOURS = ("C0", "C1", "C2")
 SMALL = 9  # legend and summary font size
 TWIN_OFFSET = 0.6  # legend offset past a twin y axis' ticks and label [inches]
@@ -418,12 +419,13 @@ def main(argv=None):
     if not panels:
         pl.fail(PROG, "none of the requested panels has data")
     output = args.output or os.path.join(args.directory, "run.png")
+    _common.check_output_path(PROG, output)
     try:
         fig = render(data, summary, panels, args.title or default_title(args.directory, summary))
         pl.save_figure_atomically(fig, output, args.dpi)
     except (OSError, ValueError, RuntimeError) as e:
         pl.fail(PROG, f"cannot write {output}: {e}", pl.EXIT_RUNTIME)
-    print(f"wrote {output}")
+    _common.say(f"wrote {output}", output)
     return 0
 
 

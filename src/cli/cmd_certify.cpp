@@ -42,7 +42,8 @@ Command add_certify(CLI::App& app) {
                                                  "condition holds, 3 if not.\n"
                                                  "Example: quadsim certify configs/tilt30_recovery.json");
   cert->add_option("config", *config, "Configuration file with controller.type \"kang\"")->required();
-  cert->add_option("-o,--output", *out, "Write the certificate JSON here (default: stdout)");
+  cert->add_option("-o,--output", *out, "Write the certificate JSON here (default, or -: stdout; the one-line\n"
+                                          "summary is on stderr either way; docs/outputs_paths.md)");
   add_set_option(*cert);
   return {cert, [config, out] { return cmd_certify(*config, *out); }};
 }

@@ -108,10 +108,13 @@ int cmd_compare(const CompareArgs& a) {
   if (!overrides().empty()) rep["overrides"] = overrides();
   rep["provenance"] = provenance();
   std::string output = a.output;
-  if (!res.complete && std::filesystem::exists(output)) output += ".partial.json";
+  if (!res.complete && io::replaces_existing_file(output)) output += ".partial.json";
   io::write_json_atomic(output, rep);
-  if (a.json) std::cout << rep.dump(2) << '\n';
-  else if (!a.quiet) print_compare(std::cout, rep, output);
+  if (a.json) {
+    if (!io::writes_to_stdout(output)) std::cout << rep.dump(2) << '\n';  // with -o -, once
+  } else if (!a.quiet) {
+    print_compare(table_stream(output), rep, output);  // on stderr when the report is on stdout
+  }
   if (!res.complete) return kExitInterrupted;
   return kExitOk;
 }
@@ -135,7 +138,8 @@ Command add_compare(CLI::App& app) {
   CLI::Option* threads_opt =
       cmp->add_option("-j,--threads", a->threads, "Worker threads (default: the hardware's cores); the report does not depend on it")
           ->type_name("THREADS");
-  cmp->add_option("-o,--output", a->output, "Report file (written atomically)")->type_name("FILE")->capture_default_str();
+  cmp->add_option("-o,--output", a->output, "Report file (written atomically; - = stdout, the table then on\n"
+                                                   "stderr; docs/outputs_paths.md)")->type_name("FILE")->capture_default_str();
   add_set_option(*cmp);
   cmp->add_flag("-q,--quiet", a->quiet, "No progress and no table");
   cmp->add_flag("--json", a->json, "Print the report JSON on stdout instead of the table");

@@ -24,7 +24,8 @@ std::string csv_field(const nlohmann::json& v) {
 /// initial state (recomputed from the report's config and seed: the sampler is counter-based).
 int cmd_export(const std::string& report_path, const std::string& csv_path) {
   const nlohmann::json rep = read_json_file(report_path);
-  probe_writable(csv_path);
+  check_report_path(csv_path, "--csv");
+  probe_writable(csv_path, "--csv");
   const montecarlo::MonteCarloConfig mc = study_of_report(rep, report_path).mc;
   const nlohmann::json& t = rep.at("runs");
   std::vector<std::string> cols;
@@ -50,7 +51,8 @@ int cmd_export(const std::string& report_path, const std::string& csv_path) {
       os << '\n';
     }
   });
-  std::fprintf(stderr, "wrote %s (%zu runs, %zu columns)\n", csv_path.c_str(), rows, cols.size() + 14);
+  std::fprintf(stderr, "wrote %s (%zu runs, %zu columns)\n", io::is_stdout_path(csv_path) ? "standard output" : csv_path.c_str(),
+               rows, cols.size() + 14);
   return 0;
 }
 
@@ -64,7 +66,8 @@ Command add_export(CLI::App& app) {
                                                "(= not judged). For pandas: pd.read_csv(FILE).\n"
                                                "Example: quadsim export out/montecarlo.json --csv out/runs.csv");
   exp->add_option("report", *in, "A quadsim.montecarlo/2 report")->required()->type_name("REPORT");
-  exp->add_option("--csv", *csv, "CSV file to write (atomically)")->required()->type_name("FILE");
+  exp->add_option("--csv", *csv, "CSV file to write (atomically; - = stdout; a device, FIFO\n"
+                                "or symlink target is written, never replaced: docs/outputs_paths.md)")->required()->type_name("FILE");
   return {exp, [in, csv] { return cmd_export(*in, *csv); }};
 }
 

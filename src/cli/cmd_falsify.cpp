@@ -223,9 +223,11 @@ int cmd_falsify(const FalsifyArgs& a) {
   rep["provenance"] = provenance();  // left out of determinism comparisons, like timing
   io::write_json_atomic(a.output, rep);
 
-  if (a.json) std::cout << rep.dump(2) << '\n';
-  else if (!a.quiet) {
-    std::printf("%s: claim %s, method %s, seed %llu%s: %llu of %llu flights used (%s)\n", source.c_str(), a.claim.c_str(),
+  std::FILE* const tout = io::writes_to_stdout(a.output) ? stderr : stdout;  // the report alone on stdout
+  if (a.json) {
+    if (!io::writes_to_stdout(a.output)) std::cout << rep.dump(2) << '\n';  // with -o -, once
+  } else if (!a.quiet) {
+    std::fprintf(tout, "%s: claim %s, method %s, seed %llu%s: %llu of %llu flights used (%s)\n", source.c_str(), a.claim.c_str(),
                 a.method.c_str(), static_cast<unsigned long long>(seed), a.inside_only ? ", inside the assumptions only" : "",
                 static_cast<unsigned long long>(r.evaluations), static_cast<unsigned long long>(budget), r.stopped.c_str());
     if (violation) {
@@ -240,13 +242,13 @@ int cmd_falsify(const FalsifyArgs& a) {
                      ? ": inside Theorem 2's assumptions, a candidate counterexample to the continuous-time theorem"
                      : ": inside Theorem 2's assumptions, a counterexample to the theorem as sampled";
       }
-      std::printf("violation (%s) at flight %llu%s\n", a.claim.c_str(), static_cast<unsigned long long>(*r.first_violation),
+      std::fprintf(tout, "violation (%s) at flight %llu%s\n", a.claim.c_str(), static_cast<unsigned long long>(*r.first_violation),
                   inside);
     }
     else
-      std::printf("no violation in %llu flights\n", static_cast<unsigned long long>(r.evaluations));
+      std::fprintf(tout, "no violation in %llu flights\n", static_cast<unsigned long long>(r.evaluations));
     if (!best.is_null())
-      std::printf("best flight: #%llu, margin %s, value %s against threshold %s, %s, status %s, %s the assumptions\n"
+      std::fprintf(tout, "best flight: #%llu, margin %s, value %s against threshold %s, %s, status %s, %s the assumptions\n"
                   "  tilt %.1f deg, body rate %.3f rad/s, speed %.3f m/s\n  replay: %s\n",
                   static_cast<unsigned long long>(r.best_evaluation), best["margin"].dump().c_str(),
                   best["value"].dump().c_str(), best["threshold"].dump().c_str(), best["verdict"].get<std::string>().c_str(),
@@ -254,9 +256,9 @@ int cmd_falsify(const FalsifyArgs& a) {
                   best["tilt0_deg"].get<double>(), best["body_rate0"].get<double>(), best["speed0"].get<double>(),
                   replay.c_str());
     else
-      std::printf("no flight %s\n", a.inside_only ? "inside the assumptions: nothing to report" : "judged the claim");
+      std::fprintf(tout, "no flight %s\n", a.inside_only ? "inside the assumptions: nothing to report" : "judged the claim");
     if (refinement)
-      std::printf("%s\n", refinement_line(*refinement, a.inside_only, flights.at(r.best_evaluation - 1).assumptions).c_str());
+      std::fprintf(tout, "%s\n", refinement_line(*refinement, a.inside_only, flights.at(r.best_evaluation - 1).assumptions).c_str());
   }
   if (!a.quiet)
     std::fprintf(stderr, "%s: %llu flights in %.1f s on %u threads\n", a.output.c_str(),
@@ -336,7 +338,8 @@ Command add_falsify(CLI::App& app) {
                                                 "not depend on it")
           ->type_name("T");
   f->add_option("-o,--output", a->output, "Report file (written atomically; a missing folder is created; must not be\n"
-                                          "a directory; checked before the first flight)")
+                                          "a directory; checked before the first flight; - = stdout, the summary then\n"
+                                          "on stderr; docs/outputs_paths.md)")
       ->type_name("FILE")
       ->capture_default_str();
   add_set_option(*f);

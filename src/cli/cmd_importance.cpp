@@ -219,8 +219,11 @@ int run_importance(const ImportanceArgs& a, const ImportanceStudy& s) {
   if (!s.notes.empty()) rep["notes"] = s.notes;
   rep["provenance"] = provenance();  // left out of determinism comparisons, like timing
   io::write_json_atomic(s.output, rep);
-  if (s.json) std::cout << rep.dump(2) << '\n';
-  else if (!s.quiet) print_report(std::cout, rep, s.output);
+  if (s.json) {
+    if (!io::writes_to_stdout(s.output)) std::cout << rep.dump(2) << '\n';  // with -o -, once
+  } else if (!s.quiet) {
+    print_report(table_stream(s.output), rep, s.output);  // on stderr when the report is on stdout
+  }
   if (!s.quiet)
     std::fprintf(stderr, "%s: %s flights in %.1f s on %u threads\n", s.output.c_str(), rep["flights"].dump().c_str(), wall,
                  threads);

@@ -31,8 +31,11 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bo
   io::write_json_atomic(out, merged);
   std::fprintf(stderr, "merged %zu reports into %s (complete: %s)\n", inputs.size(), out.c_str(),
                merged["complete"].get<bool>() ? "yes" : "no");
-  if (json) std::cout << merged.dump(2) << '\n';
-  else print_study(std::cout, merged, out);
+  if (json) {
+    if (!io::writes_to_stdout(out)) std::cout << merged.dump(2) << '\n';  // with -o -, once
+  } else {
+    print_study(table_stream(out), merged, out);  // on stderr when the report is on stdout
+  }
   if (merged.contains("missing_shards")) {
     // Written (nothing lost), but not a success: name what is missing.
     std::fprintf(stderr, "error: merge: shard(s) %s of %s missing: %s is marked complete=false\n",
@@ -57,7 +60,8 @@ Command add_merge(CLI::App& app) {
   merge->add_option("reports", *in, "Shard reports")->required();
   CLI::Option* out_opt =
       merge->add_option("-o,--output", *out, "Merged report (default montecarlo.json, which merge refuses to replace\n"
-                                             "if it exists; an explicit -o FILE replaces FILE)")
+                                             "if it exists; an explicit -o FILE replaces FILE; - = stdout, the table\n"
+                                             "then on stderr; docs/outputs_paths.md)")
           ->type_name("FILE");
   merge->add_flag("--json", *json, "Print the merged report on stdout instead of the claim table");
   return {merge, [in, out, json, out_opt] { return cmd_merge(*in, *out, out_opt->count() > 0, *json); }};

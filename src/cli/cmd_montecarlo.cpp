@@ -209,7 +209,7 @@ int cmd_montecarlo(const McArgs& a) {
   std::string output = target;
   std::error_code ec;
   const bool is_resumed_file = a.resume_given && std::filesystem::equivalent(target, a.resume, ec);
-  if (!b.complete && std::filesystem::exists(output) && !is_resumed_file) {
+  if (!b.complete && io::replaces_existing_file(output) && !is_resumed_file) {
     output = target + ".partial.json";
     std::fprintf(stderr, "note: %s exists; the partial report is written to %s instead\n", target.c_str(), output.c_str());
   }
@@ -218,8 +218,11 @@ int cmd_montecarlo(const McArgs& a) {
   rep["provenance"] = provenance();  // left out of determinism comparisons, like timing
   if (!s.notes.empty()) rep["notes"] = s.notes;
   io::write_json_atomic(output, rep);
-  if (a.json) std::cout << rep.dump(2) << '\n';
-  else if (!a.quiet) print_study(std::cout, rep, output);
+  if (a.json) {
+    if (!io::writes_to_stdout(output)) std::cout << rep.dump(2) << '\n';  // with -o -, once
+  } else if (!a.quiet) {
+    print_study(table_stream(output), rep, output);  // on stderr when the report is on stdout
+  }
   if (!a.quiet)
     std::fprintf(stderr, "%s: %zu runs flown%s in %.1f s (%.0f flights/s on %u threads)%s\n", output.c_str(), flown,
                  a.resume_given ? (" (" + std::to_string(s.prior.size()) + " taken from " + a.resume + ")").c_str() : "",
@@ -274,7 +277,9 @@ Command add_montecarlo(CLI::App& app) {
       mcc->add_option("-o,--output", a->output, "Report file (written atomically; a complete study replaces an existing\n"
                                                 "file, an interrupted one writes FILE.partial.json beside it). Must not be\n"
                                                 "a directory; checked before the first flight. With --resume the default\n"
-                                                "is the file the interrupted study meant (X for X.partial.json)")
+                                                "is the file the interrupted study meant (X for X.partial.json). - = stdout\n"
+                                                "(the table then goes to stderr); a device, FIFO or symlink target is\n"
+                                                "written, never replaced (docs/outputs_paths.md)")
           ->type_name("FILE")
           ->capture_default_str();
   CLI::Option* shard_opt =

@@ -116,6 +116,9 @@ int cmd_run(const RunArgs& a) {
   auto model = make_model(config, a.replay_given ? a.replay : a.config);
   // The output directory and both files must be usable before flying: a folder in the way would lose
   // the summary (usage error, exit 2, nothing written).
+  if (io::is_stdout_path(out_dir))
+    throw io::ConfigError("--output", "run writes a directory (summary.json, trajectory.csv, trajectory.units.json): "
+                                      "\"-\" (standard output) does not apply here; --json prints the summary on stdout");
   io::ensure_output_directory(out_dir);
   for (const char* name : {"summary.json", "trajectory.csv", "trajectory.units.json"}) {
     std::error_code ec;
@@ -180,7 +183,8 @@ Command add_run(CLI::App& app) {
                                             "Example: quadsim run configs/tilt30_recovery.json -o out/tilt30");
   CLI::Option* config_opt =
       run->add_option("config", a->config, "Configuration file (JSON; see README 'Configuration')")->type_name("CONFIG");
-  run->add_option("-o,--output", a->output, "Output directory (created if missing)")->type_name("DIR")->capture_default_str();
+  run->add_option("-o,--output", a->output, "Output directory (created if missing; - does not apply: --json prints the\n"
+                                            "summary on stdout)")->type_name("DIR")->capture_default_str();
   add_set_option(*run);
   CLI::Option* replay_opt =
       run->add_option("--replay", a->replay, "Replay one run of a Monte-Carlo report instead of a CONFIG: its resolved\n"

@@ -1,6 +1,7 @@
 // Shared pieces of the subcommands (common.hpp).
 #include "common.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <cctype>
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <sstream>
 
 #include "quadsim/io/output.hpp"
@@ -80,12 +82,21 @@ void fill_replay_commands(nlohmann::json& rep, const std::string& report_path) {
   }
 }
 
-void check_report_path(const std::string& path) {
-  if (path.empty()) throw io::ConfigError("--output", "must name a report file (got \"\")");
+void check_report_path(const std::string& path, const std::string& option) {
+  if (path.empty()) throw io::ConfigError(option, "must name a report file (got \"\")");
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
-    throw io::ConfigError("--output", "\"" + path + "\" is a directory; give a file name, e.g. " +
-                                                   (std::filesystem::path(path) / "montecarlo.json").string());
+    throw io::ConfigError(option, "\"" + path + "\" is a directory; give a file name, e.g. " +
+                                      (std::filesystem::path(path) / "montecarlo.json").string());
+  try {
+    io::resolve_output_path(path);  // a symlink loop
+  } catch (const io::OutputError& e) {
+    throw io::ConfigError(option, e.what());
+  }
+}
+
+std::ostream& table_stream(const std::string& report_path) {
+  return io::writes_to_stdout(report_path) ? std::cerr : std::cout;
 }
 
 std::vector<std::string>& overrides() {
@@ -164,17 +175,33 @@ nlohmann::json read_config_document(const std::string& path) {
   }
 }
 
-void probe_writable(const std::string& path) {
-  // The folder is created if missing, as `run -o DIR` does (README commands write to out/...).
-  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+void probe_writable(const std::string& path, const std::string& option) {
+  io::OutputTarget t;
+  try {
+    t = io::resolve_output_path(path);
+  } catch (const io::OutputError& e) {
+    throw io::ConfigError(option, e.what());
+  }
+  if (t.kind == io::OutputTarget::Kind::Descriptor) {  // "-", /dev/stdout: the descriptor must be open
+    if (::fcntl(t.fd, F_GETFD) < 0)
+      throw io::ConfigError(option, "cannot write " + path + ": descriptor " + std::to_string(t.fd) + " is not open");
+    return;
+  }
+  if (t.kind == io::OutputTarget::Kind::Stream) {  // a device or FIFO: never probed by opening (a FIFO would block)
+    if (::access(t.path.c_str(), W_OK) != 0)
+      throw io::ConfigError(option, "cannot write " + path + ": " + std::strerror(errno) + "; nothing was flown");
+    return;
+  }
+  // The folder of the (resolved) file is created if missing, as `run -o DIR` does (README commands write to out/...).
+  const std::filesystem::path parent = std::filesystem::path(t.path).parent_path();
   std::error_code ec;
   if (!parent.empty() && !std::filesystem::exists(parent, ec)) {
     std::filesystem::create_directories(parent, ec);
-    if (ec) throw io::ConfigError("--output", "cannot create the folder " + parent.string() + " for " + path + ": " + ec.message());
+    if (ec) throw io::ConfigError(option, "cannot create the folder " + parent.string() + " for " + path + ": " + ec.message());
   }
-  const std::string probe = path + ".probe." + std::to_string(::getpid());
+  const std::string probe = t.path + ".probe." + std::to_string(::getpid());
   std::FILE* f = std::fopen(probe.c_str(), "w");
-  if (!f) throw io::ConfigError("--output", "cannot write " + path + ": " + std::strerror(errno) + "; nothing was flown");
+  if (!f) throw io::ConfigError(option, "cannot write " + path + ": " + std::strerror(errno) + "; nothing was flown");
   std::fclose(f);
   std::remove(probe.c_str());
 }

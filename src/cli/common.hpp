@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -66,12 +67,18 @@ std::string shell_word(const std::string& w);
 /// report's real path and a directory of its own per run (out/run_<index>), so the command can be pasted.
 void fill_replay_commands(nlohmann::json& rep, const std::string& report_path);
 
-/// A report file to be written: refused (usage error naming --output) before any work when it cannot be a file.
-void check_report_path(const std::string& path);
+/// A report file to be written: refused (usage error naming `option`) before any work when it cannot be a
+/// file (empty, a directory or a link to one, a symlink loop). "-" is standard output (docs/outputs_paths.md).
+void check_report_path(const std::string& path, const std::string& option = "--output");
 
-/// Refuses (usage error naming --output) an output file whose directory cannot take it, by creating and
-/// removing a probe beside it: found before flying for minutes. A missing folder is created first.
-void probe_writable(const std::string& path);
+/// Refuses (usage error naming `option`) an output file that cannot be written, found before flying for
+/// minutes: for a regular file (links followed), by creating and removing a probe beside the target (a
+/// missing folder is created first); for a device or FIFO, by access(2); for "-", stdout must be open.
+void probe_writable(const std::string& path, const std::string& option = "--output");
+
+/// Where a command prints its table: stdout, or stderr when the report itself goes to stdout (`-o -`),
+/// so that stdout holds the report alone.
+std::ostream& table_stream(const std::string& report_path);
 
 /// The --set overrides of this invocation, in command-line order.
 std::vector<std::string>& overrides();
