@@ -1,7 +1,8 @@
 // Output paths of every command (docs/outputs_paths.md): `-` is standard output (the table then on
 // stderr), symlinks are followed, FIFOs and character devices are written straight through and never
 // replaced, a directory is refused naming the option. Character devices are private mknod twins of
-// /dev/null and /dev/full (as root), so a command that still replaced one would replace only the twin.
+// /dev/null and /dev/full (as root), so a command that still replaced one replaces only the twin (as
+// root without mknod the device cases are skipped: the real /dev/null could be replaced).
 #include <catch2/catch.hpp>
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
@@ -130,7 +131,10 @@ TEST_CASE("a character device is never replaced: null takes the report, full fai
   const Sandbox box;
   std::string null_dev = device_twin(box, "null_twin", 1, 3);
   if (null_dev.empty()) {
-    WARN("mknod not permitted: testing /dev/null itself");
+    if (::geteuid() == 0) {  // a broken command could replace the real /dev/null as root
+      WARN("mknod not permitted: character devices not tested (as root the real /dev/null could be replaced)");
+      return;
+    }
     null_dev = "/dev/null";
   }
   CHECK(box.quadsim("montecarlo -q -c small.json -o " + null_dev).code == 0);

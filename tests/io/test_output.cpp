@@ -3,7 +3,8 @@
 // are written straight through, "-" and /dev/stdout write the descriptor, a directory is refused.
 //
 // Character devices are tested on private twins of /dev/null and /dev/full made with mknod (as root):
-// code that still replaced the device would replace only the twin. Without mknod, /dev/null itself.
+// code that still replaced the device replaces only the twin, and the real /dev/null is written only
+// after its twin survived (without mknod: only when not root, who could not replace it).
 #include <catch2/catch.hpp>
 
 #include <fcntl.h>
@@ -161,15 +162,22 @@ TEST_CASE("output: a FIFO is written straight through and stays a FIFO", "[io][o
 
 TEST_CASE("output: a character device is written through and stays a device; /dev/full fails", "[io][output]") {
   const TempDir d;
-  std::string null_dev = device_twin(d, "null_twin", 1, 3);
+  CHECK(resolve_output_path("/dev/null").kind == OutputTarget::Kind::Stream);
+  const std::string null_dev = device_twin(d, "null_twin", 1, 3);
   if (null_dev.empty()) {
-    WARN("mknod not permitted: testing /dev/null itself");
-    null_dev = "/dev/null";
+    // As root a broken write could replace the real /dev/null: only a user who cannot writes to it.
+    if (::geteuid() == 0) {
+      WARN("mknod not permitted: the character-device write is not tested (as root it could replace /dev/null)");
+      return;
+    }
+    write_text("/dev/null", "x");
+    CHECK(is_char_device("/dev/null"));
+    return;
   }
   write_json_atomic(null_dev, {{"report", "gone"}});
-  CHECK(is_char_device(null_dev));
+  REQUIRE(is_char_device(null_dev));
   CHECK(resolve_output_path(null_dev).kind == OutputTarget::Kind::Stream);
-  CHECK(std::distance(fs::directory_iterator(d.path), fs::directory_iterator()) == (null_dev == "/dev/null" ? 0 : 1));
+  CHECK(std::distance(fs::directory_iterator(d.path), fs::directory_iterator()) == 1);
   // Once the twin survived, the real one (never replaced: it is a device).
   write_text("/dev/null", "x");
   CHECK(is_char_device("/dev/null"));

@@ -4,9 +4,10 @@
     test_output_paths.py TOOLS_DIR QUADSIM
 
 Each check prints "ok" or "FAIL" with what it saw; the exit code is the number of failures (0 = all
-passed). Checks run in a fresh temporary folder. A character device is tested on a private twin of
-/dev/null (mknod, as root) so that a tool that still replaced it would replace only the twin; the real
-/dev/null is written only after the twin survived. Checks:
+passed). Checks run in a fresh temporary folder. A character device is tested on a fresh private twin
+of /dev/null per check (mknod, as root), so that a tool that still replaced it replaces only the twin;
+the real /dev/null is written only when every check before passed (a tool that replaced it would
+replace a system file: as root, without mknod, the device checks are skipped). Checks:
 
   - _common.write_text to a FIFO (read by a thread), a symlink (target written, link kept), a symlink
     to a missing target in a missing folder (target created), a char device (still one afterwards),
@@ -52,16 +53,15 @@ def read_fifo_in_thread(path, sink):
     return t
 
 
-def char_device(d):
-    """A private twin of /dev/null (root), else /dev/null itself (which a non-root tool cannot replace)."""
-    twin = os.path.join(d, "null_twin")
-    if os.path.exists(twin):
-        return twin if is_chr(twin) else "/dev/null"
+def char_device(d, tag):
+    """A fresh private twin of /dev/null for one check (mknod, as root). Without mknod: /dev/null itself
+    when not root (which cannot be replaced then), else None (the check is skipped: root could replace it)."""
+    twin = os.path.join(d, "null_twin_" + tag)
     try:
         os.mknod(twin, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
         return twin
     except OSError:
-        return "/dev/null"
+        return "/dev/null" if os.geteuid() != 0 else None
 
 
 def is_chr(p):
@@ -99,9 +99,12 @@ def common_checks(d):
     check(os.path.islink(dangling) and open(os.path.join(d, "sub", "made.json")).read() == "made\n",
           "write_text to a symlink to a missing target creates the target (and its folder)")
 
-    dev = char_device(d)
-    _common.write_text(dev, "x" * 1000)
-    check(is_chr(dev), f"write_text to a character device ({dev}) leaves it a character device")
+    dev = char_device(d, "common")
+    if dev:
+        _common.write_text(dev, "x" * 1000)
+        check(is_chr(dev), f"write_text to a character device ({dev}) leaves it a character device")
+    else:
+        print("skip the character-device check: no mknod, and as root the real /dev/null could be replaced")
     check(_common.resolve_output("/dev/null")[0] == "stream", "/dev/null resolves to a stream (written through)")
 
     code = f"import sys; sys.path.insert(0, {TOOLS!r}); import _common; _common.write_text(sys.argv[1], 'to stdout\\n')"
@@ -172,10 +175,11 @@ def tool_output_checks(d, name, make_args, expect_prefix):
           f"{name} --output - writes standard output (and no file '-')",
           f"rc {r.returncode}, out {r.stdout[:40]!r}, err {r.stderr[-300:]!r}")
 
-    dev = char_device(d)
-    r = run(make_args(dev), cwd=d, timeout=120)
-    check(r.returncode == 0 and is_chr(dev), f"{name} --output {dev} leaves a character device",
-          f"rc {r.returncode}, err {r.stderr[-300:]!r}")
+    dev = char_device(d, name)
+    if dev:
+        r = run(make_args(dev), cwd=d, timeout=120)
+        check(r.returncode == 0 and is_chr(dev), f"{name} --output {dev} leaves a character device",
+              f"rc {r.returncode}, err {r.stderr[-300:]!r}")
 
     folder = os.path.join(d, name + ".dir")
     os.mkdir(folder)
@@ -237,7 +241,7 @@ def main():
         check(r.returncode in (0, 3) and r2.returncode == 0, "quadsim run and compare wrote their outputs")
         missing_module_checks(run_dir, cmp_report)
         # The real /dev/null, once the twin survived every tool above.
-        if failures == 0:
+        if failures == 0 and os.path.exists(os.path.join(d, "null_twin_common")):
             r = run([PY, os.path.join(TOOLS, "fuzz_dict.py"), "--output", "/dev/null"], cwd=d)
             check(r.returncode == 0 and is_chr("/dev/null"), "fuzz_dict.py --output /dev/null leaves /dev/null a device")
     print(f"{failures} failure(s)")
