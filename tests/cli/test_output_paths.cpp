@@ -7,6 +7,11 @@
 #include <sys/stat.h>
 #include <sys/sysmacros.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "sandbox.hpp"
@@ -34,6 +39,45 @@ json parse_or_null(const std::string& text) {
     return nullptr;
   }
 }
+
+/// Reads a FIFO from a thread without ever blocking: opened non-blocking before the writer starts, read
+/// until stop() once the writer is done. If the writer replaced the FIFO instead, the read is empty
+/// (and the test fails) rather than hanging.
+class FifoReader {
+ public:
+  explicit FifoReader(const std::string& path) : fd_(::open(path.c_str(), O_RDONLY | O_NONBLOCK)) {
+    thread_ = std::thread([this] {
+      char buf[4096];
+      for (;;) {
+        const ssize_t n = fd_ < 0 ? 0 : ::read(fd_, buf, sizeof buf);
+        if (n > 0) {
+          data_.append(buf, static_cast<std::size_t>(n));
+        } else if (stop_) {
+          if (n == 0 || fd_ < 0) break;  // no writer any more and nothing left
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        } else {
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        }
+      }
+    });
+  }
+  ~FifoReader() { stop(); }
+  /// Ends the reading (the writer has finished) and returns what was read.
+  const std::string& stop() {
+    if (thread_.joinable()) {
+      stop_ = true;
+      thread_.join();
+      if (fd_ >= 0) ::close(fd_);
+    }
+    return data_;
+  }
+
+ private:
+  int fd_;
+  std::atomic<bool> stop_{false};
+  std::string data_;
+  std::thread thread_;
+};
 
 }  // namespace
 
@@ -115,11 +159,9 @@ TEST_CASE("montecarlo and export follow a symlink: the target is written, the li
 TEST_CASE("montecarlo -o FIFO writes through the FIFO, which stays one", "[cli][outputs]") {
   const Sandbox box;
   REQUIRE(::mkfifo(box.path("fifo").c_str(), 0600) == 0);
-  std::string got;
-  std::thread reader([&] { got = slurp(box.path("fifo")); });
+  FifoReader reader(box.path("fifo"));
   const Result r = box.quadsim("montecarlo -q -c small.json -o fifo");
-  if (r.code != 0) std::ofstream(box.path("fifo")) << "";  // let the reader end
-  reader.join();
+  const std::string got = reader.stop();
   CHECK(r.code == 0);
   CHECK(parse_or_null(got).value("schema", "") == "quadsim.montecarlo/2");
   struct stat st {};

@@ -12,6 +12,8 @@
 #include <sys/sysmacros.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -91,6 +93,45 @@ std::string with_stdout_to(const std::string& file, int flags, const std::functi
   return error;
 }
 
+/// Reads a FIFO from a thread without ever blocking: opened non-blocking before the writer starts, read
+/// until stop() once the writer is done. If the writer replaced the FIFO instead, the read is empty
+/// (and the test fails) rather than hanging.
+class FifoReader {
+ public:
+  explicit FifoReader(const std::string& path) : fd_(::open(path.c_str(), O_RDONLY | O_NONBLOCK)) {
+    thread_ = std::thread([this] {
+      char buf[4096];
+      for (;;) {
+        const ssize_t n = fd_ < 0 ? 0 : ::read(fd_, buf, sizeof buf);
+        if (n > 0) {
+          data_.append(buf, static_cast<std::size_t>(n));
+        } else if (stop_) {
+          if (n == 0 || fd_ < 0) break;  // no writer any more and nothing left
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        } else {
+          std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        }
+      }
+    });
+  }
+  ~FifoReader() { stop(); }
+  /// Ends the reading (the writer has finished) and returns what was read.
+  const std::string& stop() {
+    if (thread_.joinable()) {
+      stop_ = true;
+      thread_.join();
+      if (fd_ >= 0) ::close(fd_);
+    }
+    return data_;
+  }
+
+ private:
+  int fd_;
+  std::atomic<bool> stop_{false};
+  std::string data_;
+  std::thread thread_;
+};
+
 }  // namespace
 
 TEST_CASE("output: a regular file is replaced atomically and no temporary is left", "[io][output]") {
@@ -149,12 +190,10 @@ TEST_CASE("output: a FIFO is written straight through and stays a FIFO", "[io][o
   const std::string fifo = d / "fifo";
   REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
   CHECK(resolve_output_path(fifo).kind == OutputTarget::Kind::Stream);
-  std::string got;
-  std::thread reader([&] { got = slurp(fifo); });
+  FifoReader reader(fifo);
   const std::string big(200000, 'q');  // more than a pipe buffer: the writer must wait for the reader
   write_text(fifo, big);
-  reader.join();
-  CHECK(got == big);
+  CHECK(reader.stop() == big);
   struct stat st {};
   REQUIRE(::lstat(fifo.c_str(), &st) == 0);
   CHECK(S_ISFIFO(st.st_mode));
