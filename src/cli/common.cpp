@@ -84,6 +84,7 @@ void fill_replay_commands(nlohmann::json& rep, const std::string& report_path) {
 
 void check_report_path(const std::string& path, const std::string& option) {
   if (path.empty()) throw io::ConfigError(option, "must name a report file (got \"\")");
+  if (io::is_stdout_path(path)) return;  // standard output (even with a folder named "-" here)
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
     throw io::ConfigError(option, "\"" + path + "\" is a directory; give a file name, e.g. " +
