@@ -100,7 +100,7 @@ TEST_CASE("montecarlo -o - writes the report on stdout and the table on stderr",
   CHECK_FALSE(contains(j.err, "verdict: Theorem 2 holds"));
 }
 
-TEST_CASE("export --csv -, certify -o - and merge -o - write stdout; no file named -", "[cli][outputs]") {
+TEST_CASE("export --csv -, certify -o - and merge -o - write stdout, no file named -", "[cli][outputs]") {
   const Sandbox box;
   REQUIRE(box.quadsim("montecarlo -q -c small.json -o r.json").code == 0);
   const Result e = box.quadsim("export r.json --csv -");

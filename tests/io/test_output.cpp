@@ -199,7 +199,7 @@ TEST_CASE("output: a FIFO is written straight through and stays a FIFO", "[io][o
   CHECK(S_ISFIFO(st.st_mode));
 }
 
-TEST_CASE("output: a character device is written through and stays a device; /dev/full fails", "[io][output]") {
+TEST_CASE("output: a character device is written through and stays a device, /dev/full fails", "[io][output]") {
   const TempDir d;
   CHECK(resolve_output_path("/dev/null").kind == OutputTarget::Kind::Stream);
   const std::string null_dev = device_twin(d, "null_twin", 1, 3);
@@ -232,7 +232,7 @@ TEST_CASE("output: a character device is written through and stays a device; /de
   CHECK(is_char_device(full));
 }
 
-TEST_CASE("output: \"-\" and /dev/stdout write standard output; >> is honoured", "[io][output]") {
+TEST_CASE("output: - and /dev/stdout write standard output, and >> is honoured", "[io][output]") {
   const TempDir d;
   CHECK(quadsim::io::writes_to_stdout("-"));
   CHECK(quadsim::io::writes_to_stdout("/dev/stdout"));
