@@ -8,12 +8,18 @@
 #include "quadsim/util/json.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
 #include "quadsim/verify/lee_conditions.hpp"
+#include "quadsim/verify/statistics.hpp"
 
 namespace quadsim::montecarlo {
 
 using nlohmann::json;
 
 namespace {
+
+/// Rotors whose commanded Ω_i² = (M⁻¹[τ; f])_i is ≤ 0: those a saturated actuator clips to zero.
+int clipped_rotors(const model::Mixer& mixer, const Eigen::Vector3d& tau_B, double f_t) {
+  return static_cast<int>((mixer.rotor_speed_sq(tau_B, f_t).array() <= 0.0).count());
+}
 
 /// Lee's Proposition 1 at the start of a flight (verify/lee_conditions.hpp): the errors of the law at
 /// t = 0, the conditions, and the ideal actuator the theory assumes.
@@ -33,6 +39,10 @@ void judge_lee_start(const sim::FlightModel& m, const sim::InitialStateConfig& x
   opt.B = lee->vehicle().mass * lee->vehicle().gravity;
   const verify::LeeConditions c = verify::lee_conditions(lee->params(), lee->vehicle(), e, opt);
   rec.lee_psi0 = e.Psi;
+  rec.lee_f0 = terms.f;
+  rec.lee_rotors_clipped0 = clipped_rotors(lee->mixer(), terms.M_B, terms.f);
+  rec.lee_rotors_clipped0_without_yaw =
+      clipped_rotors(lee->mixer(), Eigen::Vector3d(terms.M_B.x(), terms.M_B.y(), 0.0), terms.f);
   rec.lee_prop1 = c.prop1 && lee->params().actuator == control::Actuator::Ideal ? verify::Tristate::True
                                                                                  : verify::Tristate::False;
 }
@@ -102,6 +112,14 @@ namespace {
 
 json finite(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+/// [lo, hi]: the exact two-sided 95 % Clopper–Pearson interval of the recovery probability behind k of n
+/// runs (verify/statistics.hpp); null when n = 0, like the fraction.
+json recovered_interval_95(std::size_t k, std::size_t n) {
+  if (!n) return json(nullptr);
+  const verify::Interval i = verify::clopper_pearson(k, n, 0.95);
+  return json::array({i.lo, i.hi});
+}
+
 }  // namespace
 
 json compare_report(const std::vector<CompareEntry>& entries, const CompareSettings& s, const CompareResult& res) {
@@ -128,7 +146,7 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
     std::vector<double> ud, t_rec, alt, peak, at_limit, torque, impulse;
     json t_index = json::array(), t_tilt = json::array(), t_status = json::array(), t_recovered = json::array(),
          t_time = json::array(), t_ud = json::array(), t_alt = json::array(), t_peak = json::array(),
-         t_limit = json::array(), t_torque = json::array();
+         t_limit = json::array(), t_torque = json::array(), t_f0 = json::array(), t_zero0 = json::array();
     for (std::size_t i = 0; i < recs.size(); ++i) {
       const CompareRecord& r = recs[i];
       if (!r.done) continue;
@@ -159,6 +177,8 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
       t_peak.push_back(m.peak_rotor_speed);
       t_limit.push_back(m.time_at_rotor_limit);
       t_torque.push_back(m.torque_effort);
+      t_f0.push_back(finite(m.initial_thrust));
+      t_zero0.push_back(m.initial_rotors_at_zero);
     }
     json by_tilt = json::array();
     for (std::size_t b = 0; b < bins; ++b)
@@ -174,6 +194,7 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
     e["status"] = status;
     e["recovered"] = recovered;
     e["recovered_fraction"] = done ? json(double(recovered) / done) : json(nullptr);
+    e["recovered_interval_95"] = recovered_interval_95(recovered, done);
     e["recovered_by_tilt"] = by_tilt;
     e["distributions"] = {{"min_ud_norm", distribution(ud)},
                           {"recovery_time", distribution(t_rec)},
@@ -186,7 +207,8 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
     // like Kang's claims: a solver failure is not judged, and only the runs inside count for the verdict.
     if (e["controller"] == "lee") {
       std::size_t in = 0, holds_in = 0, fails_in = 0, nj_in = 0, out = 0, holds_out = 0, fails_out = 0, nj_out = 0;
-      json t_inside = json::array(), t_psi = json::array();
+      json t_inside = json::array(), t_psi = json::array(), t_f0 = json::array(), t_clip = json::array(),
+           t_clip_no_yaw = json::array();
       for (const CompareRecord& r : recs) {
         if (!r.done) continue;
         const bool inside = r.lee_prop1 == verify::Tristate::True;
@@ -197,6 +219,10 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
         else (inside ? fails_in : fails_out) += 1;
         t_inside.push_back(verify::assumptions_name(r.lee_prop1));
         t_psi.push_back(r.lee_psi0);
+        t_f0.push_back(finite(r.lee_f0));
+        t_clip.push_back(r.lee_rotors_clipped0 < 0 ? json(nullptr) : json(r.lee_rotors_clipped0));
+        t_clip_no_yaw.push_back(r.lee_rotors_clipped0_without_yaw < 0 ? json(nullptr)
+                                                                      : json(r.lee_rotors_clipped0_without_yaw));
       }
       e["lee_claims"] = {
           {"claim", "almost-global attractiveness (Lee, Leok & McClamroch 2010, Prop. 1/3): a start with Psi(0) < 2 "
@@ -205,7 +231,11 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
           {"inside", in}, {"holds_inside", holds_in}, {"fails_inside", fails_in}, {"not_judged_inside", nj_in},
           {"outside", out}, {"holds_outside", holds_out}, {"fails_outside", fails_out}, {"not_judged_outside", nj_out},
           {"status_inside", fails_in ? "fails" : holds_in ? "holds" : "inconclusive"}};
-      e["lee_runs"] = {{"assumptions", t_inside}, {"psi0", t_psi}};
+      e["lee_runs"] = {{"assumptions", t_inside},
+                       {"psi0", t_psi},
+                       {"f0", t_f0},
+                       {"rotors_clipped0", t_clip},
+                       {"rotors_clipped0_without_yaw", t_clip_no_yaw}};
     }
     // Lee's claims monitor (verify/lee_monitor.hpp): each proposition's claim per run, three-valued, and
     // its tally. Only the runs inside a claim's own proposition count for its status.
@@ -244,7 +274,7 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
     e["runs"] = {{"index", t_index},          {"tilt0_deg", t_tilt},      {"status", t_status},
                  {"recovered", t_recovered},  {"recovery_time", t_time},  {"min_ud_norm", t_ud},
                  {"altitude_lost", t_alt},    {"peak_rotor_speed", t_peak}, {"time_at_rotor_limit", t_limit},
-                 {"torque_effort", t_torque}};
+                 {"torque_effort", t_torque}, {"initial_thrust", t_f0},  {"initial_rotors_at_zero", t_zero0}};
     e["config"] = entries[c].resolved;
     list.push_back(e);
   }

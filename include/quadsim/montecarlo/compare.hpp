@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -47,6 +48,14 @@ struct CompareRecord {
   /// assumes). Unknown for other controllers.
   verify::Tristate lee_prop1 = verify::Tristate::Unknown;
   double lee_psi0 = 0.0;  ///< Lee only: Ψ(0) ∈ [0, 2]
+  /// Lee only: the law's commanded thrust at t = 0, f(0) = A · R e_z [N], before the actuator (NaN when
+  /// the law is undefined at t = 0).
+  double lee_f0 = std::numeric_limits<double>::quiet_NaN();
+  /// Lee only: rotors whose commanded Ω_i² = (M⁻¹[M(0); f(0)])_i is ≤ 0 at t = 0 (a saturated actuator
+  /// clips them to zero), 0..4; −1 when the law is undefined at t = 0.
+  int lee_rotors_clipped0 = -1;
+  /// Lee only: the same count with the yaw torque M_z(0) set to zero (is the yaw demand what clips them?).
+  int lee_rotors_clipped0_without_yaw = -1;
   /// Lee only (an entry with lee_monitor): each claim's outcome and assumptions (verify::kLeeClaimNames order).
   verify::Outcome lee_outcome[verify::kLeeClaimCount] = {verify::Outcome::NotJudged, verify::Outcome::NotJudged,
                                                          verify::Outcome::NotJudged, verify::Outcome::NotJudged};

@@ -43,6 +43,13 @@ struct FlightMetrics {
   double torque_effort = 0.0;           ///< ∫ ‖τ_B‖ dt [N m s]
   double thrust_impulse = 0.0;          ///< ∫ f_t dt [N s]
   double tilt0_deg = 0.0;               ///< initial tilt [deg]
+  /// The first held sample's collective thrust f_t as the plant receives it [N]: after the actuator (a
+  /// saturated one delivers M Ω²_clipped's f_t ≥ 0; the ideal one the law's f, of either sign; with rotor
+  /// lag the state's rotors'). NaN if no sample was held.
+  double initial_thrust = std::numeric_limits<double>::quiet_NaN();
+  /// Rotors at zero speed (Ω_i = 0: commanded Ω_i² ≤ 0, clipped at 0) in the first held sample's output,
+  /// 0..4; −1 if no sample was held.
+  int initial_rotors_at_zero = -1;
 };
 
 /// Accumulates FlightMetrics over the samples of one flight (an observer of the sampled loop; a new
@@ -75,6 +82,10 @@ class FlightMetricsObserver final : public sim::FlightObserver {
     if (!inside_) last_outside_ = t;
     else if (std::isnan(entered_) || last_outside_ >= entered_) entered_ = t;
     if (!held) return;
+    if (m_.initial_rotors_at_zero < 0) {  // the first held sample
+      m_.initial_thrust = out.plant.f_t;
+      m_.initial_rotors_at_zero = static_cast<int>((out.rotor_speed.array() <= 0.0).count());
+    }
     const double peak = out.rotor_speed.maxCoeff();
     m_.peak_rotor_speed = std::max(m_.peak_rotor_speed, peak);
     if (max_rotor_ > 0 && peak >= 0.99 * max_rotor_) m_.time_at_rotor_limit += T_;
