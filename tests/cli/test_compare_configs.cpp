@@ -66,3 +66,59 @@ SCENARIO("the RotorPy-tuned Lee configs validate and carry RotorPy's gains scale
     }
   }
 }
+
+SCENARIO("tools/count_lee_losses.py classifies Lee's lost starts by the report's first-sample keys", "[cli][compare]") {
+  const Sandbox box;
+  const std::string tool = "/usr/bin/python3 " + quote(std::string(QUADSIM_SOURCE_DIR) + "/tools/count_lee_losses.py");
+  const Result flown = box.quadsim("compare " + quote(kConfigs + "/compare/lee.json") + " -n 20 -j 1 -o r.json");
+  REQUIRE(flown.code == 0);
+  const json rep = box.load("r.json");
+  const json& c = rep["configurations"][0];
+  WHEN("the tool reads the report") {
+    const Result r = box.shell(tool + " r.json --json");
+    REQUIRE(r.code == 0);
+    const json counts = json::parse(r.out);
+    THEN("its classes partition the runs, and each lost run sits in the class its f(0) and clip counts name") {
+      const json& lee = counts["lee"]["lee"];
+      int starts = 0, lost = 0, nonpositive = 0;
+      for (const auto& [name, v] : lee.items()) {
+        starts += v["starts"].get<int>();
+        lost += v["lost"].get<int>();
+      }
+      CHECK(starts == 20);
+      CHECK(lost == 20 - c["recovered"].get<int>());
+      for (std::size_t i = 0; i < 20; ++i) {
+        if (c["runs"]["recovered"][i].get<bool>()) continue;
+        const double f0 = c["lee_runs"]["f0"][i];
+        const int clipped = c["lee_runs"]["rotors_clipped0"][i];
+        const char* cls = f0 <= 0 ? "thrust_nonpositive" : clipped >= 3 ? "yaw_clip" : "other";
+        nonpositive += f0 <= 0;
+        bool found = false;
+        for (const auto& [name, v] : lee.items())
+          for (const auto& run : v["runs_lost"])
+            if (run == c["runs"]["index"][i]) found = name.rfind(cls, 0) == 0;
+        CHECK(found);
+      }
+      CHECK(nonpositive > 0);  // the f(0) <= 0 class is reached on these 20 starts
+      CHECK(lee["thrust_nonpositive"]["lost"] == nonpositive);
+      // The tool's own bisection against the report's Boost interval (two independent computations).
+      for (int k = 0; k < 2; ++k)
+        CHECK(counts["configurations"][0]["interval_95"][k].get<double>() ==
+              Approx(c["recovered_interval_95"][k].get<double>()).epsilon(1e-9));
+    }
+  }
+  WHEN("the report's interval has been tampered with, or the file is not a compare report (negative controls)") {
+    json bad = rep;
+    bad["configurations"][0]["recovered_interval_95"][0] = 0.0;
+    std::ofstream(box.path("bad.json")) << bad.dump();
+    std::ofstream(box.path("other.json")) << R"({"schema": "quadsim.montecarlo/2"})";
+    const Result tampered = box.shell(tool + " bad.json");
+    const Result other = box.shell(tool + " other.json");
+    THEN("it exits 2 naming what is wrong") {
+      CHECK(tampered.code == 2);
+      CHECK(contains(tampered.err, "recovered_interval_95"));
+      CHECK(other.code == 2);
+      CHECK(contains(other.err, "not a quadsim.compare/1 report"));
+    }
+  }
+}
