@@ -76,9 +76,11 @@ struct CompareResult {
 CompareResult run_compare(const std::vector<CompareEntry>& entries, const CompareSettings& settings, unsigned threads,
                           bool progress, const std::atomic<bool>* stop);
 
-/// The report (schema "quadsim.compare/1"): per configuration the recovery fraction overall and per
-/// tilt bin, distributions of min ‖u_d‖, recovery time, altitude lost, peak rotor speed, time at the
-/// rotor limit and effort, and the per-run table. Timing is left to the caller.
+/// The report (schema "quadsim.compare/1"): per configuration the recovery fraction overall (with its
+/// exact 95 % Clopper–Pearson interval, `recovered_interval_95`) and per tilt bin, distributions of
+/// min ‖u_d‖, recovery time, altitude lost, peak rotor speed, time at the rotor limit and effort, and the
+/// per-run table (with the first held sample's thrust and rotors at zero; for Lee also the law's f(0) and
+/// its clipped rotors with and without the yaw torque, `lee_runs`). Timing is left to the caller.
 nlohmann::json compare_report(const std::vector<CompareEntry>& entries, const CompareSettings& settings,
                               const CompareResult& result);
 
