@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <limits>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -47,6 +48,14 @@ struct CompareRecord {
   /// assumes). Unknown for other controllers.
   verify::Tristate lee_prop1 = verify::Tristate::Unknown;
   double lee_psi0 = 0.0;  ///< Lee only: Ψ(0) ∈ [0, 2]
+  /// Lee only: the law's commanded thrust at t = 0, f(0) = A · R e_z [N], before the actuator (NaN when
+  /// the law is undefined at t = 0).
+  double lee_f0 = std::numeric_limits<double>::quiet_NaN();
+  /// Lee only: rotors whose commanded Ω_i² = (M⁻¹[M(0); f(0)])_i is ≤ 0 at t = 0 (a saturated actuator
+  /// clips them to zero), 0..4; −1 when the law is undefined at t = 0.
+  int lee_rotors_clipped0 = -1;
+  /// Lee only: the same count with the yaw torque M_z(0) set to zero (is the yaw demand what clips them?).
+  int lee_rotors_clipped0_without_yaw = -1;
   /// Lee only (an entry with lee_monitor): each claim's outcome and assumptions (verify::kLeeClaimNames order).
   verify::Outcome lee_outcome[verify::kLeeClaimCount] = {verify::Outcome::NotJudged, verify::Outcome::NotJudged,
                                                          verify::Outcome::NotJudged, verify::Outcome::NotJudged};
@@ -67,9 +76,11 @@ struct CompareResult {
 CompareResult run_compare(const std::vector<CompareEntry>& entries, const CompareSettings& settings, unsigned threads,
                           bool progress, const std::atomic<bool>* stop);
 
-/// The report (schema "quadsim.compare/1"): per configuration the recovery fraction overall and per
-/// tilt bin, distributions of min ‖u_d‖, recovery time, altitude lost, peak rotor speed, time at the
-/// rotor limit and effort, and the per-run table. Timing is left to the caller.
+/// The report (schema "quadsim.compare/1"): per configuration the recovery fraction overall (with its
+/// exact 95 % Clopper–Pearson interval, `recovered_interval_95`) and per tilt bin, distributions of
+/// min ‖u_d‖, recovery time, altitude lost, peak rotor speed, time at the rotor limit and effort, and the
+/// per-run table (with the first held sample's thrust and rotors at zero; for Lee also the law's f(0) and
+/// its clipped rotors with and without the yaw torque, `lee_runs`). Timing is left to the caller.
 nlohmann::json compare_report(const std::vector<CompareEntry>& entries, const CompareSettings& settings,
                               const CompareResult& result);
 
