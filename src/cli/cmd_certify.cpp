@@ -4,6 +4,7 @@
 
 #include "common.hpp"
 #include "quadsim/io/output.hpp"
+#include "quadsim/model/vehicle_limits.hpp"
 
 namespace quadsim::cli {
 namespace {
@@ -23,6 +24,11 @@ int cmd_certify(const std::string& config_path, const std::string& out) {
   nlohmann::json j = verify::to_json(c);
   j["schema"] = "quadsim.certificate/1";
   j["config"] = config_path;
+  // The vehicle against its rotors (model/vehicle_limits.hpp); thrust_to_weight null without max_rotor_speed.
+  const model::VehicleParams& v = config.vehicle;
+  j["hover_rotor_speed"] = v.hover_rotor_speed();
+  j["max_rotor_speed"] = v.max_rotor_speed > 0 ? nlohmann::json(v.max_rotor_speed) : nlohmann::json(nullptr);
+  j["thrust_to_weight"] = v.max_rotor_speed > 0 ? nlohmann::json(model::thrust_to_weight(v)) : nlohmann::json(nullptr);
   if (out.empty()) std::cout << j.dump(2) << '\n';
   else io::write_json_atomic(out, j);
   std::fprintf(stderr,

@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "common.hpp"
+#include "quadsim/model/vehicle_limits.hpp"
 #include "table.hpp"
 
 namespace quadsim::cli {
@@ -101,6 +102,18 @@ int cmd_show(const std::string& what) {
   return kExitOk;
 }
 
+/// Hover rotor speed and thrust-to-weight of a vehicle, for people (model/vehicle_limits.hpp).
+std::string vehicle_line(const model::VehicleParams& v) {
+  char b[200];
+  if (v.max_rotor_speed > 0)
+    std::snprintf(b, sizeof b, "hover rotor speed %.4g rad/s, max_rotor_speed %.4g rad/s, thrust-to-weight %.3g",
+                  v.hover_rotor_speed(), v.max_rotor_speed, model::thrust_to_weight(v));
+  else
+    std::snprintf(b, sizeof b, "hover rotor speed %.4g rad/s, no max_rotor_speed (thrust-to-weight not bounded)",
+                  v.hover_rotor_speed());
+  return b;
+}
+
 int cmd_validate(const std::vector<std::string>& files) {
   for (const auto& what : files) {
     const std::string path = resolve_config(what);
@@ -110,6 +123,7 @@ int cmd_validate(const std::vector<std::string>& files) {
     std::cout << path << ": valid (" << j["controller"]["type"].get<std::string>() << " controller, "
               << j["simulation"]["integrator"]["type"].get<std::string>() << " integrator, "
               << j["simulation"]["duration"].dump() << " s)\n";
+    std::cout << "  vehicle: " << vehicle_line(config.vehicle) << '\n';
   }
   return kExitOk;
 }

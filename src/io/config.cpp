@@ -4,6 +4,7 @@
 #include "quadsim/io/json_util.hpp"
 #include "quadsim/io/config.hpp"
 #include "config_sections.hpp"
+#include "quadsim/model/vehicle_limits.hpp"
 
 #include <cerrno>
 #include <cmath>
@@ -45,6 +46,20 @@ model::RotorDynamicsParams parse_rotor_dynamics(const JsonObject& o, const model
   return r;
 }
 
+// A vehicle the rotors can lift and a rigid body's inertia (model/vehicle_limits.hpp). Ω_max is optional
+// (0: not given, nothing to check against); given, the rotors must lift the vehicle with thrust to spare.
+void check_vehicle_physics(const JsonObject& o, const model::VehicleParams& v) {
+  if (!model::inertia_is_rigid_body(v.inertia))
+    o.fail("inertia", "[" + fmt(v.inertia.x()) + ", " + fmt(v.inertia.y()) + ", " + fmt(v.inertia.z()) +
+                          "] breaks the triangle inequality of a rigid body's principal moments (I_x + I_y >= I_z, "
+                          "I_y + I_z >= I_x, I_z + I_x >= I_y): no rigid body has it");
+  if (v.max_rotor_speed > 0 && !(model::thrust_to_weight(v) > 1.0))
+    o.fail("max_rotor_speed", fmt(v.max_rotor_speed) + " rad/s cannot lift vehicle.mass = " + fmt(v.mass) +
+                                  " kg: thrust-to-weight 4 b max_rotor_speed^2 / (m g) = " + fmt(model::thrust_to_weight(v)) +
+                                  " <= 1 (hover needs " + fmt(v.hover_rotor_speed()) +
+                                  " rad/s); raise vehicle.max_rotor_speed or lower vehicle.mass");
+}
+
 model::VehicleParams parse_vehicle(const JsonObject& o) {
   model::VehicleParams v;
   o.accept("description");
@@ -59,6 +74,7 @@ model::VehicleParams parse_vehicle(const JsonObject& o) {
   if (o.has("max_rotor_speed")) v.max_rotor_speed = o.positive("max_rotor_speed");
   if (auto r = o.optional_object("rotor_dynamics")) v.rotor_dynamics = parse_rotor_dynamics(*r, v);
   o.finish();
+  check_vehicle_physics(o, v);
   return v;
 }
 

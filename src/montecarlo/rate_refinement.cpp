@@ -61,11 +61,19 @@ std::string verdict_pattern(const std::vector<RateFlight>& flights) {
 RefinementClass classify_refinement(const std::vector<RateFlight>& f) {
   auto inconclusive = [](std::string why) { return RefinementClass{RefinementKind::Inconclusive, std::move(why)}; };
   if (f.size() < 2) return inconclusive("fewer than two rates flown: nothing to compare");
-  // A flight that did not end ok, or did not judge the claim, says nothing about the trend.
+  // A flight that diverged or whose controller failed, and failed the claim by it, is a violation (its
+  // margin -inf: no distance); the coarser the hold the likelier, so such flights may only lead the table
+  // (rates below every flight that ended ok). Any other non-ok status (a solver failure, a flight not
+  // flown), a stop above an ok flight, or a claim not judged says nothing about the trend.
+  bool seen_ok = false;
   for (const RateFlight& r : f) {
-    if (r.flight.status != "ok")
+    const bool ok = r.flight.status == "ok";
+    const bool stopped_violation = (r.flight.status == "diverged" || r.flight.status == "controller_failure") && r.flight.violated();
+    if (!ok && (!stopped_violation || seen_ok))
       return inconclusive("status " + r.flight.status + " at " + hz(r.rate_hz) + " Hz" +
-                          (r.flight.message.empty() ? "" : " (" + r.flight.message + ")"));
+                          (r.flight.message.empty() ? "" : " (" + r.flight.message + ")") +
+                          (stopped_violation ? " above a flight that ended ok at a lower rate" : ""));
+    seen_ok = seen_ok || ok;
     if (!r.flight.verdict.judged())
       return inconclusive("the claim is not judged at " + hz(r.rate_hz) + " Hz" +
                           (*r.flight.verdict.reason ? std::string(" (") + r.flight.verdict.reason + ")" : ""));

@@ -188,9 +188,48 @@ SCENARIO("The refinement classifier on hand-made per-rate tables", "[montecarlo]
   }
   WHEN("a refined flight diverges") {
     const auto c = classify_refinement({row(400, "ok", F, -0.4), row(800, "diverged", F, -inf), row(1600, "ok", H, 0.1)});
-    THEN("inconclusive, naming the status and the rate") {
+    THEN("inconclusive, naming the status and the rate: a divergence above a rate that ended ok") {
       CHECK(c.kind == K::Inconclusive);
-      CHECK_THAT(c.reason, Catch::Contains("status diverged at 800 Hz"));
+      CHECK_THAT(c.reason, Catch::Contains("status diverged at 800 Hz above a flight that ended ok"));
+    }
+  }
+  WHEN("the base rate diverges (converged fails outright, margin -inf) and every higher rate holds") {
+    // falsify --claim converged --set controller.rate_hz=25: diverged at 25 Hz, holds at 50, 100, 200 Hz.
+    const auto c = classify_refinement({row(25, "diverged", F, -inf), row(50, "ok", H, 0.9), row(100, "ok", H, 0.95),
+                                        row(200, "ok", H, 0.97)});
+    THEN("sampled_data: the divergence vanishes as the period shrinks") {
+      CHECK(c.kind == K::SampledData);
+      CHECK_THAT(c.reason, Catch::Contains("holds from 50 Hz"));
+    }
+  }
+  WHEN("the two lowest rates end in a controller failure and a divergence, the rest hold") {
+    const auto c = classify_refinement({row(25, "controller_failure", F, -inf), row(50, "diverged", F, -inf),
+                                        row(100, "ok", H, 0.5), row(200, "ok", H, 0.6)});
+    THEN("sampled_data") { CHECK(c.kind == K::SampledData); }
+  }
+  WHEN("it diverges at every rate") {
+    const auto c = classify_refinement({row(25, "diverged", F, -inf), row(50, "diverged", F, -inf), row(100, "diverged", F, -inf)});
+    THEN("persists: the divergence does not vanish") { CHECK(c.kind == K::Persists); }
+  }
+  WHEN("the base rate diverges, the next fails with a finite margin") {
+    const auto c = classify_refinement({row(25, "diverged", F, -inf), row(50, "ok", F, -0.3)});
+    THEN("inconclusive: from no distance to a finite one, it may vanish at higher rates") {
+      CHECK(c.kind == K::Inconclusive);
+      CHECK_THAT(c.reason, Catch::Contains("shrinks"));
+    }
+  }
+  WHEN("a diverged flight did not fail the claim (ud_bounded is judged on the samples flown and held)") {
+    const auto c = classify_refinement({row(25, "diverged", H, 0.2), row(50, "ok", H, 0.3)});
+    THEN("inconclusive: a stop that is not a violation says nothing") {
+      CHECK(c.kind == K::Inconclusive);
+      CHECK_THAT(c.reason, Catch::Contains("status diverged at 25 Hz"));
+    }
+  }
+  WHEN("the base rate ends in a solver failure") {
+    const auto c = classify_refinement({row(25, "solver_failure", N, inf), row(50, "ok", H, 0.3)});
+    THEN("inconclusive: a numerical failure is no evidence") {
+      CHECK(c.kind == K::Inconclusive);
+      CHECK_THAT(c.reason, Catch::Contains("status solver_failure at 25 Hz"));
     }
   }
   WHEN("the claim is not judged at a rate") {

@@ -45,7 +45,7 @@ inline constexpr int kDefaultRefinementLevels = 3;
 /// How a violation behaves under rate refinement (see the file comment for the why).
 enum class RefinementKind {
   SampledData,   ///< "sampled_data": fails at the base rate, holds at the highest rate and at every rate from the first that holds
-  Persists,      ///< "persists": fails (status ok, same assumptions) at every rate, the highest rate's margin ≤ half the base rate's
+  Persists,      ///< "persists": fails (same assumptions) at every rate, the highest rate's margin ≤ half the base rate's
   Inconclusive,  ///< "inconclusive": anything else (a non-ok status, not judged, holds at the base rate, non-monotone, shrinking)
 };
 /// "sampled_data", "persists" or "inconclusive".
@@ -74,13 +74,17 @@ struct RateRefinement {
 };
 
 /// Classifies the flights of a refinement, given in increasing rate order (flights[0] the base rate):
-///   sampled_data: every status ok and every verdict judged, the base rate fails, and from the first rate
-///     that holds every higher rate holds (so the highest does); a change of the assumptions verdict
-///     with the rate is only named in the reason (the violation is gone either way);
-///   persists: every status ok, fails at every rate, the same assumptions verdict at every rate, and
+///   sampled_data: every verdict judged, the base rate fails, and from the first rate that holds every
+///     higher rate holds (so the highest does); a change of the assumptions verdict with the rate is only
+///     named in the reason (the violation is gone either way);
+///   persists: fails at every rate, the same assumptions verdict at every rate, and
 ///     margin_K ≤ margin_0 / 2 (the violation is not closer to 0 at the highest rate than half of the base
 ///     rate's: it does not look like vanishing);
-///   inconclusive: anything else — fewer than two flights, a status other than ok, a claim not judged,
+///   Statuses: every flight ends ok, except that the lowest rates may end "diverged" or
+///   "controller_failure" with the claim failed by it (a violation with margin −inf; a divergence that
+///   vanishes as the period shrinks is the hold's, so it is sampled_data);
+///   inconclusive: anything else — fewer than two flights, another status (a solver failure, a flight not
+///     flown), a divergence or controller failure above a rate that ended ok, a claim not judged,
 ///     the base rate holding (nothing to refine), a rate failing above one that holds (non-monotone),
 ///     fails at every rate with a shrinking margin or with the assumptions verdict changing.
 /// Pure: a function of the statuses, verdicts, margins and assumptions.
