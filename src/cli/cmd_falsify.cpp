@@ -108,6 +108,7 @@ int cmd_falsify(const FalsifyArgs& a) {
   opt.parallel_starts = static_cast<std::size_t>(parallel_starts);
   opt.stop_at_violation = !a.go_on && !a.inside_only;  // --inside-only spends the budget: it reports the worst inside
   opt.stop = &stop_flag();
+  opt.stop_when_margin_constant = true;  // a margin without signal: say so and stop (report margin_constant)
   const bool show = a.progress || (!a.quiet && ::isatty(STDERR_FILENO));
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -202,6 +203,7 @@ int cmd_falsify(const FalsifyArgs& a) {
        "history and flights_to_first_violation count these. flights_flown: every flight handed to the thread pool; a "
        "batch is flown to its end, so flights after the first violation in its batch are flown but not used"},
       {"stopped", r.stopped},
+      {"margin_constant", r.margin_constant},
       {"violation_found", violation},
       {"flights_to_first_violation", violation ? json(*r.first_violation) : json(nullptr)},
       {"batches", r.batches},
@@ -228,6 +230,11 @@ int cmd_falsify(const FalsifyArgs& a) {
     std::printf("%s: claim %s, method %s, seed %llu%s: %llu of %llu flights used (%s)\n", source.c_str(), a.claim.c_str(),
                 a.method.c_str(), static_cast<unsigned long long>(seed), a.inside_only ? ", inside the assumptions only" : "",
                 static_cast<unsigned long long>(r.evaluations), static_cast<unsigned long long>(budget), r.stopped.c_str());
+    if (r.margin_constant)
+      std::printf("stopped: the margin of %s is %s for each of the first %llu flights, bit for bit: it does not vary "
+                  "over the search space, so there is nothing to search on (report: margin_constant true)\n",
+                  a.claim.c_str(), margin_json(r.best_objective).dump().c_str(),
+                  static_cast<unsigned long long>(montecarlo::kMarginProbe));
     if (violation) {
       // Inside the assumptions the sampled flight contradicts the theorem; whether the continuous-time
       // claim does is the rate refinement's answer (below), so this line does not prejudge it.

@@ -13,6 +13,7 @@
 #include "importance_cli.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
+#include "quadsim/verify/assumptions.hpp"
 #include "table.hpp"
 #include "until_bound.hpp"
 
@@ -174,6 +175,9 @@ int cmd_montecarlo(const McArgs& a) {
                                                  io::to_string(s.config.controller.type) + "\"); quadsim compare flies any controller").with_source(s.source);
   probe_writable(target);  // an unwritable output is refused before flying for minutes
   auto model = make_model(s.config, s.source);
+  if (const auto f = verify::config_failed_assumptions(*model->monitor_setup()); !f.empty())
+    std::fprintf(stderr, "warning: %s: no run can be inside Theorem 2's assumptions (false for the config: %s)\n",
+                 s.source.c_str(), verify::join_names(f, ", ").c_str());
 
   install_interrupt_handlers();
   montecarlo::BatchOptions opt;

@@ -9,6 +9,7 @@
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
 #include "quadsim/io/run_summary.hpp"
+#include "quadsim/verify/assumptions.hpp"
 #include "quadsim/verify/flight_metrics.hpp"
 #include "table.hpp"
 
@@ -160,7 +161,7 @@ int cmd_run(const RunArgs& a) {
   }
   io::write_json_atomic(out_dir + "/summary.json", summary);
   if (a.json) std::cout << summary.dump(2) << '\n';
-  else print_run(std::cout, summary, source, wall_s);
+  else print_run(std::cout, r.monitor ? verify::with_assumptions_reason(summary, *r.monitor) : summary, source, wall_s);
   (a.json ? std::cerr : std::cout) << "wrote " << out_dir << "/summary.json and " << out_dir << "/trajectory.csv ("
                                    << log.rows().size() << " rows; units in trajectory.units.json)\n";
   return r.status == sim::FlightStatus::Ok ? kExitOk : kExitNotOk;

@@ -66,10 +66,21 @@ class Runner {
         r_.first_violation_batch = r_.batches;
         if (o_.stop_at_violation) stop("violation");
       }
+      probe_margin(p);
       if (remaining() == 0) stop("budget");
     }
     if (o_.progress) o_.progress(r_.evaluations, o_.budget);
     return out;
+  }
+
+  /// The constant-margin probe (SearchOptions::stop_when_margin_constant) on evaluation r_.evaluations.
+  void probe_margin(const PointValue& p) {
+    if (r_.evaluations > kMarginProbe) return;
+    if (r_.evaluations == 1) probe_value_ = p.objective;
+    probe_constant_ = probe_constant_ && p.counts && p.objective == probe_value_;
+    if (r_.evaluations < kMarginProbe || !probe_constant_) return;
+    r_.margin_constant = true;
+    if (o_.stop_when_margin_constant) stop("margin_constant");
   }
 
   /// One point (the sequential NLopt methods); +inf once the search is done.
@@ -95,6 +106,8 @@ class Runner {
   const SearchOptions& o_;
   SearchResult r_;
   bool done_ = false;
+  double probe_value_ = 0.0;     ///< the first evaluation's objective
+  bool probe_constant_ = true;   ///< every evaluation so far counted with probe_value_
 };
 
 // ---- the point generators shared by the methods (falsify_sampling.cpp) ---------------------------

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "quadsim/util/json.hpp"
+#include "quadsim/verify/assumptions.hpp"
 #include "quadsim/verify/statistics.hpp"
 
 namespace quadsim::montecarlo {
@@ -61,12 +62,107 @@ json distribution(std::vector<double> v) {
 
 namespace {
 
+/// Whether `name` is one of the comma-separated names of `list`.
+bool has_name(const std::string& list, const std::string& name) {
+  std::size_t pos = 0;
+  while (pos <= list.size()) {
+    const std::size_t end = std::min(list.find(',', pos), list.size());
+    if (list.compare(pos, end - pos, name) == 0) return true;
+    pos = end + 1;
+  }
+  return false;
+}
+
+/// A final error of `converged` by its name (verify's FinalErrorCheck names): the record's field and
+/// the checks' threshold.
+struct FinalError {
+  const char* name;
+  double RunRecord::*field;
+  double verify::ChecksConfig::*threshold;
+};
+constexpr FinalError kFinalErrors[] = {
+    {"position_error", &RunRecord::position_error, &verify::ChecksConfig::converged_position},
+    {"velocity_error", &RunRecord::velocity_error, &verify::ChecksConfig::converged_velocity},
+    {"attitude_error_deg", &RunRecord::attitude_error_deg, &verify::ChecksConfig::converged_attitude_deg},
+    {"body_rate_error", &RunRecord::body_rate_error, &verify::ChecksConfig::converged_body_rate}};
+const FinalError* final_error(const std::string& name) {
+  for (const FinalError& e : kFinalErrors)
+    if (name == e.name) return &e;
+  return nullptr;
+}
+
 json initial_state_json(const MonteCarloConfig& mc, std::uint64_t index) {
   const sim::InitialStateConfig s = initial_state_of(mc, index);
   return {{"position", util::json_array(s.position_W)},
           {"velocity", util::json_array(s.velocity_W)},
           {"body_rate", util::json_array(s.body_rate_B)},
           {"attitude", {{"quaternion", {s.attitude_WB.w(), s.attitude_WB.x(), s.attitude_WB.y(), s.attitude_WB.z()}}}}};
+}
+
+/// Runs per Theorem 2 assumption (report order, zeros included): outside_by_assumption counts the runs
+/// for which it is known false, unknown_by_assumption those for which it could not be evaluated. A run can
+/// fail several, so the counts may add up to more than `outside`. Rebuilt from the per-run columns.
+void add_assumption_counts(const std::vector<const RunRecord*>& done, json& out) {
+  std::vector<std::string> names(verify::kConfigAssumptionNames, verify::kConfigAssumptionNames + verify::kConfigAssumptionCount);
+  names.emplace_back(verify::kOmegaAssumptionName);
+  json failed = json::object(), unknown = json::object();
+  for (const std::string& n : names) {
+    std::size_t f = 0, u = 0;
+    for (const RunRecord* r : done) {
+      f += has_name(r->failed_assumptions, n);
+      u += has_name(r->unknown_assumptions, n);
+    }
+    failed[n] = f;
+    unknown[n] = u;
+  }
+  out["outside_by_assumption"] = failed;
+  out["unknown_by_assumption"] = unknown;
+}
+
+/// The peak commanded rotor speeds against vehicle.max_rotor_speed (0: not given, nothing exceeds it).
+json rotor_speed_json(const verify::CheckedModel& model, const std::vector<const RunRecord*>& done) {
+  const double limit = model.config().vehicle.max_rotor_speed;
+  std::vector<double> peaks;
+  std::size_t above = 0;
+  for (const RunRecord* r : done) {
+    peaks.push_back(r->peak_rotor_speed);
+    above += limit > 0 && r->peak_rotor_speed > limit;
+  }
+  return {{"max_rotor_speed", limit > 0 ? json(limit) : json(nullptr)},
+          {"exceeding_max_rotor_speed", above},
+          {"peak_rotor_speed", distribution(peaks)},
+          {"note", "peak_rotor_speed: the largest commanded rotor speed of each run [rad/s] (runs.peak_rotor_speed); "
+                   "exceeding_max_rotor_speed counts the runs whose peak is above vehicle.max_rotor_speed (the ideal "
+                   "actuator applies any speed, the saturated one clips it)"}};
+}
+
+/// A worst-run entry's value: the claim's measured value (converged: the raw final error of
+/// converged_quantity, as `run --replay` prints it; its ratio to the threshold is reported beside it).
+double worst_value(const RunRecord& r, int claim) {
+  switch (claim) {
+    case verify::kUdBounded: return r.min_ud_norm;
+    case verify::kQtilde0Bounded: return r.min_qtilde0;
+    case verify::kExponentialDecay: return r.decay_rate;
+    case verify::kLyapunovNonincreasing: return r.max_relative_increase;
+    default: {
+      const FinalError* e = final_error(r.converged_quantity);
+      return e ? r.*(e->field) : std::nan("");
+    }
+  }
+}
+
+/// The threshold the worst-run value is judged against (checks.*).
+double worst_threshold(const verify::ChecksConfig& c, const RunRecord& r, int claim) {
+  switch (claim) {
+    case verify::kUdBounded: return c.min_ud_norm;
+    case verify::kQtilde0Bounded: return c.min_qtilde0;
+    case verify::kExponentialDecay: return c.min_decay_rate;
+    case verify::kLyapunovNonincreasing: return c.lyapunov_rise_tolerance;
+    default: {
+      const FinalError* e = final_error(r.converged_quantity);
+      return e ? c.*(e->threshold) : std::nan("");
+    }
+  }
 }
 
 }  // namespace
@@ -172,6 +268,7 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
   rep["inside_assumptions"]["interval_95"] = {{"count", ci95(inside, done.size())},
                                               {"outside", ci95(outside, done.size())},
                                               {"unknown", ci95(unknown, done.size())}};
+  add_assumption_counts(done, rep["inside_assumptions"]);
   json names = json::array();
   for (int c = 0; c < kClaims; ++c)
     if (verify::kTheorem2Claim[c]) names.push_back(verify::kClaimNames[c]);
@@ -270,10 +367,14 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
                       {"inside_assumptions", r->inside()},
                       {"assumptions", assumptions_name(r->assumptions)},
                       {"status", r->status},
-                      {"value", util::finite_or_null(r->*k.field)},
+                      {"value", util::finite_or_null(worst_value(*r, c))},
+                      {"threshold", util::finite_or_null(worst_threshold(model.checks(), *r, c))},
                       {"initial_state", initial_state_json(mc, r->index)},
                       {"replay", "quadsim run --replay REPORT --index " + std::to_string(r->index) + " --output DIR"}};
-      if (c == verify::kConverged) item["quantity"] = r->converged_quantity;
+      if (c == verify::kConverged) {
+        item["quantity"] = r->converged_quantity;
+        item["ratio"] = util::finite_or_null(r->converged_ratio);  // value / threshold, what the ranking uses
+      }
       list.push_back(item);
     }
     worst[verify::kClaimNames[c]] = list;
@@ -293,6 +394,8 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
                                     {"solver_failure", ci95(status_counts["solver_failure"], done.size())},
                                     {"controller_failure", ci95(status_counts["controller_failure"], done.size())}};
 
+  rep["rotor_speed"] = rotor_speed_json(model, done);
+
   // Compact per-run table (one array per column): enough to rebuild every aggregate (merge) and to plot.
   json t;
   std::vector<std::string> cols = {"index", "status", "message", "inside_assumptions", "assumptions", "all_claims_hold",
@@ -302,7 +405,13 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
   for (const auto& [name, f] : kNumericColumns) t[name] = json::array();
   t["steps"] = json::array();
   t["rhs_evals"] = json::array();
+  t["failed_assumptions"] = json::array();
+  t["unknown_assumptions"] = json::array();
+  t["peak_rotor_speed"] = json::array();
   for (const RunRecord* r : done) {
+    t["failed_assumptions"].push_back(r->failed_assumptions);
+    t["unknown_assumptions"].push_back(r->unknown_assumptions);
+    t["peak_rotor_speed"].push_back(util::finite_or_null(r->peak_rotor_speed));
     t["index"].push_back(r->index);
     t["status"].push_back(r->status);
     t["message"].push_back(r->message);
@@ -344,6 +453,11 @@ std::vector<RunRecord> records_from_report(const json& rep) {
     for (const auto& [name, f] : kNumericColumns) r.*f = get_num(t[name][i]);
     r.steps = t["steps"][i].get<long>();
     r.rhs_evals = t["rhs_evals"][i].get<long>();
+    // Columns added later: a report written before them has none (its runs count under no assumption
+    // and no rotor speed).
+    if (t.contains("failed_assumptions")) r.failed_assumptions = t["failed_assumptions"][i].get<std::string>();
+    if (t.contains("unknown_assumptions")) r.unknown_assumptions = t["unknown_assumptions"][i].get<std::string>();
+    r.peak_rotor_speed = t.contains("peak_rotor_speed") ? get_num(t["peak_rotor_speed"][i]) : std::nan("");
   }
   return out;
 }

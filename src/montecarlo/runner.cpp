@@ -11,6 +11,7 @@
 
 #include "quadsim/montecarlo/fly_state.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
+#include "quadsim/verify/assumptions.hpp"
 
 namespace quadsim::montecarlo {
 
@@ -50,17 +51,34 @@ sim::InitialStateConfig initial_state_of(const MonteCarloConfig& mc, std::uint64
   return to_initial_state(sample_initial_condition(mc.sampler, mc.seed, index));
 }
 
+namespace {
+/// The largest commanded rotor speed of the applied samples (verify::FlightMetrics's peak_rotor_speed
+/// without the rest of its per-sample work).
+class PeakRotorSpeed final : public sim::FlightObserver {
+ public:
+  void on_sample(const sim::Sample& s) override {
+    if (s.applied) peak_ = std::max(peak_, s.out.rotor_speed.maxCoeff());
+  }
+  double peak() const { return peak_; }
+
+ private:
+  double peak_ = 0.0;
+};
+}  // namespace
+
 RunRecord fly_state(verify::CheckedSimulator& simulator, const sim::InitialStateConfig& x0, std::uint64_t index) {
   RunRecord r;
+  PeakRotorSpeed peak;
   r.index = index;
   r.tilt0_deg = math::tilt_angle(x0.attitude_WB) * 180.0 / math::kPi;
   r.body_rate0 = x0.body_rate_B.norm();
   r.speed0 = x0.velocity_W.norm();
   try {
-    const verify::CheckedFlight f = simulator.fly(x0);
+    const verify::CheckedFlight f = simulator.fly(x0, nullptr, {&peak});
     r.status = sim::to_string(f.status);
     r.message = f.message;
     r.t_end = f.t_end;
+    r.peak_rotor_speed = peak.peak();
     r.steps = f.integrator.steps;
     r.rhs_evals = f.integrator.rhs_evals;
     const sim::FinalErrors fe = sim::final_errors(f);
@@ -76,6 +94,9 @@ RunRecord fly_state(verify::CheckedSimulator& simulator, const sim::InitialState
           r.not_judged += (r.not_judged.empty() ? "" : "; ") + std::string(verify::kClaimNames[c]) + ": " + m.claims[c].reason;
       }
       r.assumptions = m.assumptions;
+      const verify::AssumptionNames named = verify::theorem2_assumption_names(m);
+      r.failed_assumptions = verify::join_names(named.failed);
+      r.unknown_assumptions = verify::join_names(named.unknown);
       r.converged_quantity = m.converged_quantity;
       r.converged_ratio = m.converged_ratio;
       r.decay_rate_uncertainty = m.fit_uncertainty;

@@ -47,13 +47,25 @@ struct DecayReasons {
   const char* below_floor;   ///< never above checks.lyapunov_floor
   const char* envelope;      ///< leaves the envelope from the peak
   const char* window_short;  ///< fewer than 3 fitted samples
+  const char* grows;         ///< grows to the end of the flight (grows_to_end)
 };
+
+/// Growth to the end (docs/verdicts_decay_growth.md): the fit from the peak is too short because the
+/// flight ended, not because the function fell below the floor — the fit is still open (every sample from
+/// the peak to the last was above checks.lyapunov_floor) and has fewer than 3 points, so the peak is one of
+/// the last 2 samples — and the last value exceeds the first by more than the hold's allowed rise,
+/// last > first (1 + checks.lyapunov_rise_tolerance). `first`, `last`: the function at the first and last sample.
+inline bool grows_to_end(const ChecksConfig& c, bool fit_closed, const DecayFit& fit, double first, double last) {
+  return !fit_closed && !fit.valid && fit.points > 0 && last > c.lyapunov_floor &&
+         last > first * (1.0 + c.lyapunov_rise_tolerance);
+}
 
 /// The decay claim (Kang's rules, README "Exponential decay"), for a flight that was not a solver failure:
 /// fails at a divergence or controller failure (`stop_reason`) or outside the envelope, not judged below the
-/// floor or with a window too short, otherwise decided by the fitted rate ± the ZOH ripple bound `u`.
+/// floor, fails when the window is too short because the function grew to the end (`grows`, grows_to_end),
+/// not judged with a window too short otherwise, and is decided by the fitted rate ± the ZOH ripple bound `u`.
 inline Verdict judge_decay(const ChecksConfig& c, const char* stop_reason, double peak, const DecayFit& fit, double u,
-                           double envelope_log_excess, const DecayReasons& why) {
+                           double envelope_log_excess, bool grows, const DecayReasons& why) {
   const double rate = fit.valid ? fit.rate : std::nan("");
   Verdict d{Outcome::NotJudged, rate, c.min_decay_rate, ""};
   if (stop_reason) {
@@ -64,6 +76,9 @@ inline Verdict judge_decay(const ChecksConfig& c, const char* stop_reason, doubl
   } else if (envelope_log_excess > std::log(c.decay_envelope_factor)) {
     d.outcome = Outcome::Fails;
     d.reason = why.envelope;
+  } else if (!fit.valid && grows) {
+    d.outcome = Outcome::Fails;
+    d.reason = why.grows;
   } else if (!fit.valid) {
     d.reason = why.window_short;
   } else if (fit.r_squared < c.min_fit_r_squared) {

@@ -39,6 +39,7 @@ void LeeMonitor::observe(double t, const model::StateVector& x, const control::D
     r_.E0 = E;
   }
   ++r_.samples;
+  r_.E_final = E;
   if (psi > r_.max_psi) {
     r_.max_psi = psi;
     r_.t_max_psi = t;
@@ -112,11 +113,15 @@ LeeClaimsResult LeeMonitor::finish(FlightEnd end, double pos_err, double vel_err
   v[kLeePositionBounded] = {holds_if(r.max_e_x < e_x_max), r.max_e_x, e_x_max, ""};
 
   // Exponential decay of E, judged from its peak (the rules of Kang's decay claim).
+  // An E that grows to the end fails (docs/verdicts_decay_growth.md).
+  const bool grows = detail::grows_to_end(c, fit_.closed(), r.fit, r.E0, r.E_final);
   v[kLeeExponentialDecay] = detail::judge_decay(
-      c, stopped ? stop_reason : nullptr, r.E_peak, r.fit, r.fit_uncertainty, r.envelope_log_excess,
+      c, stopped ? stop_reason : nullptr, r.E_peak, r.fit, r.fit_uncertainty, r.envelope_log_excess, grows,
       {"E never exceeds checks.lyapunov_floor: nothing to decay",
        "E leaves decay_envelope_factor E_peak exp(-min_decay_rate (t - t_peak))",
-       "fit window too short: fewer than 3 samples above checks.lyapunov_floor after E's peak"});
+       "fit window too short: fewer than 3 samples above checks.lyapunov_floor after E's peak",
+       "E grows to the end of the flight: its peak is at the last samples, above checks.lyapunov_floor and above "
+       "E(0) by more than checks.lyapunov_rise_tolerance"});
 
   v[kLeeConverged] = {holds_if(fe.all_within && !stopped), fe.err[worst], fe.thr[worst], stopped ? stop_reason : ""};
   return r;

@@ -1,6 +1,7 @@
 // SPEC §4 "Monitor": V (34), minima of ‖u_d‖ and q̃0, rises of V, decay fit, verdicts.
 #include "quadsim/verify/monitor.hpp"
 #include "claim_rules.hpp"
+#include "quadsim/verify/assumptions.hpp"
 #include "quadsim/verify/path_infimum.hpp"
 
 #include "quadsim/util/json.hpp"
@@ -225,11 +226,15 @@ KangClaimsResult KangMonitor::finish(FlightEnd end, double pos_err, double vel_e
       v[kLyapunovNonincreasing] = {holds_if(mr <= c.lyapunov_rise_tolerance), mr, c.lyapunov_rise_tolerance, ""};
 
     // Exponential decay, judged from V's peak (README "Exponential decay": V(0) ≈ 0 for a DT start).
+    // A V that grows to the end fails (docs/verdicts_decay_growth.md).
+    const bool grows = detail::grows_to_end(c, fit_.closed(), r.fit, r.V0, r.V_final);
     v[kExponentialDecay] = detail::judge_decay(
-        c, stopped ? stop_reason : nullptr, V_peak_, r.fit, r.fit_uncertainty, r.envelope_log_excess,
+        c, stopped ? stop_reason : nullptr, V_peak_, r.fit, r.fit_uncertainty, r.envelope_log_excess, grows,
         {"V never exceeds checks.lyapunov_floor: nothing to decay",
          "V leaves decay_envelope_factor V_peak exp(-min_decay_rate (t - t_peak))",
-         "fit window too short: fewer than 3 samples above checks.lyapunov_floor after V's peak"});
+         "fit window too short: fewer than 3 samples above checks.lyapunov_floor after V's peak",
+         "V grows to the end of the flight: its peak is at the last samples, above checks.lyapunov_floor and above "
+         "V(0) by more than checks.lyapunov_rise_tolerance"});
 
     v[kConverged] = {holds_if(conv && !stopped), fe.err[worst], fe.thr[worst], stopped ? stop_reason : ""};
   }
@@ -316,16 +321,9 @@ void add_to_summary(const KangClaimsSetup& setup, const KangClaimsResult& r, jso
   for (int i = 0; i < kClaimCount; ++i) claims[kClaimNames[i]] = to_json(r.claims[i]);
   claims["exponential_decay"]["uncertainty"] = util::finite_or_null(r.fit_uncertainty);
   claims["converged"]["quantity"] = r.converged_quantity;
-  json failed = json::array(), unknown = json::array();
-  const std::pair<const char*, bool> config_flags[] = {{"dt_shaping", r.assume_dt},
-                                                       {"gain_condition", r.assume_gain},
-                                                       {"theory_attitude_mode", r.assume_law},
-                                                       {"ideal_actuator", r.assume_actuator},
-                                                       {"smooth_reference", r.assume_smooth}};
-  for (const auto& [name, ok] : config_flags)
-    if (!ok) failed.push_back(name);
-  if (r.assume_omega == Tristate::False) failed.push_back("omega_tilde0_within_bound");
-  if (r.assume_omega == Tristate::Unknown) unknown.push_back("omega_tilde0_within_bound");
+  const AssumptionNames named = theorem2_assumption_names(r);
+  const json failed = named.failed, unknown = named.unknown;
+  const bool flags[kConfigAssumptionCount] = {r.assume_dt, r.assume_gain, r.assume_law, r.assume_actuator, r.assume_smooth};
   json a = {{"holds", r.assumptions_hold()},
             {"status", assumptions_name(r.assumptions)},
             {"failed", failed},
@@ -336,7 +334,7 @@ void add_to_summary(const KangClaimsSetup& setup, const KangClaimsResult& r, jso
             {"bound_min_ud_norm", c.bound_ud_norm()},
             {"bound_min_qtilde0", c.bound_qtilde0()},
             {"ud_min_desired_path", util::finite_or_null(r.ud_min_dt_path)}};
-  for (const auto& [name, ok] : config_flags) a[name] = ok;
+  for (int i = 0; i < kConfigAssumptionCount; ++i) a[kConfigAssumptionNames[i]] = flags[i];
   if (*r.omega_unknown_reason) a["reason"] = r.omega_unknown_reason;
   claims["theorem2_assumptions"] = a;
   claims["all_hold"] = r.all_claims_hold();

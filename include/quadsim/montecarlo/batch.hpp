@@ -58,6 +58,11 @@ struct RunRecord {
                                                 verify::Outcome::NotJudged};
   std::string not_judged;  ///< "claim: reason; ..." for the claims not judged
   std::string converged_quantity;  ///< the final error nearest to failing (its ratio is converged_ratio)
+  /// Theorem 2's assumptions known false for this run, comma-separated in report order ("" inside or
+  /// unknown; verify::theorem2_assumption_names), and those not evaluable.
+  std::string failed_assumptions, unknown_assumptions;
+  /// Largest commanded rotor speed over the applied samples [rad/s] (as verify::FlightMetrics's).
+  double peak_rotor_speed = 0;
   double min_ud_norm = 0, min_qtilde0 = 0, decay_rate = 0, r_squared = 0, max_relative_increase = 0;
   double convergence_time = 0, position_error = 0, velocity_error = 0, attitude_error_deg = 0, body_rate_error = 0;
   double omega_tilde0 = 0, omega_tilde0_bound = 0, t_end = 0, converged_ratio = 0, decay_rate_uncertainty = 0;

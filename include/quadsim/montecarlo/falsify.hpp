@@ -91,7 +91,15 @@ struct SearchOptions {
   /// flies one at a time. 1 (the default) is the sequential method. Each run's points depend only on
   /// its own start and values, so the result does not depend on threads; it does depend on K.
   std::size_t parallel_starts = 1;
+  /// Stop with stopped == "margin_constant" when the first kMarginProbe evaluations all count and have the
+  /// same objective, bit for bit (a claim whose margin saturates, e.g. exponential_decay's envelope term at
+  /// exactly 1 for every decaying flight, or +inf when nothing is judged): there is nothing to search on.
+  /// Off by default (the search then spends its budget); `quadsim falsify` turns it on.
+  bool stop_when_margin_constant = false;
 };
+
+/// The evaluations the constant-margin probe looks at: the default method's Halton start.
+inline constexpr std::uint64_t kMarginProbe = 12;
 
 /// The largest SearchOptions::parallel_starts.
 inline constexpr std::size_t kMaxParallelStarts = 64;
@@ -111,9 +119,12 @@ struct SearchResult {
   /// enough threads a batch flies in the time of one flight, so batches measure wall time, machine-free.
   std::uint64_t batches = 0;
   std::uint64_t first_violation_batch = 0;
-  /// Why it stopped: "violation", "budget", "interrupted" (options.stop), or "exhausted" (the method
-  /// had nothing left to propose).
+  /// Why it stopped: "violation", "budget", "interrupted" (options.stop), "margin_constant"
+  /// (options.stop_when_margin_constant), or "exhausted" (the method had nothing left to propose).
   std::string stopped;
+  /// The first kMarginProbe evaluations all counted with one and the same objective (set whether or not
+  /// the search stopped for it; false when fewer were made).
+  bool margin_constant = false;
 };
 
 /// Minimises on [0, 1]^dim (dim ≥ 1) with options.method. Throws std::invalid_argument for dim < 1,

@@ -83,6 +83,7 @@ struct LeeClaimsResult {
   double max_psi = 0.0, t_max_psi = 0.0;                        ///< max_t Ψ(t) and its time
   double max_e_x = 0.0, t_max_e_x = 0.0;                        ///< max_t ‖e_x(t)‖ [m] and its time
   double E0 = 0.0, E_peak = 0.0, t_E_peak = 0.0;                ///< E at the first sample, its peak and time
+  double E_final = 0.0;                                         ///< E at the last sample
   DecayFit fit;                                                 ///< ln E from the peak (header)
   double fit_uncertainty = std::numeric_limits<double>::infinity();  ///< ZOH ripple bound on the rate [1/s]
   double envelope_log_excess = 0.0;  ///< max ln(E / (E_peak e^{−min_decay_rate (t − t_peak)})) while fitted
