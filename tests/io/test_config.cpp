@@ -8,6 +8,7 @@
 
 #include "../support/test_configs.hpp"
 #include "quadsim/io/config.hpp"
+#include "quadsim/model/vehicle_limits.hpp"
 
 namespace fs = std::filesystem;
 using namespace quadsim;
@@ -403,4 +404,58 @@ TEST_CASE("CVODE defaults: tolerances, h0 by the sqrt(rtol) rule, fixed-length v
   CHECK(adams.simulation.integrator.cvode.initial_step == Approx(1e-5 * std::sqrt(1e-9 / 1e-8)));
   CHECK(bdf.simulation.integrator.cvode.initial_step == Approx(1e-6));
   CHECK(adams.simulation.integrator.cvode.fixed_length_vector);
+}
+
+TEST_CASE("A vehicle the rotors cannot lift, or with an inertia no rigid body has, is refused", "[io]") {
+  json d = good();
+  REQUIRE_NOTHROW(io::parse_config(d));  // the Table I vehicle: I_z = I_x + I_y exactly (a flat frame) is a rigid body's
+  SECTION("max_rotor_speed 100 rad/s against a hover speed of 597 rad/s: thrust-to-weight 0.028") {
+    d["vehicle"]["max_rotor_speed"] = 100.0;
+    const auto [path, rule] = error_of(d);
+    CHECK(path == "vehicle.max_rotor_speed");
+    CHECK_THAT(rule, Catch::Contains("vehicle.mass") && Catch::Contains("thrust-to-weight") && Catch::Contains("<= 1"));
+  }
+  SECTION("a mass of 1e300 kg") {
+    d["vehicle"]["mass"] = 1e300;
+    CHECK(error_of(d).first == "vehicle.max_rotor_speed");
+  }
+  SECTION("thrust-to-weight exactly 1 (max_rotor_speed = the hover speed) cannot climb: refused; just above passes") {
+    const double hover = std::sqrt(1.5 * 9.806 / (4 * 1.031e-5));
+    d["vehicle"]["max_rotor_speed"] = hover * (1 - 1e-12);
+    CHECK(error_of(d).first == "vehicle.max_rotor_speed");
+    d["vehicle"]["max_rotor_speed"] = hover * 1.001;
+    CHECK_NOTHROW(io::parse_config(d));
+  }
+  SECTION("no max_rotor_speed: nothing to check against (the ideal actuator needs none)") {
+    d["vehicle"].erase("max_rotor_speed");
+    CHECK_NOTHROW(io::parse_config(d));
+  }
+  SECTION("inertia [0.01, 0.01, 0.055]: I_x + I_y < I_z") {
+    d["vehicle"]["inertia"] = {0.01, 0.01, 0.055};
+    const auto [path, rule] = error_of(d);
+    CHECK(path == "vehicle.inertia");
+    CHECK_THAT(rule, Catch::Contains("triangle inequality"));
+  }
+  SECTION("inertia [0.05, 0.01, 0.03]: I_y + I_z < I_x, the other two orderings too") {
+    d["vehicle"]["inertia"] = {0.05, 0.01, 0.03};
+    CHECK(error_of(d).first == "vehicle.inertia");
+    d["vehicle"]["inertia"] = {0.01, 0.05, 0.03};
+    CHECK(error_of(d).first == "vehicle.inertia");
+    d["vehicle"]["inertia"] = {0.03, 0.03, 0.055};  // the heavier user vehicle: a rigid body's
+    CHECK_NOTHROW(io::parse_config(d));
+  }
+}
+
+TEST_CASE("thrust_to_weight and the hover speed agree with their closed forms", "[io]") {
+  model::VehicleParams v = testing::sim_vehicle();
+  const double hover = std::sqrt(1.5 * 9.806 / (4 * 1.031e-5));  // 597.2 rad/s
+  CHECK(v.hover_rotor_speed() == Approx(hover).epsilon(1e-14));
+  CHECK(hover == Approx(597.2).margin(0.1));
+  // 4 b W^2 / (m g) = (W / W_hover)^2
+  CHECK(model::thrust_to_weight(v) == Approx((1250.0 / hover) * (1250.0 / hover)).epsilon(1e-14));
+  CHECK(model::thrust_to_weight(v) == Approx(4.381).margin(0.001));
+  v.mass = 3.0;  // twice the weight: half the ratio
+  CHECK(model::thrust_to_weight(v) == Approx(4.381 / 2).margin(0.001));
+  CHECK(model::inertia_is_rigid_body(Eigen::Vector3d(0.0181, 0.0181, 0.0362)));
+  CHECK_FALSE(model::inertia_is_rigid_body(Eigen::Vector3d(0.01, 0.01, 0.055)));
 }

@@ -4,6 +4,8 @@
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <thread>
 #include <unistd.h>
 #include <sys/wait.h>
@@ -288,4 +290,111 @@ SCENARIO("Every count of a report carries its exact 95 % interval, and the verdi
   const json m = load(d + "/m.json");
   CHECK(m["verdict"]["failure_probability_inside"] == fp);
   CHECK(m["claims"] == rep["claims"]);
+}
+
+namespace {
+/// The small study with `edit` applied to its document.
+template <class F>
+std::string small_config_with(const std::string& dir, const std::string& name, F edit) {
+  json doc = json::parse(quadsim::io::default_config_text());
+  doc["simulation"]["duration"] = 1.0;
+  doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
+  doc["montecarlo"]["n"] = 24;
+  edit(doc);
+  const std::string p = dir + "/" + name;
+  std::ofstream(p) << doc.dump(2);
+  return p;
+}
+}  // namespace
+
+SCENARIO("Runs outside Theorem 2's assumptions are counted by assumption, and merge rebuilds the counts",
+         "[montecarlo][assumptions]") {
+  const std::string d = tmpdir();
+  const std::string cfg = small_config_with(d, "sat.json", [](json& doc) { doc["controller"]["actuator"] = "saturated"; });
+  REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " -o " + d + "/sat.json 2> " + d + "/sat.err") == 0);
+  const json rep = load(d + "/sat.json");
+  const json& in = rep["inside_assumptions"];
+  THEN("every run is outside, all of them for ideal_actuator, and nothing else is named") {
+    REQUIRE(in["outside"] == 24);
+    CHECK(in["outside_by_assumption"]["ideal_actuator"] == 24);
+    for (const char* other : {"dt_shaping", "gain_condition", "theory_attitude_mode", "smooth_reference"})
+      CHECK(in["outside_by_assumption"][other] == 0);
+    for (const auto& f : rep["runs"]["failed_assumptions"]) CHECK(f.get<std::string>().find("ideal_actuator") == 0);
+    // the warning before flying: no run can be inside, and which assumption rules them out
+    const std::string err = quadsim::io::read_text_file(d + "/sat.err");
+    CHECK(err.find("no run can be inside Theorem 2's assumptions") != std::string::npos);
+    CHECK(err.find("ideal_actuator") != std::string::npos);
+  }
+  THEN("two shards merge into the same counts, recomputed from the per-run columns") {
+    REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " --shard 1/2 -o " + d + "/a.json 2>/dev/null") == 0);
+    REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " --shard 2/2 -o " + d + "/b.json 2>/dev/null") == 0);
+    CHECK(load(d + "/a.json")["inside_assumptions"]["outside_by_assumption"]["ideal_actuator"] == 12);
+    REQUIRE(sh(bin + " merge " + d + "/a.json " + d + "/b.json -o " + d + "/m.json > /dev/null 2>&1") == 0);
+    CHECK(load(d + "/m.json")["inside_assumptions"] == in);
+  }
+  THEN("negative control: the default small study names an assumption exactly for its outside runs") {
+    const std::string def = small_config_with(d, "def.json", [](json&) {});
+    REQUIRE(sh(bin + " montecarlo -q --config " + def + " -o " + d + "/def.json 2> " + d + "/def.err") == 0);
+    const json r = load(d + "/def.json");
+    const json& t = r["runs"];
+    std::size_t outside = 0, named = 0;
+    for (std::size_t i = 0; i < t["index"].size(); ++i) {
+      outside += t["assumptions"][i] == "outside";
+      named += !t["failed_assumptions"][i].get<std::string>().empty();
+      CHECK((t["assumptions"][i] == "outside") == !t["failed_assumptions"][i].get<std::string>().empty());
+    }
+    CHECK(named == outside);
+    CHECK(r["inside_assumptions"]["outside_by_assumption"]["ideal_actuator"] == 0);
+    CHECK(quadsim::io::read_text_file(d + "/def.err").find("no run can be inside") == std::string::npos);
+  }
+}
+
+SCENARIO("Each run's peak commanded rotor speed is reported, and the runs above max_rotor_speed counted",
+         "[montecarlo][rotor_speed]") {
+  const std::string d = tmpdir();
+  // The ideal actuator applies any speed; 700 rad/s (hover 597, thrust-to-weight 1.37) is exceeded by some starts.
+  const std::string cfg = small_config_with(d, "r.json", [](json& doc) { doc["vehicle"]["max_rotor_speed"] = 700.0; });
+  REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " -o " + d + "/r.json") == 0);
+  const json rep = load(d + "/r.json");
+  const json& peaks = rep["runs"]["peak_rotor_speed"];
+  REQUIRE(peaks.size() == 24);
+  std::size_t above = 0;
+  for (const auto& p : peaks) {
+    CHECK(p.get<double>() > 500.0);  // at least near hover
+    above += p.get<double>() > 700.0;
+  }
+  CHECK(rep["rotor_speed"]["max_rotor_speed"] == 700.0);
+  CHECK(rep["rotor_speed"]["exceeding_max_rotor_speed"] == above);
+  CHECK(above > 0);
+  CHECK(above < 24);
+  // The replay's controller-independent metrics (verify/flight_metrics.hpp, another code path) agree bit for bit.
+  const int i = 5;
+  REQUIRE(sh(bin + " run --replay " + d + "/r.json --index 5 -o " + d + "/replay > /dev/null") == 0);
+  CHECK(load(d + "/replay/summary.json")["recovery"]["peak_rotor_speed"] == peaks[i]);
+}
+
+SCENARIO("A worst run of converged gives the raw final error with its threshold, and the ratio beside it",
+         "[montecarlo][worst_runs]") {
+  const std::string d = tmpdir(), cfg = small_config(d);
+  REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " -o " + d + "/w.json") == 0);
+  const json rep = load(d + "/w.json");
+  const json& list = rep["worst_runs"]["converged"];
+  REQUIRE(list.size() > 0);
+  const json& checks = rep["config"]["checks"];
+  const std::map<std::string, std::string> threshold_key = {{"position_error", "converged_position"},
+                                                           {"velocity_error", "converged_velocity"},
+                                                           {"attitude_error_deg", "converged_attitude_deg"},
+                                                           {"body_rate_error", "converged_body_rate"}};
+  for (const json& w : list) {
+    const std::string q = w["quantity"];
+    const std::size_t i = w["index"];
+    INFO("run " << i << ": " << w.dump());
+    CHECK(w["value"] == rep["runs"][q][i]);  // what run --replay prints as the final error
+    CHECK(w["threshold"] == checks[threshold_key.at(q)]);
+    CHECK(w["ratio"] == rep["runs"]["converged_ratio"][i]);
+    CHECK(w["ratio"].get<double>() == Approx(w["value"].get<double>() / w["threshold"].get<double>()).epsilon(1e-12));
+  }
+  // The other claims' entries: their value and the threshold it is judged against.
+  CHECK(rep["worst_runs"]["ud_bounded_away_from_zero"][0]["threshold"] == checks["min_ud_norm"]);
+  CHECK(rep["worst_runs"]["exponential_decay"][0]["threshold"] == checks["min_decay_rate"]);
 }

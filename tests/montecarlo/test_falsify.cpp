@@ -240,3 +240,55 @@ SCENARIO("A claim's margin is negative exactly when the monitor says it fails", 
     CHECK(falsify_objective(out, false).counts);
   }
 }
+
+SCENARIO("A search on a margin that does not vary stops and says so when asked", "[montecarlo][falsify][margin_constant]") {
+  const BatchEvaluator constant = [](const double*, std::size_t n, PointValue* v) {
+    for (std::size_t i = 0; i < n; ++i) v[i] = {1.0, true};  // exponential_decay's envelope margin, every flight
+  };
+  SearchOptions o;
+  o.budget = 300;
+  for (const SearchMethod m : {SearchMethod::Default, SearchMethod::Uniform, SearchMethod::NelderMead}) {
+    INFO(to_string(m));
+    o.method = m;
+    WHEN("stop_when_margin_constant is on") {
+      o.stop_when_margin_constant = true;
+      const SearchResult r = search(3, constant, o);
+      THEN("it stops after the probe's 12 evaluations with margin_constant") {
+        CHECK(r.stopped == "margin_constant");
+        CHECK(r.margin_constant);
+        CHECK(r.evaluations == kMarginProbe);
+      }
+    }
+    WHEN("it is off (the library default)") {
+      o.stop_when_margin_constant = false;
+      const SearchResult r = search(3, constant, o);
+      THEN("the budget is spent, and the result still says the margin was constant") {
+        CHECK(r.evaluations == 300);
+        CHECK(r.margin_constant);
+      }
+    }
+  }
+  WHEN("negative control: one of the first 12 differs by one ulp") {
+    int k = 0;
+    const BatchEvaluator almost = [&](const double*, std::size_t n, PointValue* v) {
+      for (std::size_t i = 0; i < n; ++i, ++k) v[i] = {k == 7 ? std::nextafter(1.0, 2.0) : 1.0, true};
+    };
+    o.method = SearchMethod::Uniform;
+    o.stop_when_margin_constant = true;
+    const SearchResult r = search(3, almost, o);
+    THEN("it searches on") {
+      CHECK_FALSE(r.margin_constant);
+      CHECK(r.evaluations == 300);
+    }
+  }
+  WHEN("negative control: the same value, but a point that does not count (outside, inside-only mode)") {
+    int k = 0;
+    const BatchEvaluator outside = [&](const double*, std::size_t n, PointValue* v) {
+      for (std::size_t i = 0; i < n; ++i, ++k) v[i] = {1.0, k != 3};
+    };
+    o.method = SearchMethod::Uniform;
+    o.stop_when_margin_constant = true;
+    const SearchResult r = search(3, outside, o);
+    THEN("it searches on") { CHECK_FALSE(r.margin_constant); }
+  }
+}

@@ -139,3 +139,42 @@ SCENARIO("Rotor lag puts a Kang flight outside Theorem 2's actuator assumption",
     }
   }
 }
+
+SCENARIO("A vehicle whose rotors cannot lift it fails exponential_decay: V grows to the end", "[verify][claims]") {
+  // max_rotor_speed 100 rad/s against a hover speed of 597 rad/s, saturated rotors: the parser refuses it
+  // (thrust-to-weight <= 1), so the vehicle is set here, after parsing, to fly what the check refuses.
+  io::Config c = shipped("tilt30_recovery.json");
+  c.controller.kang.actuator = control::Actuator::Saturated;
+  c.vehicle.max_rotor_speed = 100.0;
+  REQUIRE(c.vehicle.hover_rotor_speed() > 5 * c.vehicle.max_rotor_speed);
+  const verify::CheckedFlight r = fly(c);
+  REQUIRE(r.status == sim::FlightStatus::Ok);
+  REQUIRE(r.monitor);
+  const auto& m = *r.monitor;
+  INFO("fell " << -model::position_W(r.final_state).z() << " m; V0 " << m.V0 << ", V_peak " << m.V_peak << " at " << m.t_peak << " s, V_final "
+               << m.V_final << ", increases " << m.increases << " of " << m.samples);
+  CHECK(-model::position_W(r.final_state).z() > 400.0);  // nearly free fall: g/2 (10 s)^2 = 490 m
+  CHECK(m.t_peak == Approx(r.t_end).margin(1.0 / 400));  // V's peak is at the end
+  CHECK(m.increases > m.samples - 10);
+  CHECK(m.exponential_decay().fails());
+  CHECK(std::string(m.exponential_decay().reason).find("grows to the end") != std::string::npos);
+  CHECK(m.assumptions == verify::Tristate::False);  // saturated: outside, ideal_actuator named
+}
+
+SCENARIO("A Lee flight from 120 degrees that falls for 20 s fails exponential_decay: E grows to the end",
+         "[verify][claims]") {
+  io::Config c = shipped("compare/lee.json");  // saturated rotors, 20 s
+  c.vehicle.max_rotor_speed = 100.0;
+  c.initial_state.attitude_WB = math::q_axis(Eigen::Vector3d::UnitX(), 120.0 * math::kPi / 180.0);
+  const verify::CheckedFlight r = fly(c);
+  REQUIRE(r.status == sim::FlightStatus::Ok);
+  REQUIRE(r.lee);
+  const auto& l = *r.lee;
+  INFO("fell " << -model::position_W(r.final_state).z() << " m; E0 " << l.E0 << ", E_peak " << l.E_peak << " at " << l.t_E_peak << " s, E_final "
+               << l.E_final);
+  CHECK(-model::position_W(r.final_state).z() > 1800.0);  // g/2 (20 s)^2 = 1961 m
+  CHECK(l.t_E_peak == Approx(r.t_end).margin(1.0 / 400));
+  const verify::Verdict& d = l.claims[verify::kLeeExponentialDecay];
+  CHECK(d.fails());
+  CHECK(std::string(d.reason).find("grows to the end") != std::string::npos);
+}

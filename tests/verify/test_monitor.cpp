@@ -292,3 +292,56 @@ SCENARIO("How a flight ends decides what can be judged", "[verify][monitor]") {
     }
   }
 }
+
+SCENARIO("KangMonitor fails the decay claim of a V that grows to the end (docs/verdicts_decay_growth.md)",
+         "[verify][monitor]") {
+  const verify::KangClaimsSetup s = setup_for_tests();
+  const double T = 1.0 / 400;
+  GIVEN("V rising from 0.1 at 0.5 1/s to the last of 4000 samples") {
+    verify::KangMonitor m(s);
+    for (long k = 0; k < 4000; ++k) m.observe(k * T, sample_with_V(s, 0.1 * std::exp(0.5 * k * T)));
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    THEN("the peak is the last sample, the window holds 1 point, and the claim fails for growth") {
+      CHECK(r.t_peak == Approx(3999 * T));
+      CHECK(r.fit.points == 1);
+      CHECK(r.increases == 3999);
+      REQUIRE(r.exponential_decay().outcome == Outcome::Fails);
+      CHECK(std::string(r.exponential_decay().reason).find("grows to the end") != std::string::npos);
+      CHECK(r.any_theorem2_claim_fails());
+    }
+  }
+  GIVEN("V rising to its peak at the second-to-last sample, the last one a little lower (2 points from the peak)") {
+    verify::KangMonitor m(s);
+    for (long k = 0; k < 400; ++k) m.observe(k * T, sample_with_V(s, 0.1 + 0.001 * k));
+    m.observe(400 * T, sample_with_V(s, 0.1 + 0.001 * 398.5));
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    THEN("still growth to the end: fails") {
+      CHECK(r.fit.points == 2);
+      CHECK(r.exponential_decay().outcome == Outcome::Fails);
+    }
+  }
+  GIVEN("negative control: V dips and returns to its start at the end, within the hold's 1 % (V(end) = 1.005 V(0))") {
+    verify::KangMonitor m(s);
+    for (long k = 0; k < 100; ++k) m.observe(k * T, sample_with_V(s, 0.1 * (1.0 - 0.5 * std::sin(math::kPi * k / 100.0))));
+    m.observe(100 * T, sample_with_V(s, 0.1005));
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    THEN("the peak is the last sample but V did not grow beyond the hold's rise: not judged, as before") {
+      CHECK(r.t_peak == Approx(100 * T));
+      CHECK(r.fit.points == 1);
+      CHECK(r.exponential_decay().outcome == Outcome::NotJudged);
+      CHECK(std::string(r.exponential_decay().reason).find("fit window too short") != std::string::npos);
+    }
+  }
+  GIVEN("negative control: the window is short because V fell below the floor after its peak, then rose above it") {
+    verify::KangMonitor m(s);
+    const double V[] = {1e-32, 3e-6, 0.5e-6, 2e-6};
+    for (int k = 0; k < 4; ++k) m.observe(k * T, sample_with_V(s, V[k]));
+    const verify::KangClaimsResult r = m.finish(FlightEnd::Ok, 0, 0, 0, 0);
+    THEN("not growth to the end (the fit closed at the floor): not judged") {
+      CHECK(r.fit.points == 1);
+      CHECK(r.V_final > r.V0 * 1.01);  // the last value alone would look like growth
+      CHECK(r.exponential_decay().outcome == Outcome::NotJudged);
+      CHECK(std::string(r.exponential_decay().reason).find("fit window too short") != std::string::npos);
+    }
+  }
+}
