@@ -2,6 +2,8 @@
 // config validate and certify show the vehicle against its rotors and refuse one that cannot hover (or
 // has no rigid body's inertia), and falsify stops on a claim whose margin does not vary.
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <sstream>
 
 #include "sandbox.hpp"
 
@@ -62,7 +64,8 @@ SCENARIO("config validate and certify show the vehicle against its rotors", "[cl
   }
   for (const char* cmd : {"config validate", "certify", "run"}) {
     WHEN(std::string(cmd) + " gets a vehicle whose rotors cannot lift it (max_rotor_speed 100 rad/s)") {
-      const Result r = box.quadsim(std::string(cmd) + " " + cfg + " --set vehicle.max_rotor_speed=100 -o bad_out");
+      const std::string out = std::string(cmd) == "config validate" ? "" : " -o bad_out";
+      const Result r = box.quadsim(std::string(cmd) + " " + cfg + " --set vehicle.max_rotor_speed=100" + out);
       THEN("exit 2, naming vehicle.max_rotor_speed and vehicle.mass, nothing written") {
         CHECK(r.code == 2);
         CHECK(contains(r.err, "vehicle.max_rotor_speed"));

@@ -310,7 +310,7 @@ std::string small_config_with(const std::string& dir, const std::string& name, F
 SCENARIO("Runs outside Theorem 2's assumptions are counted by assumption, and merge rebuilds the counts",
          "[montecarlo][assumptions]") {
   const std::string d = tmpdir();
-  const std::string cfg = small_config_with(d, "sat.json", [](json& doc) { doc["controller"]["actuator"] = "saturated"; });
+  const std::string cfg = small_config_with(d, "sat_config.json", [](json& doc) { doc["controller"]["actuator"] = "saturated"; });
   REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " -o " + d + "/sat.json 2> " + d + "/sat.err") == 0);
   const json rep = load(d + "/sat.json");
   const json& in = rep["inside_assumptions"];
@@ -333,7 +333,7 @@ SCENARIO("Runs outside Theorem 2's assumptions are counted by assumption, and me
     CHECK(load(d + "/m.json")["inside_assumptions"] == in);
   }
   THEN("negative control: the default small study names an assumption exactly for its outside runs") {
-    const std::string def = small_config_with(d, "def.json", [](json&) {});
+    const std::string def = small_config_with(d, "def_config.json", [](json&) {});
     REQUIRE(sh(bin + " montecarlo -q --config " + def + " -o " + d + "/def.json 2> " + d + "/def.err") == 0);
     const json r = load(d + "/def.json");
     const json& t = r["runs"];
@@ -353,7 +353,7 @@ SCENARIO("Each run's peak commanded rotor speed is reported, and the runs above 
          "[montecarlo][rotor_speed]") {
   const std::string d = tmpdir();
   // The ideal actuator applies any speed; 700 rad/s (hover 597, thrust-to-weight 1.37) is exceeded by some starts.
-  const std::string cfg = small_config_with(d, "r.json", [](json& doc) { doc["vehicle"]["max_rotor_speed"] = 700.0; });
+  const std::string cfg = small_config_with(d, "r_config.json", [](json& doc) { doc["vehicle"]["max_rotor_speed"] = 700.0; });
   REQUIRE(sh(bin + " montecarlo -q --config " + cfg + " -o " + d + "/r.json") == 0);
   const json rep = load(d + "/r.json");
   const json& peaks = rep["runs"]["peak_rotor_speed"];

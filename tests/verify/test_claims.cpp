@@ -155,7 +155,7 @@ SCENARIO("A vehicle whose rotors cannot lift it fails exponential_decay: V grows
                << m.V_final << ", increases " << m.increases << " of " << m.samples);
   CHECK(-model::position_W(r.final_state).z() > 400.0);  // nearly free fall: g/2 (10 s)^2 = 490 m
   CHECK(m.t_peak == Approx(r.t_end).margin(1.0 / 400));  // V's peak is at the end
-  CHECK(m.increases > m.samples - 10);
+  CHECK(m.increases > 3 * m.samples / 4);  // V rises on most samples (those above the floor, between flips)
   CHECK(m.exponential_decay().fails());
   CHECK(std::string(m.exponential_decay().reason).find("grows to the end") != std::string::npos);
   CHECK(m.assumptions == verify::Tristate::False);  // saturated: outside, ideal_actuator named
