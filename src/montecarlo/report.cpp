@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "quadsim/util/json.hpp"
+#include "quadsim/verify/assumptions.hpp"
 #include "quadsim/verify/statistics.hpp"
 
 namespace quadsim::montecarlo {
@@ -59,6 +60,57 @@ json distribution(std::vector<double> v) {
           {"median", pct(50)}, {"p95", pct(95)},   {"max", v.back()}};
 }
 
+namespace {
+
+/// Whether `name` is one of the comma-separated names of `list`.
+bool has_name(const std::string& list, const std::string& name) {
+  std::size_t pos = 0;
+  while (pos <= list.size()) {
+    const std::size_t end = std::min(list.find(',', pos), list.size());
+    if (list.compare(pos, end - pos, name) == 0) return true;
+    pos = end + 1;
+  }
+  return false;
+}
+
+/// Runs per Theorem 2 assumption (report order, zeros included): outside_by_assumption counts the runs
+/// for which it is known false, unknown_by_assumption those for which it could not be evaluated. A run can
+/// fail several, so the counts may add up to more than `outside`. Rebuilt from the per-run columns.
+void add_assumption_counts(const std::vector<const RunRecord*>& done, json& out) {
+  std::vector<std::string> names(verify::kConfigAssumptionNames, verify::kConfigAssumptionNames + verify::kConfigAssumptionCount);
+  names.emplace_back(verify::kOmegaAssumptionName);
+  json failed = json::object(), unknown = json::object();
+  for (const std::string& n : names) {
+    std::size_t f = 0, u = 0;
+    for (const RunRecord* r : done) {
+      f += has_name(r->failed_assumptions, n);
+      u += has_name(r->unknown_assumptions, n);
+    }
+    failed[n] = f;
+    unknown[n] = u;
+  }
+  out["outside_by_assumption"] = failed;
+  out["unknown_by_assumption"] = unknown;
+}
+
+/// The peak commanded rotor speeds against vehicle.max_rotor_speed (0: not given, nothing exceeds it).
+json rotor_speed_json(const verify::CheckedModel& model, const std::vector<const RunRecord*>& done) {
+  const double limit = model.config().vehicle.max_rotor_speed;
+  std::vector<double> peaks;
+  std::size_t above = 0;
+  for (const RunRecord* r : done) {
+    peaks.push_back(r->peak_rotor_speed);
+    above += limit > 0 && r->peak_rotor_speed > limit;
+  }
+  return {{"max_rotor_speed", limit > 0 ? json(limit) : json(nullptr)},
+          {"exceeding_max_rotor_speed", above},
+          {"peak_rotor_speed", distribution(peaks)},
+          {"note", "peak_rotor_speed: the largest commanded rotor speed of each run [rad/s] (runs.peak_rotor_speed); "
+                   "exceeding_max_rotor_speed counts the runs whose peak is above vehicle.max_rotor_speed (the ideal "
+                   "actuator applies any speed, the saturated one clips it)"}};
+}
+
+}  // namespace
 
 json build_report(const verify::CheckedModel& model, const json& resolved, const MonteCarloConfig& mc,
                   const std::vector<RunRecord>& records, bool complete, std::uint64_t shard_index,
@@ -170,6 +222,7 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
   rep["inside_assumptions"]["interval_95"] = {{"count", ci95(inside, done.size())},
                                               {"outside", ci95(outside, done.size())},
                                               {"unknown", ci95(unknown, done.size())}};
+  add_assumption_counts(done, rep["inside_assumptions"]);
   json names = json::array();
   for (int c = 0; c < n_claims; ++c)
     if (model.own_claim_in_statement(c)) names.push_back(model.own_claim_name(c));
@@ -244,6 +297,7 @@ json build_report(const verify::CheckedModel& model, const json& resolved, const
                                     {"solver_failure", ci95(status_counts["solver_failure"], done.size())},
                                     {"controller_failure", ci95(status_counts["controller_failure"], done.size())}};
 
+  rep["rotor_speed"] = rotor_speed_json(model, done);
   rep["runs"] = runs_table_json(model, done);
   add_generic_claims(model, done, rep);
   rep["timing"] = timing;

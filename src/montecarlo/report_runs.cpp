@@ -22,8 +22,55 @@ json initial_state_json(const MonteCarloConfig& mc, std::uint64_t index) {
 
 namespace {
 
-/// The value a worst-run entry of claim c shows: Kang's own record fields (as the report always had),
-/// another set's verdict value.
+/// A final error of `converged` by its name (verify's FinalErrorCheck names): the record's field and
+/// the checks' threshold.
+struct FinalError {
+  const char* name;
+  double RunRecord::*field;
+  double verify::ChecksConfig::*threshold;
+};
+constexpr FinalError kFinalErrors[] = {
+    {"position_error", &RunRecord::position_error, &verify::ChecksConfig::converged_position},
+    {"velocity_error", &RunRecord::velocity_error, &verify::ChecksConfig::converged_velocity},
+    {"attitude_error_deg", &RunRecord::attitude_error_deg, &verify::ChecksConfig::converged_attitude_deg},
+    {"body_rate_error", &RunRecord::body_rate_error, &verify::ChecksConfig::converged_body_rate}};
+const FinalError* final_error(const std::string& name) {
+  for (const FinalError& e : kFinalErrors)
+    if (name == e.name) return &e;
+  return nullptr;
+}
+
+/// A worst-run entry's value: the claim's measured value (converged: the raw final error of
+/// converged_quantity, as `run --replay` prints it; its ratio to the threshold is reported beside it).
+double kang_worst_value(const RunRecord& r, int claim) {
+  switch (claim) {
+    case verify::kUdBounded: return r.min_ud_norm;
+    case verify::kQtilde0Bounded: return r.min_qtilde0;
+    case verify::kExponentialDecay: return r.decay_rate;
+    case verify::kLyapunovNonincreasing: return r.max_relative_increase;
+    default: {
+      const FinalError* e = final_error(r.converged_quantity);
+      return e ? r.*(e->field) : std::nan("");
+    }
+  }
+}
+
+/// The threshold the worst-run value is judged against (checks.*).
+double worst_threshold(const verify::ChecksConfig& c, const RunRecord& r, int claim) {
+  switch (claim) {
+    case verify::kUdBounded: return c.min_ud_norm;
+    case verify::kQtilde0Bounded: return c.min_qtilde0;
+    case verify::kExponentialDecay: return c.min_decay_rate;
+    case verify::kLyapunovNonincreasing: return c.lyapunov_rise_tolerance;
+    default: {
+      const FinalError* e = final_error(r.converged_quantity);
+      return e ? c.*(e->threshold) : std::nan("");
+    }
+  }
+}
+
+/// The value claim c's worst runs are ranked by: Kang's own record fields (as the report always ranked
+/// them; converged by its ratio), another set's verdict value.
 double worst_value(bool kang, int c, const RunRecord& r) {
   if (!kang) return r.claim_value[c];
   static constexpr double RunRecord::*kKang[verify::kClaimCount] = {
@@ -71,10 +118,14 @@ json worst_runs_json(const verify::CheckedModel& model, const MonteCarloConfig& 
                    {"inside_assumptions", a == verify::Tristate::True},
                    {"assumptions", assumptions_name(a)},
                    {"status", r->status},
-                   {"value", util::finite_or_null(worst_value(kang, c, *r))},
+                   {"value", util::finite_or_null(kang ? kang_worst_value(*r, c) : r->claim_value[c])},
                    {"initial_state", initial_state_json(mc, r->index)},
                    {"replay", "quadsim run --replay REPORT --index " + std::to_string(r->index) + " --output DIR"}};
-      if (kang && c == verify::kConverged) item["quantity"] = r->converged_quantity;
+      if (kang) item["threshold"] = util::finite_or_null(worst_threshold(model.checks(), *r, c));
+      if (kang && c == verify::kConverged) {
+        item["quantity"] = r->converged_quantity;
+        item["ratio"] = util::finite_or_null(r->converged_ratio);  // value / threshold, what the ranking uses
+      }
       list.push_back(item);
     }
     worst[model.own_claim_name(c)] = list;
@@ -88,7 +139,7 @@ json runs_table_json(const verify::CheckedModel& model, const std::vector<const 
   json t;
   std::vector<std::string> cols = {"index", "status", "message", "inside_assumptions", "assumptions", "all_claims_hold",
                                    "theorem2_claims_hold", "failed_claims", "not_judged", "converged_quantity",
-                                   "generic_claims_hold"};
+                                   "generic_claims_hold", "failed_assumptions", "unknown_assumptions"};
   for (const char* g : verify::kGenericClaimNames) cols.push_back(std::string("generic_") + g);
   for (int c = 0; c < n_claims; ++c) {
     cols.push_back(std::string("claim_") + model.own_claim_name(c));
@@ -111,6 +162,8 @@ json runs_table_json(const verify::CheckedModel& model, const std::vector<const 
     t["all_claims_hold"].push_back(r->all_claims());
     t["theorem2_claims_hold"].push_back(r->theorem2_claims());
     t["generic_claims_hold"].push_back(r->generic_claims());
+    t["failed_assumptions"].push_back(r->failed_assumptions);
+    t["unknown_assumptions"].push_back(r->unknown_assumptions);
     for (int g = 0; g < verify::kGenericClaimCount; ++g)
       t[std::string("generic_") + verify::kGenericClaimNames[g]].push_back(outcome_json(r->generic[g]));
     std::string failed;
@@ -229,6 +282,9 @@ std::vector<RunRecord> records_from_report(const json& rep) {
       if (t.contains(name)) r.*f = get_num(t[name][i]);
     r.steps = t["steps"][i].get<long>();
     r.rhs_evals = t["rhs_evals"][i].get<long>();
+    // Columns added later: a report written before them has none (its runs count under no assumption).
+    if (t.contains("failed_assumptions")) r.failed_assumptions = t["failed_assumptions"][i].get<std::string>();
+    if (t.contains("unknown_assumptions")) r.unknown_assumptions = t["unknown_assumptions"][i].get<std::string>();
   }
   return out;
 }

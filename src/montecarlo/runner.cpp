@@ -12,6 +12,7 @@
 
 #include "quadsim/montecarlo/fly_state.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
+#include "quadsim/verify/assumptions.hpp"
 
 namespace quadsim::montecarlo {
 
@@ -124,6 +125,9 @@ RunRecord fly_state(verify::CheckedSimulator& simulator, const sim::InitialState
     record_claims(f, r);
     if (f.monitor) {  // Kang's monitor detail
       const verify::KangClaimsResult& m = *f.monitor;
+      const verify::AssumptionNames named = verify::theorem2_assumption_names(m);
+      r.failed_assumptions = verify::join_names(named.failed);
+      r.unknown_assumptions = verify::join_names(named.unknown);
       r.converged_quantity = m.converged_quantity;
       r.converged_ratio = m.converged_ratio;
       r.decay_rate_uncertainty = m.fit_uncertainty;
