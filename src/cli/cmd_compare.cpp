@@ -138,8 +138,8 @@ Command add_compare(CLI::App& app) {
   CLI::Option* threads_opt =
       cmp->add_option("-j,--threads", a->threads, "Worker threads (default: the hardware's cores); the report does not depend on it")
           ->type_name("THREADS");
-  cmp->add_option("-o,--output", a->output, "Report file (written atomically; - = stdout, the table then on\n"
-                                                   "stderr; docs/outputs_paths.md)")->type_name("FILE")->capture_default_str();
+  cmp->add_option("-o,--output", a->output, "Report file (written atomically; - = stdout, the table\n"
+                                                   "then on stderr; docs/outputs_paths.md)")->type_name("FILE")->capture_default_str();
   add_set_option(*cmp);
   cmp->add_flag("-q,--quiet", a->quiet, "No progress and no table");
   cmp->add_flag("--json", a->json, "Print the report JSON on stdout instead of the table");

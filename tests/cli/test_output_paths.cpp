@@ -98,6 +98,13 @@ TEST_CASE("montecarlo -o - writes the report on stdout and the table on stderr",
   REQUIRE(jr.is_object());
   CHECK(jr["schema"] == "quadsim.montecarlo/2");
   CHECK_FALSE(contains(j.err, "verdict: Theorem 2 holds"));
+  // --help says so, for each command that prints a table.
+  for (const char* cmd : {"montecarlo", "compare", "merge", "falsify"}) {
+    INFO(cmd);
+    const Result h = box.quadsim(std::string(cmd) + " --help");
+    CHECK(contains(h.out, "- = stdout"));
+    CHECK(contains(h.out, "on stderr"));
+  }
 }
 
 TEST_CASE("export --csv -, certify -o - and merge -o - write stdout, no file named -", "[cli][outputs]") {
