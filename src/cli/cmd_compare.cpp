@@ -16,7 +16,7 @@ namespace {
 
 struct CompareArgs {
   std::vector<std::string> configs;
-  std::string output = "compare.json", n, seed, threads;
+  std::string output = "compare.json", n, seed, threads, resume;
   bool n_given = false, seed_given = false, threads_given = false, quiet = false, json = false;
 };
 
@@ -27,9 +27,18 @@ std::string percent(const nlohmann::json& fraction) {
   return b;
 }
 
+/// "a 110 of 300, b 108 of 300 starts finished": what an interrupted comparison flew, per configuration.
+std::string finished_text(const nlohmann::json& rep) {
+  std::string t;
+  for (const auto& e : rep["configurations"])
+    t += (t.empty() ? "" : ", ") + e["name"].get<std::string>() + " " + e.value("finished", nlohmann::json(0)).dump() +
+         " of " + rep["n"].dump();
+  return t + " starts finished";
+}
+
 void print_compare(std::ostream& os, const nlohmann::json& rep, const std::string& path) {
   os << path << ": " << rep["n"] << " sampled starts (seed " << rep["seed"] << ") under " << rep["configurations"].size()
-     << " configurations" << (rep["complete"].get<bool>() ? "" : " (INCOMPLETE)") << "\n";
+     << " configurations" << (rep["complete"].get<bool>() ? "" : " (INCOMPLETE: " + finished_text(rep) + ")") << "\n";
   std::vector<std::string> head = {"configuration", "controller", "recovered"};
   const auto& bins = rep["tilt_bins_deg"];
   for (std::size_t b = 0; b + 1 < bins.size(); ++b)
@@ -68,6 +77,8 @@ int cmd_compare(const CompareArgs& a) {
     const std::string& path = a.configs[i];
     nlohmann::json doc = read_config_document(path);
     apply_overrides(doc);
+    if (const std::string fit = fit_output_rate(doc); !fit.empty() && !a.quiet)
+      std::fprintf(stderr, "note: %s: %s\n", path.c_str(), fit.c_str());
     montecarlo::CompareEntry e;
     e.source = path;
     e.name = std::filesystem::path(path).stem().string();
@@ -112,7 +123,12 @@ int cmd_compare(const CompareArgs& a) {
   io::write_json_atomic(output, rep);
   if (a.json) std::cout << rep.dump(2) << '\n';
   else if (!a.quiet) print_compare(std::cout, rep, output);
-  if (!res.complete) return kExitInterrupted;
+  if (!res.complete) {
+    if (!a.quiet)
+      std::fprintf(stderr, "%s: INTERRUPTED: %s; report marked complete=false. compare has no --resume: run the "
+                   "same command again for the complete comparison\n", output.c_str(), finished_text(rep).c_str());
+    return kExitInterrupted;
+  }
   return kExitOk;
 }
 
@@ -126,9 +142,11 @@ Command add_compare(CLI::App& app) {
                  "and by initial tilt), min |desired thrust vector|, recovery time, altitude lost, peak rotor\n"
                  "speed and time at the rotor limit, control effort. The starts are sampled as the first CONFIG's\n"
                  "montecarlo section says (default: the default study's). Deterministic; exit 0, 2 for a bad\n"
-                 "option or config, 130 interrupted.\n"
+                 "option or config, 130 interrupted by SIGINT/SIGTERM (partial report written, \"complete\": false,\n"
+                 "each configuration's \"finished\" starts; compare has no --resume: run the command again).\n"
                  "Example: quadsim compare configs/compare/*.json -n 200 -o out/compare.json");
-  cmp->add_option("configs", a->configs, "Flight configurations (closed-loop controllers)")->required()->type_name("CONFIG");
+  cmp->add_option("configs", a->configs, "Flight configurations (closed-loop controllers; files or shipped NAMEs)")
+      ->type_name("CONFIG");
   CLI::Option* n_opt = cmp->add_option("-n,--n", a->n, "Sampled starts, in [1, 100000000] (default: montecarlo.n of the first CONFIG)")
                            ->type_name("N");
   CLI::Option* seed_opt = cmp->add_option("-s,--seed", a->seed, "Seed of the sampler (default: the first CONFIG's)")->type_name("SEED");
@@ -137,9 +155,17 @@ Command add_compare(CLI::App& app) {
           ->type_name("THREADS");
   cmp->add_option("-o,--output", a->output, "Report file (written atomically)")->type_name("FILE")->capture_default_str();
   add_set_option(*cmp);
+  CLI::Option* resume_opt =
+      cmp->add_option("--resume", a->resume, "Not supported: an interrupted comparison is not continued (montecarlo's\n"
+                                             "--resume is); run the same command again")
+          ->type_name("PARTIAL.json");
   cmp->add_flag("-q,--quiet", a->quiet, "No progress and no table");
   cmp->add_flag("--json", a->json, "Print the report JSON on stdout instead of the table");
-  return {cmp, [a, n_opt, seed_opt, threads_opt] {
+  return {cmp, [a, n_opt, seed_opt, threads_opt, resume_opt] {
+            if (resume_opt->count() > 0)
+              throw io::ConfigError("--resume", "compare cannot continue an interrupted comparison (only montecarlo "
+                                                "--resume can): run the same compare command again");
+            if (a->configs.empty()) throw io::ConfigError("configs", "compare needs at least one CONFIG (a file or a shipped NAME)");
             a->n_given = n_opt->count() > 0;
             a->seed_given = seed_opt->count() > 0;
             a->threads_given = threads_opt->count() > 0;

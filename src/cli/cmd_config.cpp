@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "common.hpp"
 #include "table.hpp"
@@ -15,39 +16,32 @@ namespace {
 
 namespace fs = std::filesystem;
 
-/// The shipped configs folder: $QUADSIM_CONFIG_DIR, ./configs, the executable's ../configs (an
-/// installed or build tree), then the source tree this binary was built from.
-fs::path config_dir() {
-  std::vector<fs::path> candidates;
-  if (const char* env = std::getenv("QUADSIM_CONFIG_DIR")) candidates.emplace_back(env);
-  candidates.emplace_back("configs");
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    candidates.push_back(exe.parent_path() / "../configs");
-    candidates.push_back(exe.parent_path() / "../../configs");
-  }
-#ifdef QUADSIM_SOURCE_CONFIGS
-  candidates.emplace_back(QUADSIM_SOURCE_CONFIGS);
-#endif
-  for (const auto& c : candidates)
-    if (fs::is_directory(c, ec) && fs::exists(c / "montecarlo_default.json", ec)) return c.lexically_normal();
-  throw io::ConfigError("", "cannot find the shipped configs folder (looked in $QUADSIM_CONFIG_DIR, ./configs and "
-                            "beside the executable); set QUADSIM_CONFIG_DIR");
-}
-
 /// FILE as given if it exists, else NAME or NAME.json in the shipped configs folder.
 std::string resolve_config(const std::string& what) {
   std::error_code ec;
   if (fs::exists(what, ec)) return what;
-  const fs::path dir = config_dir();
-  for (const fs::path& p : {dir / what, dir / (what + ".json")})
-    if (fs::is_regular_file(p, ec)) return p.string();
+  const std::string p = shipped_config_path(what);
+  if (p != what) return p;
   throw io::ConfigError("", what + ": no such file, and no shipped config of that name (see quadsim config list)");
 }
 
-int cmd_list() {
-  const fs::path dir = config_dir();
+/// `text` in lines of at most `width` characters (words kept whole), each after `indent`.
+std::string wrapped(const std::string& text, const std::string& indent, std::size_t width) {
+  std::string out, line, word;
+  std::istringstream in(text);
+  while (in >> word) {
+    if (!line.empty() && line.size() + 1 + word.size() > width) {
+      out += indent + line + "\n";
+      line.clear();
+    }
+    line += (line.empty() ? "" : " ") + word;
+  }
+  if (!line.empty()) out += indent + line + "\n";
+  return out.empty() ? indent + "(no description)\n" : out;
+}
+
+int cmd_list(bool full) {
+  const fs::path dir = shipped_config_dir();
   // configs/*.json and one level of study folders (compare/), not the schema or the vehicles.
   std::vector<fs::path> files;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
@@ -71,11 +65,16 @@ int cmd_list() {
     }
     std::string d = doc.is_object() && doc.contains("description") && doc["description"].is_string()
                         ? doc["description"].get<std::string>() : "";
-    if (d.size() > 110) d = d.substr(0, d.find_last_of(' ', 107)) + " ...";
     const bool study = doc.is_object() && doc.contains("montecarlo");
+    if (full) {  // --long: each config's whole description, under its name
+      std::cout << "\n" << fs::relative(f, dir).replace_extension().string() << " (" << (study ? "study" : "flight")
+                << ")\n" << wrapped(d, "  ", 100);
+      continue;
+    }
+    if (d.size() > 110) d = d.substr(0, d.find_last_of(' ', 107)) + " ... (config list --long)";
     t.add({fs::relative(f, dir).replace_extension().string(), study ? "study" : "flight", d});
   }
-  t.print(std::cout);
+  if (!full) t.print(std::cout);
   return kExitOk;
 }
 
@@ -101,28 +100,45 @@ int cmd_show(const std::string& what) {
   return kExitOk;
 }
 
+/// Checks one config as run would and prints that it is valid; throws its first error.
+void validate_one(const std::string& what) {
+  const std::string path = resolve_config(what);
+  const io::Config config = load(path);  // as run: includes, --set, the montecarlo section
+  make_model(config, path);              // and what only the model checks (certificate, lyapunov_Q)
+  const nlohmann::json j = io::to_json(config);
+  std::cout << path << ": valid (" << j["controller"]["type"].get<std::string>() << " controller, "
+            << j["simulation"]["integrator"]["type"].get<std::string>() << " integrator, "
+            << j["simulation"]["duration"].dump() << " s)\n";
+}
+
+/// Every file is checked, each bad one reported on stderr; exit 2 if any is bad.
 int cmd_validate(const std::vector<std::string>& files) {
+  std::size_t bad = 0;
   for (const auto& what : files) {
-    const std::string path = resolve_config(what);
-    const io::Config config = load(path);  // as run: includes, --set, the montecarlo section
-    make_model(config, path);              // and what only the model checks (certificate, lyapunov_Q)
-    const nlohmann::json j = io::to_json(config);
-    std::cout << path << ": valid (" << j["controller"]["type"].get<std::string>() << " controller, "
-              << j["simulation"]["integrator"]["type"].get<std::string>() << " integrator, "
-              << j["simulation"]["duration"].dump() << " s)\n";
+    try {
+      validate_one(what);
+    } catch (const io::ConfigError& e) {
+      std::cout.flush();
+      std::cerr << "error: " << e.what() << '\n';
+      ++bad;
+    }
   }
-  return kExitOk;
+  if (bad && files.size() > 1) std::cerr << bad << " of " << files.size() << " configs are not valid\n";
+  return bad ? kExitUsage : kExitOk;
 }
 
 }  // namespace
 
 Command add_config(CLI::App& app) {
   CLI::App* cfg = app.add_subcommand("config", "The shipped configurations and config checks:\n"
-                                               "  quadsim config list             the shipped configs with their descriptions\n"
+                                               "  quadsim config list [--long]    the shipped configs with their descriptions\n"
                                                "  quadsim config show FILE|NAME   the resolved config, every default filled in\n"
                                                "  quadsim config validate FILE... check without flying (exit 0 valid, 2 not)");
   cfg->require_subcommand(1);
-  CLI::App* list = cfg->add_subcommand("list", "The shipped configs (configs/*.json) with their descriptions");
+  CLI::App* list = cfg->add_subcommand("list", "The shipped configs (configs/*.json) with their descriptions (cut\n"
+                                               "to one line; --long: the whole text)");
+  auto long_list = std::make_shared<bool>(false);
+  list->add_flag("-l,--long", *long_list, "Each config's whole description");
   auto show_arg = std::make_shared<std::string>();
   CLI::App* show = cfg->add_subcommand("show", "Print the resolved config (includes read, --set applied, defaults filled in)");
   show->add_option("config", *show_arg, "A config file, or the NAME of a shipped one (quadsim config list)")
@@ -130,11 +146,12 @@ Command add_config(CLI::App& app) {
   add_set_option(*show);
   auto validate_args = std::make_shared<std::vector<std::string>>();
   CLI::App* validate = cfg->add_subcommand("validate", "Check configs as run and montecarlo would, without flying; print\n"
-                                                       "what each is or the first error (naming the file and field)");
+                                                       "what each is or its first error (naming the file and field);\n"
+                                                       "every file is checked; exit 2 if any is not valid");
   validate->add_option("configs", *validate_args, "Config files or shipped NAMEs")->required()->type_name("FILE");
   add_set_option(*validate);
-  return {cfg, [list, show, validate, show_arg, validate_args] {
-            if (*list) return cmd_list();
+  return {cfg, [list, show, validate, show_arg, validate_args, long_list] {
+            if (*list) return cmd_list(*long_list);
             if (*show) return cmd_show(*show_arg);
             if (*validate) return cmd_validate(*validate_args);
             return kExitUsage;

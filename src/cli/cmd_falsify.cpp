@@ -26,7 +26,7 @@ using nlohmann::json;
 constexpr std::uint64_t kMaxBudget = 10'000'000;
 
 struct FalsifyArgs {
-  std::string config, claim, budget = "500", seed = "1", method = "default", threads, output = "falsify.json";
+  std::string config, config_option, claim, budget = "500", seed = "1", method = "default", threads, output = "falsify.json";
   std::string parallel_starts = "1";
   std::string refine = std::to_string(montecarlo::kDefaultRefinementLevels);
   bool threads_given = false, inside_only = false, go_on = false, quiet = false, progress = false, json = false;
@@ -44,7 +44,25 @@ std::string method_list() {
   return s;
 }
 
-int cmd_falsify(const FalsifyArgs& a) {
+/// A number of the report for people: 4 significant digits, -inf and +inf without quotes; `null_text`
+/// for null (a margin's null is +inf: not judged).
+std::string for_people(const json& v, const char* null_text) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_null()) return null_text;
+  if (!v.is_number()) return v.dump();
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v.get<double>());
+  return b;
+}
+
+int cmd_falsify(FalsifyArgs a) {
+  if (!a.config_option.empty()) {
+    if (!a.config.empty())
+      throw io::ConfigError("-c/--config", "give the config once, as CONFIG or with -c (got \"" + a.config + "\" and \"" +
+                                               a.config_option + "\")");
+    a.config = a.config_option;
+  }
+  a.claim = canonical_claim(a.claim);
   if (a.quiet && a.progress) throw io::ConfigError("", "-q/--quiet and --progress are mutually exclusive");
   // Every option is checked (and named) before the config is read or anything flies.
   const int claim = montecarlo::claim_index(a.claim);
@@ -248,8 +266,8 @@ int cmd_falsify(const FalsifyArgs& a) {
     if (!best.is_null())
       std::printf("best flight: #%llu, margin %s, value %s against threshold %s, %s, status %s, %s the assumptions\n"
                   "  tilt %.1f deg, body rate %.3f rad/s, speed %.3f m/s\n  replay: %s\n",
-                  static_cast<unsigned long long>(r.best_evaluation), best["margin"].dump().c_str(),
-                  best["value"].dump().c_str(), best["threshold"].dump().c_str(), best["verdict"].get<std::string>().c_str(),
+                  static_cast<unsigned long long>(r.best_evaluation), for_people(best["margin"], "+inf (not judged)").c_str(),
+                  for_people(best["value"], "-").c_str(), for_people(best["threshold"], "-").c_str(), best["verdict"].get<std::string>().c_str(),
                   best["status"].get<std::string>().c_str(), best["assumptions"].get<std::string>().c_str(),
                   best["tilt0_deg"].get<double>(), best["body_rate0"].get<double>(), best["speed0"].get<double>(),
                   replay.c_str());
@@ -317,7 +335,11 @@ Command add_falsify(CLI::App& app) {
   f->add_option("config", a->config, "Configuration with a `montecarlo` section, as for montecarlo (default: the\n"
                                      "embedded study = configs/montecarlo_default.json); controller \"kang\" only")
       ->type_name("CONFIG");
-  f->add_option("--claim", a->claim, "The claim to falsify (one of the names above)")->type_name("NAME")->required();
+  f->add_option("-c,--config", a->config_option, "The configuration, as CONFIG (for the same form as montecarlo -c)")
+      ->type_name("CONFIG");
+  f->add_option("--claim", a->claim, "The claim to falsify (one of the names above; " + claim_alias_help() + ")")
+      ->type_name("NAME")
+      ->required();
   f->add_option("--budget", a->budget, "Flights, in [1, 10000000], counted exactly")->type_name("N")->capture_default_str();
   f->add_option("-s,--seed", a->seed, "Seed of the method's random choices, in [0, 2^62]")->type_name("S")->capture_default_str();
   f->add_option("--method", a->method, "Search method (above)")->type_name("M")->capture_default_str();

@@ -61,7 +61,8 @@ std::vector<int> parse_claims(const std::vector<std::string>& names) {
       if (imp::has_margin(c)) out.push_back(c);
     return out;
   }
-  for (const std::string& n : names) {
+  for (const std::string& given : names) {
+    const std::string n = canonical_claim(given);
     const auto* it = std::find_if(std::begin(verify::kClaimNames), std::end(verify::kClaimNames),
                                   [&](const char* k) { return n == k; });
     if (it == std::end(verify::kClaimNames))
@@ -156,7 +157,8 @@ void add_importance_options(CLI::App& mcc, ImportanceArgs& a) {
   a.claim_opt = mcc.add_option("--claim", a.claims,
                                "With --importance ce: a claim to estimate, repeatable (default both):\n"
                                "ud_bounded_away_from_zero, qtilde0_bounded_away_from_zero (the claims whose\n"
-                               "verdict is one threshold comparison, so a margin can steer the sampling)")
+                               "verdict is one threshold comparison, so a margin can steer the sampling;\n"
+                               "short names ud, q0)")
                     ->type_name("NAME");
   a.level_opt = mcc.add_option("--is-level-size", a.level_size, "Flights per adaptive level, in [10, 10000000] (default 1000)")
                     ->type_name("N");

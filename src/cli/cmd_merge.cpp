@@ -12,12 +12,7 @@ namespace quadsim::cli {
 namespace {
 
 int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bool out_given, bool json) {
-  check_report_path(out);
-  std::error_code ec;
-  if (!out_given && std::filesystem::exists(out, ec))
-    throw io::ConfigError("--output", out + " exists and merge replaces a file only when told to: give -o " +
-                                                   out + " to replace it, or -o ANOTHER.json");
-  probe_writable(out);
+  // The inputs first: a bad input (a folder, not a report, another study) is the error to hear about.
   std::vector<nlohmann::json> shards;
   for (const auto& p : inputs) shards.push_back(read_json_file(p));
   nlohmann::json merged;
@@ -26,6 +21,12 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bo
   } catch (const std::runtime_error& e) {
     throw io::ConfigError("", e.what());
   }
+  check_report_path(out);
+  std::error_code ec;
+  if (!out_given && std::filesystem::exists(out, ec))
+    throw io::ConfigError("--output", out + " exists and merge replaces a file only when told to: give -o " +
+                                                   out + " to replace it, or -o ANOTHER.json");
+  probe_writable(out);
   fill_replay_commands(merged, out);
   merged["provenance"] = provenance();
   io::write_json_atomic(out, merged);

@@ -68,6 +68,10 @@ Study new_study(const McArgs& a) {
     if (seed) doc["montecarlo"]["seed"] = *seed;  // stored as an unsigned 64-bit integer
   }
   s.source = a.config.empty() ? "<embedded default>" : a.config;
+  if (const std::string fit = fit_output_rate(doc); !fit.empty()) {
+    s.notes.push_back(fit);
+    if (!a.quiet) std::fprintf(stderr, "note: %s: %s\n", s.source.c_str(), fit.c_str());
+  }
   try {
     s.config = io::parse_config(doc, s.source);
     s.mc = io::parse_montecarlo(doc, s.config.simulation.divergence);
@@ -102,6 +106,12 @@ Study resumed_study(const McArgs& a) {
   ReportStudy st = study_of_report(rep, a.resume);
   if (rep.value("complete", true))
     throw io::ConfigError("--resume", a.resume + " is a complete report: nothing to resume");
+  // Its runs were flown with the config its hash was taken of: an edited config would mix two studies.
+  if (!rep.contains("config_hash") || rep["config_hash"] != montecarlo::config_hash(rep.at("config")))
+    throw io::ConfigError("--resume", a.resume + ": its config does not match its config_hash (" +
+                                          rep.value("config_hash", nlohmann::json("none")).dump() + " vs " +
+                                          montecarlo::config_hash(rep.at("config")) + "): the partial report was "
+                                          "edited, and its runs would mix two configurations; start a new study");
   Study s;
   s.source = a.resume;
   s.config = std::move(st.config);
@@ -131,6 +141,26 @@ std::string output_of(const McArgs& a) {
   if (r.size() > suffix.size() && r.compare(r.size() - suffix.size(), suffix.size(), suffix) == 0)
     return r.substr(0, r.size() - suffix.size());
   return r;
+}
+
+/// A resumed study writes its report to `target`: when that file exists and is not the partial report
+/// itself, it must be a report of the same study (same config_hash, seed and shard), or the resume is
+/// refused before flying (it would replace another study silently).
+void check_resume_target(const std::string& target, const McArgs& a) {
+  std::error_code ec;
+  if (!std::filesystem::exists(target, ec) || std::filesystem::equivalent(target, a.resume, ec)) return;
+  const nlohmann::json partial = read_json_file(a.resume);
+  nlohmann::json there;
+  try {
+    there = read_json_file(target);
+  } catch (const io::ConfigError&) {
+    there = nullptr;
+  }
+  auto same = [&](const char* k) { return there.is_object() && there.contains(k) && there[k] == partial.at(k); };
+  if (same("config_hash") && same("seed") && same("shard") && same("n")) return;
+  throw io::ConfigError("--resume", target + " exists and is not a report of the study " + a.resume +
+                                        " resumes (config_hash, seed, n or shard differ): give -o FILE for the "
+                                        "finished report, or remove " + target);
 }
 
 int cmd_montecarlo(const McArgs& a) {
@@ -169,6 +199,7 @@ int cmd_montecarlo(const McArgs& a) {
   if (bound && bound->cap == 0) bound->cap = s.mc.n;  // the cap: --max-n, else -n or montecarlo.n
   const std::string target = output_of(a);
   check_report_path(target);
+  if (a.resume_given && !a.output_given) check_resume_target(target, a);
   if (s.config.controller.type != io::ControllerConfig::Type::Kang)
     throw io::ConfigError("controller.type", std::string("montecarlo needs the \"kang\" controller (got \"") +
                                                  io::to_string(s.config.controller.type) + "\"); quadsim compare flies any controller").with_source(s.source);
@@ -220,6 +251,12 @@ int cmd_montecarlo(const McArgs& a) {
   io::write_json_atomic(output, rep);
   if (a.json) std::cout << rep.dump(2) << '\n';
   else if (!a.quiet) print_study(std::cout, rep, output);
+  // The partial report a finished resume consumed is removed when this study wrote it beside its target
+  // (X.partial.json for X): every run of it is in the complete report.
+  if (a.resume_given && b.complete && !is_resumed_file && a.resume == target + ".partial.json") {
+    std::filesystem::remove(a.resume, ec);
+    if (!ec && !a.quiet) std::fprintf(stderr, "note: removed %s: its runs are in %s\n", a.resume.c_str(), output.c_str());
+  }
   if (!a.quiet)
     std::fprintf(stderr, "%s: %zu runs flown%s in %.1f s (%.0f flights/s on %u threads)%s\n", output.c_str(), flown,
                  a.resume_given ? (" (" + std::to_string(s.prior.size()) + " taken from " + a.resume + ")").c_str() : "",

@@ -20,6 +20,23 @@ struct RunArgs {
   bool config_given = false, replay_given = false, index_given = false, json = false;
 };
 
+/// "Theorem 2 on this flight: holds, inside its assumptions" (the summary's theorem2_verdict and
+/// theorem2_assumptions, with the failed assumptions named).
+void print_theorem2_line(std::ostream& os, const nlohmann::json& claims) {
+  const std::string v = claims.value("theorem2_verdict", std::string());
+  if (v.empty()) return;
+  const nlohmann::json a = claims.value("theorem2_assumptions", nlohmann::json::object());
+  const std::string status = a.is_object() ? a.value("status", std::string("unknown")) : "unknown";
+  std::string failed;
+  if (a.is_object())
+    for (const auto& f : a.value("failed", nlohmann::json::array()))
+      if (f.is_string()) failed += (failed.empty() ? "" : ", ") + f.get<std::string>();
+  os << "Theorem 2 on this flight: " << (v == "holds" ? "its claims hold" : v == "fails" ? "a claim FAILS" : "not judged")
+     << "; the start is " << status << " its assumptions"
+     << (failed.empty() ? "" : " (failed: " + failed + ")")
+     << (status == "inside" ? "" : status == "outside" ? ", so the theorem promises nothing here" : "") << '\n';
+}
+
 /// The readable result on stdout: status, claims, final errors, convergence time, wall time.
 void print_run(std::ostream& os, const nlohmann::json& s, const std::string& source, double wall_s) {
   char head[256];
@@ -28,10 +45,11 @@ void print_run(std::ostream& os, const nlohmann::json& s, const std::string& sou
   os << head;
   if (!s.value("message", std::string()).empty()) os << "  " << s["message"].get<std::string>() << '\n';
   if (s.contains("claims") && s["claims"].is_object()) {
-    os << "claims (value against threshold; README \"Claims\"):\n";
+    os << "claims (value against threshold; README \"Reading a verdict\"):\n";
     nlohmann::json claims = s["claims"];
     claims.erase("all_hold");
-    print_run_claims(os, claims);
+    print_run_claims(os, claims, claims.value("theorem2_claims", nlohmann::json::array()));
+    print_theorem2_line(os, claims);
   }
   if (s.contains("lee_claims") && s["lee_claims"].contains("claims")) {
     os << "Lee's claims (value against threshold; [proposition, this start inside or outside it]; README \"Lee's claims\"):\n";
@@ -59,6 +77,31 @@ void print_run(std::ostream& os, const nlohmann::json& s, const std::string& sou
   }
 }
 
+/// A replayed report's resolved config with this invocation's --set applied.
+nlohmann::json with_overrides(nlohmann::json config) {
+  apply_overrides(config);
+  return config;
+}
+
+/// The config of a Monte-Carlo report's run with --set applied (errors name the report).
+io::Config replay_config(const nlohmann::json& rep, const std::string& path) {
+  try {
+    return io::parse_config(with_overrides(rep.at("config")), path);
+  } catch (const io::ConfigError& e) {
+    throw e.with_source(path);
+  }
+}
+
+/// A study config (a montecarlo section) without initial_state flies the default start: say so.
+void note_study_config(const std::string& path) {
+  nlohmann::json doc = read_config_document(path);
+  apply_overrides(doc);
+  if (doc.is_object() && doc.contains("montecarlo") && !doc.contains("initial_state"))
+    std::cerr << path << ": note: a study config (it has a montecarlo section) with no initial_state: run flies the "
+                 "default start (at rest at the origin, identity attitude), not a sampled one; for the study use "
+                 "quadsim montecarlo -c " << path << ", for one of its runs quadsim run --replay REPORT --index I\n";
+}
+
 int cmd_run(const RunArgs& a) {
   if (a.replay_given && a.config_given)
     throw io::ConfigError("", "--replay and a CONFIG are mutually exclusive: a replay flies the config stored in the "
@@ -67,8 +110,6 @@ int cmd_run(const RunArgs& a) {
   if (a.index_given && !a.replay_given) throw io::ConfigError("", "--index needs --replay REPORT");
   if (!a.replay_given && !a.config_given)
     throw io::ConfigError("", "run needs a CONFIG file, or --replay REPORT --index I (see quadsim run --help)");
-  if (a.replay_given && !overrides().empty())
-    throw io::ConfigError("--set", "does not apply to --replay: a replay flies the config stored in the report");
   const std::string& out_dir = a.output;
   std::uint64_t index = 0;
   io::Config config;
@@ -81,7 +122,7 @@ int cmd_run(const RunArgs& a) {
     if (a.index_given)
       throw io::ConfigError("--index", "does not apply to a falsify report (" + a.replay + "): it replays the report's best flight");
     try {
-      config = io::parse_config(replayed.at("config"), a.replay);
+      config = io::parse_config(with_overrides(replayed.at("config")), a.replay);
       const nlohmann::json& s = replayed.at("best").at("initial_state");
       const auto v3 = [](const nlohmann::json& j) { return Eigen::Vector3d(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()); };
       config.initial_state.position_W = v3(s.at("position"));
@@ -105,10 +146,12 @@ int cmd_run(const RunArgs& a) {
     if (index >= st.mc.n)
       throw io::ConfigError("--index", "must be in [0, " + std::to_string(st.mc.n) + ") for " + a.replay + " (got \"" +
                                            a.index + "\")");
-    config = std::move(st.config);
+    // --set changes the flight's config, not its start: the start is the report's run, sampled as stored.
+    config = overrides().empty() ? std::move(st.config) : replay_config(replayed, a.replay);
     config.initial_state = montecarlo::initial_state_of(st.mc, index);
   } else {
     config = load(a.config);
+    note_study_config(a.config);
   }
   const std::string source = falsify_report ? a.replay + " best flight"
                              : a.replay_given ? a.replay + " run " + std::to_string(index) : a.config;
@@ -185,7 +228,9 @@ Command add_run(CLI::App& app) {
   CLI::Option* replay_opt =
       run->add_option("--replay", a->replay, "Replay one run of a Monte-Carlo report instead of a CONFIG: its resolved\n"
                                              "config and that run's sampled start, bit for bit. Needs --index.\n"
-                                             "A `quadsim falsify` report: its best flight (no --index).")
+                                             "A `quadsim falsify` report: its best flight (no --index). --set applies\n"
+                                             "to the replayed config (the start stays the report's); recorded in the\n"
+                                             "summary's overrides")
           ->type_name("REPORT");
   CLI::Option* index_opt =
       run->add_option("--index", a->index, "Run to replay from --replay REPORT: decimal integer in [0, n), n = the\n"

@@ -5,6 +5,8 @@
 
 #include <cctype>
 #include <cerrno>
+#include <cmath>
+#include <algorithm>
 #include <charconv>
 #include <csignal>
 #include <cstdio>
@@ -88,6 +90,18 @@ void check_report_path(const std::string& path) {
                                                    (std::filesystem::path(path) / "montecarlo.json").string());
 }
 
+std::string canonical_claim(const std::string& name) {
+  for (const auto& a : kClaimAliases)
+    if (name == a[0]) return a[1];
+  return name;
+}
+
+std::string claim_alias_help() {
+  std::string s;
+  for (const auto& a : kClaimAliases) s += (s.empty() ? "" : ", ") + std::string(a[0]) + " = " + a[1];
+  return "short names: " + s;
+}
+
 std::vector<std::string>& overrides() {
   static std::vector<std::string> list;
   return list;
@@ -101,14 +115,40 @@ void add_set_option(CLI::App& command) {
       ->type_name("KEY=VALUE");
 }
 
+namespace {
+/// Refuses a key path with an empty key: "vehicle..mass", ".mass", "mass.", "a.[0]".
+void check_override_path(const std::string& path, const std::string& whole) {
+  const bool empty_key = path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos ||
+                         path.find(".[") != std::string::npos || path.front() == '[';
+  if (empty_key)
+    throw io::ConfigError("--set", "\"" + path + "\" has an empty key (keys are separated by single dots, e.g. "
+                                   "vehicle.mass=3 or controller.K_v[1]=2; got \"" + whole + "\")");
+}
+
+/// The value of an override: JSON when it parses as JSON (1e-9, [1,2], {"a":1}, "text"), else the text
+/// as a string; a number too large for a double (1e999) is refused, naming the key.
+nlohmann::json override_value(const std::string& path, const std::string& text) {
+  try {
+    return io::parse_json_text(text);
+  } catch (const io::ConfigError& e) {
+    if (e.rule().find("overflows a double") != std::string::npos)
+      throw io::ConfigError("--set", path + ": " + text + " overflows a double (finite numbers are at most 1.8e308 "
+                                     "in magnitude)");
+    if (e.rule().find("duplicate key") != std::string::npos || e.rule().find("is not JSON; use null") != std::string::npos)
+      throw io::ConfigError("--set", path + ": " + e.what());
+  }
+  return text;  // not JSON: a string
+}
+}  // namespace
+
 void apply_overrides(nlohmann::json& doc) {
   for (const std::string& o : overrides()) {
     const std::size_t eq = o.find('=');
     if (eq == std::string::npos || eq == 0)
       throw io::ConfigError("--set", "must be key.path=value, e.g. controller.k_q=2.0 (got \"" + o + "\")");
     const std::string path = o.substr(0, eq), text = o.substr(eq + 1);
-    nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
-    if (value.is_discarded()) value = text;
+    check_override_path(path, o);
+    nlohmann::json value = override_value(path, text);
     nlohmann::json* cur = &doc;
     std::size_t i = 0;
     while (i < path.size()) {
@@ -135,30 +175,139 @@ void apply_overrides(nlohmann::json& doc) {
   }
 }
 
-io::Config load(const std::string& path) {
-  try {
-    nlohmann::json doc = io::load_config_document(path);
-    apply_overrides(doc);
-    io::Config config = io::parse_config(doc, path);
-    if (doc.is_object() && doc.contains("montecarlo"))
-      io::parse_montecarlo(doc, config.simulation.divergence);
-    return config;
-  } catch (const io::ConfigError& e) {
-    throw e.with_source(path);
+namespace {
+/// The largest Kang gain in magnitude, as "controller.K_v[0] = 1e+300".
+std::string largest_gain(const control::KangParams& k) {
+  std::string name;
+  double big = -1.0;
+  auto consider = [&](const std::string& n, double v) {
+    if (!(std::abs(v) <= big)) {
+      big = std::abs(v);
+      name = n + " = " + io::format_number(v);
+    }
+  };
+  for (int i = 0; i < 3; ++i) {
+    consider("controller.K_v[" + std::to_string(i) + "]", k.K_v[i]);
+    consider("controller.K_x[" + std::to_string(i) + "]", k.K_x[i]);
+    consider("controller.K_i[" + std::to_string(i) + "]", k.K_i[i]);
+    consider("controller.K_omega[" + std::to_string(i) + "]", k.K_omega[i]);
   }
+  consider("controller.k_q", k.k_q);
+  consider("controller.lambda_q", k.lambda_q);
+  consider("controller.lambda_u", k.lambda_u);
+  return name;
 }
+}  // namespace
 
 std::shared_ptr<const verify::CheckedModel> make_model(const io::Config& config, const std::string& source) {
   try {
     return std::make_shared<const verify::CheckedModel>(config, config.checks);
   } catch (const io::ConfigError& e) {
+    // The certificate's Lyapunov solve fails for gains whose error dynamics are too ill-conditioned;
+    // with the default Q (the identity) the gains are the cause, so they are named.
+    const Eigen::MatrixXd& Q = config.checks.lyapunov_Q;
+    const bool default_q = Q.size() == 0 || (Q.size() == 1 && Q(0, 0) == 1.0) || Q.isIdentity(0.0);
+    if (e.path() == "checks.lyapunov_Q" && default_q && e.rule().find("must be") != 0)
+      throw io::ConfigError("controller", "the certificate cannot be computed for these gains (" + e.rule() +
+                                              "; checks.lyapunov_Q is the identity): the largest gain is " +
+                                              largest_gain(config.controller.kang) + "; use gains of ordinary size")
+          .with_source(source);
     throw e.with_source(source);
   }
 }
 
-nlohmann::json read_config_document(const std::string& path) {
+std::filesystem::path shipped_config_dir() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("QUADSIM_CONFIG_DIR")) candidates.emplace_back(env);
+  candidates.emplace_back("configs");
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    candidates.push_back(exe.parent_path() / "../configs");
+    candidates.push_back(exe.parent_path() / "../../configs");
+  }
+#ifdef QUADSIM_SOURCE_CONFIGS
+  candidates.emplace_back(QUADSIM_SOURCE_CONFIGS);
+#endif
+  for (const auto& c : candidates)
+    if (fs::is_directory(c, ec) && fs::exists(c / "montecarlo_default.json", ec)) return c.lexically_normal();
+  throw io::ConfigError("", "cannot find the shipped configs folder (looked in $QUADSIM_CONFIG_DIR, ./configs and "
+                            "beside the executable); set QUADSIM_CONFIG_DIR");
+}
+
+std::string shipped_config_path(const std::string& what) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (what.empty() || fs::exists(what, ec)) return what;
+  fs::path dir;
+  try {
+    dir = shipped_config_dir();
+  } catch (const io::ConfigError&) {
+    return what;
+  }
+  // A name (tilt170_dt, compare/kang), or a path the README gives from the repository root
+  // (configs/tilt30_recovery.json) typed elsewhere.
+  std::string rel = what;
+  if (rel.rfind("configs/", 0) == 0) rel = rel.substr(8);
+  for (const fs::path& p : {dir / rel, dir / (rel + ".json")})
+    if (fs::is_regular_file(p, ec)) return p.string();
+  return what;
+}
+
+namespace {
+/// load_config_document, with a hint when a relative vehicle include is missing (a config copied
+/// away from configs/ loses the vehicles/ folder beside it).
+nlohmann::json config_document(const std::string& path) {
   try {
     return io::load_config_document(path);
+  } catch (const io::ConfigError& e) {
+    if (e.path() != "vehicle" || e.rule().rfind("included file", 0) != 0) throw;
+    throw io::ConfigError("vehicle", e.rule() + " (a relative include is read from the config's own folder; for a "
+                                     "copy with the vehicle written in, use: quadsim config show NAME > mine.json)");
+  }
+}
+}  // namespace
+
+nlohmann::json read_config_document(const std::string& given) {
+  const std::string path = shipped_config_path(given);
+  try {
+    return config_document(path);
+  } catch (const io::ConfigError& e) {
+    throw e.with_source(path);
+  }
+}
+
+std::string fit_output_rate(nlohmann::json& doc) {
+  if (!doc.is_object()) return "";
+  const io::Config defaults;
+  auto number = [](const nlohmann::json& d, const char* section, const char* key, double fallback) {
+    if (!d.contains(section) || !d[section].is_object() || !d[section].contains(key)) return fallback;
+    const nlohmann::json& v = d[section][key];
+    return v.is_number() ? v.get<double>() : std::nan("");
+  };
+  const double rate = number(doc, "controller", "rate_hz", defaults.controller.rate_hz);
+  const double out = number(doc, "simulation", "output_rate_hz", defaults.simulation.output_rate_hz);
+  if (!(rate > 0) || !(out > 0) || !std::isfinite(rate) || !std::isfinite(out)) return "";  // refused, naming the key
+  const double per = rate / out;
+  if (per >= 1.0 - 1e-9 && std::abs(per - std::round(per)) <= 1e-9 * std::max(1.0, per)) return "";
+  if (doc.contains("simulation") && !doc["simulation"].is_object()) return "";
+  doc["simulation"]["output_rate_hz"] = rate;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "simulation.output_rate_hz %g Hz does not divide controller.rate_hz %g Hz; no trajectory "
+                "is written here, so it is set to %g Hz (recorded in the resolved config)", out, rate, rate);
+  return buf;
+}
+
+io::Config load(const std::string& given) {
+  const std::string path = shipped_config_path(given);
+  try {
+    nlohmann::json doc = config_document(path);
+    apply_overrides(doc);
+    io::Config config = io::parse_config(doc, path);
+    if (doc.is_object() && doc.contains("montecarlo"))
+      io::parse_montecarlo(doc, config.simulation.divergence);
+    return config;
   } catch (const io::ConfigError& e) {
     throw e.with_source(path);
   }

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <atomic>
+#include <filesystem>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -73,6 +74,21 @@ void check_report_path(const std::string& path);
 /// removing a probe beside it: found before flying for minutes. A missing folder is created first.
 void probe_writable(const std::string& path);
 
+/// Short names of the claims for --claim: ud, q0, decay, lyapunov, converged (each for the kClaimNames
+/// entry it begins), listed in claim_alias_help().
+inline constexpr const char* kClaimAliases[][2] = {{"ud", "ud_bounded_away_from_zero"},
+                                                  {"q0", "qtilde0_bounded_away_from_zero"},
+                                                  {"qtilde0", "qtilde0_bounded_away_from_zero"},
+                                                  {"decay", "exponential_decay"},
+                                                  {"lyapunov", "lyapunov_nonincreasing"},
+                                                  {"V", "lyapunov_nonincreasing"}};
+
+/// The full claim name of a short name (kClaimAliases); any other text unchanged.
+std::string canonical_claim(const std::string& name);
+
+/// "ud = ud_bounded_away_from_zero, q0 = ..." for --help.
+std::string claim_alias_help();
+
 /// The --set overrides of this invocation, in command-line order.
 std::vector<std::string>& overrides();
 
@@ -85,7 +101,22 @@ void add_set_option(CLI::App& command);
 /// itself (unknown keys refused with a did-you-mean).
 void apply_overrides(nlohmann::json& doc);
 
-/// A config file's document with its `"vehicle": "FILE"` include resolved; errors name the file.
+/// The shipped configs folder: $QUADSIM_CONFIG_DIR, ./configs, the executable's ../configs or ../../configs
+/// (an installed or build tree), then the source tree this binary was built from. Throws ConfigError if none.
+std::filesystem::path shipped_config_dir();
+
+/// `what` itself when it is an existing file; else the shipped config of that name (NAME, NAME.json, or
+/// configs/NAME.json given from outside the repository root) when there is one; else `what` unchanged
+/// (so that reading it fails naming what was given).
+std::string shipped_config_path(const std::string& what);
+
+/// For montecarlo and compare, which write no trajectory: when simulation.output_rate_hz (given or the
+/// default 100 Hz) does not divide controller.rate_hz by an integer, sets it to controller.rate_hz in `doc`
+/// and returns a note saying so; else changes nothing and returns "".
+std::string fit_output_rate(nlohmann::json& doc);
+
+/// A config file's document with its `"vehicle": "FILE"` include resolved; errors name the file. A
+/// shipped config's NAME is accepted (shipped_config_path).
 nlohmann::json read_config_document(const std::string& path);
 
 /// Loads, overrides and validates a config for `run` / `certify`. A `montecarlo` section, if present, is

@@ -9,6 +9,7 @@
 
 #include "common.hpp"
 #include "provenance.hpp"
+#include "suggest.hpp"
 #include "quadsim/io/output.hpp"
 
 int main(int argc, char** argv) {
@@ -18,10 +19,14 @@ int main(int argc, char** argv) {
                "half-written); 2 usage, configuration or output-path error, refused before any work (the message\n"
                "names the option or JSON path); 3 a flight ended with a status other than ok (its summary is still\n"
                "written), certify found the gain condition fails, or montecarlo's verdict is \"fails\" (its\n"
-               "complete report is still written); 130 montecarlo was interrupted by SIGINT/SIGTERM (partial\n"
-               "report written, \"complete\": false; a second Ctrl-C stops at once).\n"
-               "Numbers on the command line are decimal integers: digits only, no sign; leading zeros are\n"
-               "plain decimal (010 = 10). Start with: quadsim config list; quadsim run configs/tilt30_recovery.json"};
+               "complete report is still written); 130 montecarlo, compare or falsify was interrupted by\n"
+               "SIGINT/SIGTERM (partial report written, \"complete\": false; montecarlo continues it with --resume;\n"
+               "a second Ctrl-C stops at once).\n"
+               "Counts, seeds and indices on the command line (-n, -s, -j, --index, --budget, ...) are decimal\n"
+               "integers: digits only, no sign; leading zeros are plain decimal (010 = 10). Probabilities and\n"
+               "levels (--until-bound 1e-3, --confidence 0.95) are real numbers; --set values are JSON.\n"
+               "Configs are files or the NAME of a shipped one (quadsim config list), from any folder.\n"
+               "Start with: quadsim config list; quadsim run tilt30_recovery"};
   app.require_subcommand(1);
   set_command_line(argc, argv);
   app.set_version_flag("--version", version_text());
@@ -33,6 +38,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
+    if (code != 0) std::cerr << did_you_mean(app, argc, argv);
     return code == 0 ? kExitOk : kExitUsage;
   }
   try {

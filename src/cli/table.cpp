@@ -38,17 +38,33 @@ std::string text(const nlohmann::json& o, const char* key) {
 std::string verdict_word(const std::string& v) { return v == "not_judged" ? "not judged" : v.empty() ? "-" : v; }
 }  // namespace
 
-void print_run_claims(std::ostream& os, const nlohmann::json& claims) {
-  TextTable t({"claim", "verdict", "value", "threshold", "reason"});
+void print_run_claims(std::ostream& os, const nlohmann::json& claims, const nlohmann::json& theorem2_claims) {
+  const bool thm2_column = theorem2_claims.is_array() && !theorem2_claims.empty();
+  std::vector<std::string> head = {"claim", "verdict", "value", "threshold", "reason"};
+  if (thm2_column) head.insert(head.begin() + 1, "Thm 2");
+  TextTable t(head);
   for (const auto& [name, c] : claims.items()) {
     if (!c.is_object()) continue;
     std::string label = name;
     if (c.contains("quantity") && c["quantity"].is_string()) label += " (" + c["quantity"].get<std::string>() + ")";
     // theorem2_assumptions is no claim: it says whether the run is inside (|w~(0)| against its bound).
     const std::string verdict = c.contains("verdict") ? verdict_word(text(c, "verdict")) : text(c, "status");
-    if (name == "theorem2_assumptions") label += " (|w~(0)| vs bound)";
-    t.add({label, verdict.empty() ? "-" : verdict, number_cell(c.value("value", nlohmann::json())),
-           number_cell(c.value("threshold", nlohmann::json())), text(c, "reason")});
+    std::string reason = text(c, "reason");
+    if (name == "theorem2_assumptions") {
+      label += " (|w~(0)| vs bound)";
+      // The assumptions that failed, by name (the JSON's `failed` list), when no reason says it.
+      std::string failed;
+      for (const auto& f : c.value("failed", nlohmann::json::array()))
+        if (f.is_string()) failed += (failed.empty() ? "" : ", ") + f.get<std::string>();
+      if (!failed.empty()) reason = "failed: " + failed + (reason.empty() ? "" : "; " + reason);
+    }
+    std::vector<std::string> row = {label, verdict.empty() ? "-" : verdict, number_cell(c.value("value", nlohmann::json())),
+                                    number_cell(c.value("threshold", nlohmann::json())), reason};
+    if (thm2_column) {
+      const bool in = std::find(theorem2_claims.begin(), theorem2_claims.end(), nlohmann::json(name)) != theorem2_claims.end();
+      row.insert(row.begin() + 1, name == "theorem2_assumptions" ? "assumption" : in ? "yes" : "no (reported only)");
+    }
+    t.add(row);
   }
   t.print(os);
 }
@@ -61,7 +77,7 @@ void print_study_claims(std::ostream& os, const nlohmann::json& report) {
     const std::string& name = item.key();
     const nlohmann::json& c = item.value();
     auto n = [&c](const char* k) { return c.contains(k) ? c[k].dump() : std::string("-"); };
-    t.add({name, c.value("part_of_theorem2", false) ? "yes" : "no", n("holds_inside"), n("fails_inside"),
+    t.add({name, c.value("part_of_theorem2", false) ? "yes" : "no (reported only)", n("holds_inside"), n("fails_inside"),
            n("not_judged_inside"), n("holds_outside"), n("fails_outside"), n("not_judged_outside"),
            text(c, "status_inside")});
   }
@@ -94,8 +110,12 @@ void print_study(std::ostream& os, const nlohmann::json& rep, const std::string&
     os << "  " << text(v["failure_probability_inside"], "text") << '\n';
   if (numerical && v.contains("numerical_failure_probability") && v["numerical_failure_probability"].is_object())
     os << "  " << text(v["numerical_failure_probability"], "text") << '\n';
-  os << "claims (runs; README \"Claims\"):\n";
+  os << "claims (runs; README \"Reading a verdict\"):\n";
   print_study_claims(os, rep);
+  for (const auto& item : rep.at("claims").items())
+    if (!item.value().value("part_of_theorem2", true))
+      os << "  " << item.key() << " is not a Theorem 2 claim: reported, not part of the verdict\n";
+  print_study_breakdown(os, rep);
 }
 
 }  // namespace quadsim::cli

@@ -4,6 +4,8 @@
 // would resolve silently to the last one) as a ConfigError at its path.
 #include "quadsim/io/json_reader.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <set>
 #include <string>
 #include <type_traits>
@@ -26,6 +28,31 @@ std::string line_column(const std::string& text, std::size_t byte) {
     }
   }
   return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+/// The word (letters, digits, sign, dot) around byte offset `byte` (1-based, as nlohmann counts).
+std::string word_at(const std::string& text, std::size_t byte) {
+  auto in_word = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '+' || c == '.'; };
+  std::size_t b = std::min(byte == 0 ? 0 : byte - 1, text.size());
+  while (b > 0 && in_word(text[b - 1])) --b;
+  std::size_t e = b;
+  while (e < text.size() && in_word(text[e])) ++e;
+  return text.substr(b, e - b);
+}
+
+/// NaN, Infinity, inf, -Infinity, ... (what other tools write for non-finite numbers).
+bool is_non_finite_word(std::string w) {
+  if (!w.empty() && (w[0] == '-' || w[0] == '+')) w.erase(0, 1);
+  for (char& c : w) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return w == "nan" || w == "inf" || w == "infinity";
+}
+
+/// nlohmann's message without its own "[json.exception.parse_error.101] parse error at line L, column C: "
+/// (the position is given once, ours).
+std::string without_position(const std::string& what) {
+  const std::size_t p = what.find("parse error at line ");
+  const std::size_t colon = p == std::string::npos ? p : what.find(": ", p);
+  return colon == std::string::npos ? what : what.substr(colon + 2);
 }
 
 // SAX handler: nlohmann's own DOM builder plus the JSON path of the value being parsed, so that a
@@ -77,7 +104,9 @@ class PathTrackingSax {
       throw ConfigError(p.empty() ? "(top level)" : p,
                         "must be a finite number (got " + token + ", which overflows a double; " + where + ")");
     }
-    throw ConfigError("", "malformed JSON at " + where + ": " + e.what());
+    if (const std::string word = word_at(text_, byte); is_non_finite_word(word))
+      throw ConfigError(path(true), word + " is not JSON; use null or a number (" + where + ")");
+    throw ConfigError("", "malformed JSON at " + where + ": " + without_position(e.what()));
   }
 
  private:

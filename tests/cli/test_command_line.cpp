@@ -464,9 +464,15 @@ SCENARIO("--set overrides a config value, validated like the file and recorded",
   WHEN("a replay is given an override") {
     REQUIRE(box.quadsim("montecarlo -q -c small.json -o r.json").code == 0);
     const Result r = box.quadsim("run --replay r.json --index 1 --set controller.k_q=2 -o out");
-    THEN("it is refused: a replay flies the report's config") {
-      CHECK(r.code == 2);
-      CHECK(contains(r.err, "--set"));
+    REQUIRE(box.quadsim("run --replay r.json --index 1 -o plain").code == 0);
+    THEN("it flies the report's run from its start with the override, recorded as such") {
+      CHECK(r.code == 0);
+      const json s = box.load("out/summary.json"), plain = box.load("plain/summary.json");
+      CHECK(s["overrides"] == json({"controller.k_q=2"}));
+      CHECK(s["config"]["controller"]["k_q"] == 2.0);
+      CHECK(plain["config"]["controller"]["k_q"] != 2.0);
+      CHECK(s["config"]["initial_state"] == plain["config"]["initial_state"]);
+      CHECK(s["replay"]["index"] == 1);
     }
   }
 }
