@@ -91,7 +91,7 @@ void print_failed_claims(std::ostream& os, const json& rep) {
       if (thr.is_number())
         value = q + number_cell(w["value"].get<double>() * thr.get<double>()) + " (" + number_cell(w["value"]) + " x threshold)";
     }
-    t.add({name, thm2 ? "yes" : "no (reported only)", std::to_string(fi), std::to_string(fo),
+    t.add({name, thm2 ? "yes" : "no", std::to_string(fi), std::to_string(fo),
            w.is_object() ? at_or_null(w, "index").dump() : "-",
            w.is_object() ? (at_or_null(w, "inside_assumptions") == true ? "yes" : "no") : "-",
            w.is_object() && at_or_null(w, "status").is_string() ? w["status"].get<std::string>() : "-", value, threshold});

@@ -62,11 +62,16 @@ void print_run_claims(std::ostream& os, const nlohmann::json& claims, const nloh
                                     number_cell(c.value("threshold", nlohmann::json())), reason};
     if (thm2_column) {
       const bool in = std::find(theorem2_claims.begin(), theorem2_claims.end(), nlohmann::json(name)) != theorem2_claims.end();
-      row.insert(row.begin() + 1, name == "theorem2_assumptions" ? "assumption" : in ? "yes" : "no (reported only)");
+      row.insert(row.begin() + 1, name == "theorem2_assumptions" ? "assumption" : in ? "yes" : "no");
     }
     t.add(row);
   }
   t.print(os);
+  if (thm2_column)
+    for (const auto& [name, c] : claims.items())
+      if (c.is_object() && name != "theorem2_assumptions" &&
+          std::find(theorem2_claims.begin(), theorem2_claims.end(), nlohmann::json(name)) == theorem2_claims.end())
+        os << "  Thm 2 \"no\": " << name << " is not a Theorem 2 claim: reported, not part of the verdict\n";
 }
 
 void print_study_claims(std::ostream& os, const nlohmann::json& report) {
@@ -77,7 +82,7 @@ void print_study_claims(std::ostream& os, const nlohmann::json& report) {
     const std::string& name = item.key();
     const nlohmann::json& c = item.value();
     auto n = [&c](const char* k) { return c.contains(k) ? c[k].dump() : std::string("-"); };
-    t.add({name, c.value("part_of_theorem2", false) ? "yes" : "no (reported only)", n("holds_inside"), n("fails_inside"),
+    t.add({name, c.value("part_of_theorem2", false) ? "yes" : "no", n("holds_inside"), n("fails_inside"),
            n("not_judged_inside"), n("holds_outside"), n("fails_outside"), n("not_judged_outside"),
            text(c, "status_inside")});
   }
@@ -114,7 +119,7 @@ void print_study(std::ostream& os, const nlohmann::json& rep, const std::string&
   print_study_claims(os, rep);
   for (const auto& item : rep.at("claims").items())
     if (!item.value().value("part_of_theorem2", true))
-      os << "  " << item.key() << " is not a Theorem 2 claim: reported, not part of the verdict\n";
+      os << "  Thm 2 \"no\": " << item.key() << " is not a Theorem 2 claim: reported, not part of the verdict\n";
   print_study_breakdown(os, rep);
 }
 

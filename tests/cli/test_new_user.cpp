@@ -104,8 +104,8 @@ SCENARIO("a failing study's table shows failures by status and claim, worst runs
       CHECK(contains(line_starting(r.out, "decay rate [1/s]"), " " + g4(d) + " " + std::to_string(dat) + " "));
     }
     THEN("the claim that is not Theorem 2's says so in its row") {
-      CHECK(contains(line_starting(r.out, "lyapunov_nonincreasing"), "no (reported only)"));
-      CHECK(contains(r.out, "lyapunov_nonincreasing is not a Theorem 2 claim"));
+      CHECK(contains(line_starting(r.out, "lyapunov_nonincreasing"), "lyapunov_nonincreasing no "));
+      CHECK(contains(r.out, "lyapunov_nonincreasing is not a Theorem 2 claim: reported, not part of the verdict"));
     }
   }
   GIVEN("a study whose threshold lies above every run's min |u_d|") {
@@ -223,7 +223,7 @@ TEST_CASE("montecarlo and compare fly a controller rate the 100 Hz output rate d
   CHECK(contains(r.err, "simulation.output_rate_hz: must divide controller.rate_hz"));
 }
 
-TEST_CASE("--set refuses empty keys and overflowing numbers; a NaN in a file is named as such", "[cli]") {
+TEST_CASE("set overrides refuse empty keys and overflowing numbers, and a NaN in a file is named as such", "[cli]") {
   const Sandbox box;
   const std::string cfg = quote(kSrc + "/configs/tilt30_recovery.json");
   for (const char* bad : {"vehicle..mass=3", ".vehicle.mass=3", "vehicle.mass.=3", "controller.[0]=1"}) {
@@ -284,7 +284,7 @@ TEST_CASE("falsify takes -c and short claim names, and prints margins for people
   CHECK(contains(box.quadsim("falsify --help").out, "ud = ud_bounded_away_from_zero"));
 }
 
-TEST_CASE("--help says which numbers are reals and which commands exit 130", "[cli]") {
+TEST_CASE("the help says which numbers are reals and which commands exit 130", "[cli]") {
   const Sandbox box;
   const std::string top = box.quadsim("--help").out;
   CHECK(contains(top, "(--until-bound 1e-3, --confidence 0.95) are real numbers"));
@@ -337,7 +337,7 @@ TEST_CASE("config list --long prints whole descriptions", "[cli]") {
   CHECK(contains(flat, want));
 }
 
-SCENARIO("--resume refuses an edited partial report and a target holding another study", "[cli]") {
+SCENARIO("resume refuses an edited partial report and a target holding another study", "[cli]") {
   const Sandbox box;
   REQUIRE(box.quadsim("montecarlo -q -c small.json -o whole.json").code == 0);
   const json whole = box.load("whole.json");
@@ -386,13 +386,14 @@ TEST_CASE("merge names a bad input before complaining about its output", "[cli]"
   CHECK_FALSE(contains(r.err, "exists and merge replaces"));
 }
 
-TEST_CASE("run's table has a Thm 2 column and a verdict line; a study config says what it flies", "[cli]") {
+TEST_CASE("run's table has a Thm 2 column and a verdict line, and a study config says what it flies", "[cli]") {
   const Sandbox box;
   const Result r = box.quadsim("run " + quote(kSrc + "/configs/tilt30_recovery.json") + " -o out");
   REQUIRE(r.code == 0);
   CHECK(contains(line_starting(r.out, "claim "), "Thm 2"));
   CHECK(contains(line_starting(r.out, "ud_bounded_away_from_zero"), " yes "));
-  CHECK(contains(line_starting(r.out, "lyapunov_nonincreasing"), "no (reported only)"));
+  CHECK(contains(line_starting(r.out, "lyapunov_nonincreasing"), "lyapunov_nonincreasing no "));
+  CHECK(contains(r.out, "lyapunov_nonincreasing is not a Theorem 2 claim: reported, not part of the verdict"));
   const json s = box.load("out/summary.json");
   const std::string v = s["claims"]["theorem2_verdict"];
   CHECK(contains(r.out, std::string("Theorem 2 on this flight: ") + (v == "holds" ? "its claims hold" : v == "fails" ? "a claim FAILS" : "not judged") +

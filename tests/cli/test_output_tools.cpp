@@ -91,12 +91,15 @@ SCENARIO("montecarlo and merge print the verdict and the claim table, --json the
     REQUIRE(r.code == 0);
     const json rep = box.load("r.json");
     THEN("stdout names the runs, the verdict and one row per claim with the counts of the report") {
+      // The claim table ends where the breakdown under it (runs by status, failed claims, margins) starts.
+      REQUIRE(contains(r.out, "runs by status:"));
+      const std::string table = r.out.substr(0, r.out.find("runs by status:"));
       CHECK(contains(r.out, "r.json: 6 of 6 runs; inside Theorem 2's assumptions: "));
       CHECK(contains(r.out, "verdict: Theorem 2 holds"));
       for (const auto& [name, c] : rep["claims"].items()) {
         INFO(name);
-        REQUIRE(count_lines_with(r.out, "  " + name + " ") == 1);
-        std::istringstream in(r.out);
+        REQUIRE(count_lines_with(table, "  " + name + " ") == 1);
+        std::istringstream in(table);
         for (std::string line; std::getline(in, line);)
           if (line.find("  " + name + " ") == 0) {
             std::istringstream cells(line);
