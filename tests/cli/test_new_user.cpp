@@ -414,3 +414,17 @@ TEST_CASE("run names the failed assumption in its table", "[cli]") {
   CHECK(contains(line_starting(r.out, "theorem2_assumptions"), "failed: " + failed));
   CHECK(contains(r.out, "(failed: " + failed));
 }
+
+TEST_CASE("certify blames the gains, not checks.lyapunov_Q, when huge gains break the certificate", "[cli]") {
+  const Sandbox box;
+  const std::string cfg = quote(kSrc + "/configs/tilt30_recovery.json");
+  const Result r = box.quadsim("certify " + cfg + " --set 'controller.K_v=[1e300,1e300,1e300]'");
+  CHECK(r.code == 2);
+  CHECK(contains(r.err, "tilt30_recovery.json: controller: the certificate cannot be computed for these gains"));
+  CHECK(contains(r.err, "the largest gain is controller.K_v[0] = 1e+300"));
+  CHECK_FALSE(contains(r.err, "json: checks.lyapunov_Q:"));
+  // Control: a Q of the wrong size is still Q's fault, named as before.
+  const Result q = box.quadsim("certify " + cfg + " --set 'checks.lyapunov_Q=[1,2]'");
+  CHECK(q.code == 2);
+  CHECK(contains(q.err, "checks.lyapunov_Q: must be 6x6"));
+}
