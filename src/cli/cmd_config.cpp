@@ -87,6 +87,9 @@ nlohmann::json resolved(const std::string& path) {
   try {
     config = io::parse_config(doc, path);
     nlohmann::json j = io::to_json(config);
+    // The description is kept, whole, so that `config show NAME > mine.json` carries it.
+    if (doc.is_object() && doc.contains("description") && doc["description"].is_string())
+      j["description"] = doc["description"];
     if (doc.is_object() && doc.contains("montecarlo"))
       j["montecarlo"] = montecarlo::to_json(io::parse_montecarlo(doc, config.simulation.divergence));
     return j;
@@ -140,7 +143,8 @@ Command add_config(CLI::App& app) {
   auto long_list = std::make_shared<bool>(false);
   list->add_flag("-l,--long", *long_list, "Each config's whole description");
   auto show_arg = std::make_shared<std::string>();
-  CLI::App* show = cfg->add_subcommand("show", "Print the resolved config (includes read, --set applied, defaults filled in)");
+  CLI::App* show = cfg->add_subcommand("show", "Print the resolved config (includes read, --set applied, defaults filled in,\n"
+                                               "the description kept whole)");
   show->add_option("config", *show_arg, "A config file, or the NAME of a shipped one (quadsim config list)")
       ->required()->type_name("FILE|NAME");
   add_set_option(*show);

@@ -203,6 +203,8 @@ TEST_CASE("a copied config whose vehicle include breaks suggests config show", "
   REQUIRE(shown.code == 0);
   std::ofstream(box.path("shown.json")) << shown.out;
   CHECK(box.quadsim("certify shown.json -o c.json").code == 0);
+  // ... and keeps the description, whole.
+  CHECK(json::parse(shown.out)["description"] == json::parse(slurp(kSrc + "/configs/tilt30_recovery.json"))["description"]);
 }
 
 TEST_CASE("montecarlo and compare fly a controller rate the 100 Hz output rate does not divide", "[cli]") {
