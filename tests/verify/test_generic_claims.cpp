@@ -178,3 +178,28 @@ SCENARIO("a controller failure says what stopped the flight", "[verify][sim][con
     }
   }
 }
+
+SCENARIO("recovery's tilt bound is decided as acos decides it, also within 1e-9 of the bound's cosine", "[verify][metrics]") {
+  const control::Reference hover(control::HoverReference{Vector3d::Zero()});
+  const verify::RecoveryCriteria crit;  // 5 degrees
+  const auto recovered_at = [&](double tilt_deg) {
+    verify::FlightMetricsObserver obs(hover, crit, 0.0, 0.01);
+    control::ControlOutput out;
+    control::Diagnostics d;
+    const model::StateVector x = model::make_state(Vector3d::Zero(), Vector3d::Zero(),
+                                                   math::q_axis(Vector3d::UnitX(), tilt_deg * math::kPi / 180.0),
+                                                   Vector3d::Zero());
+    obs.observe(0.0, x, out, d, true);
+    const verify::FlightMetrics m = obs.finish();
+    // The independent decision: the tilt angle itself against the bound.
+    const bool by_acos = math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi <= crit.tilt_deg;
+    CHECK(m.recovered == by_acos);
+    CHECK(m.final_recovery_ratio == Approx(tilt_deg / crit.tilt_deg));
+    return m.recovered;
+  };
+  CHECK(recovered_at(4.0));
+  CHECK_FALSE(recovered_at(6.0));
+  // 1e-7 degrees from the bound: cosines 1.5e-10 apart, inside the ±1e-9 band where acos decides.
+  CHECK(recovered_at(5.0 - 1e-7));
+  CHECK_FALSE(recovered_at(5.0 + 1e-7));
+}

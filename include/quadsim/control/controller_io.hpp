@@ -16,10 +16,6 @@ struct ControlOutput {
   Eigen::Vector4d rotor_speed_sq = Eigen::Vector4d::Zero();   ///< commanded Ω_i² [rad²/s²] (may be < 0, ideal actuator)
 };
 
-/// The generic diagnostics of a sample, which every controller fills and the controller-independent
-/// monitors and logs read (not used by the plant). A controller's own quantities (Kang's q̃, ω̃_r, e)
-/// live in a type derived from this one beside that controller (its `DiagnosticsType`), reached through
-/// a DetailRef by the observer that knows the controller.
 /// Why a controller's update() returned false (the flight then ends with status controller_failure).
 enum class ControllerFailure : unsigned char {
   None,              ///< update() succeeded
@@ -27,6 +23,10 @@ enum class ControllerFailure : unsigned char {
   HeadingUndefined,  ///< the desired body z axis is parallel to the heading direction: no desired yaw axis
 };
 
+/// The generic diagnostics of a sample, which every controller fills and the controller-independent
+/// monitors and logs read (not used by the plant). A controller's own quantities (Kang's q̃, ω̃_r, e)
+/// live in a type derived from this one beside that controller (its `DiagnosticsType`), reached through
+/// a DetailRef by the observer that knows the controller.
 struct Diagnostics {
   /// The tracking fields are set (x_d_W .. psi_d, u_d_W, ud_norm, w_tilde_B, attitude_error,
   /// rate_error): every closed-loop controller (Kang, Lee, PX4); false for the open loop.

@@ -69,7 +69,11 @@ class FlightMetricsObserver final : public sim::FlightObserver {
   /// `period` T [s].
   FlightMetricsObserver(const control::Reference& reference, const RecoveryCriteria& criteria, double max_rotor_speed,
                         double period)
-      : reference_(&reference), criteria_(criteria), max_rotor_(max_rotor_speed), T_(period) {}
+      : reference_(&reference), criteria_(criteria), max_rotor_(max_rotor_speed), T_(period) {
+    const double c = std::cos(criteria.tilt_deg * math::kPi / 180.0);
+    cos_within_ = c + 1e-9;
+    cos_outside_ = c - 1e-9;
+  }
 
   /// Also measure the errors against the reference at the samples with t ≥ `settling_time` [s] (max and
   /// RMS); off (+inf) by default.
@@ -88,12 +92,12 @@ class FlightMetricsObserver final : public sim::FlightObserver {
     m_.altitude_lost = std::max(m_.altitude_lost, z0_ - z);
     if (diag.has_tracking) m_.min_ud_norm = std::min(m_.min_ud_norm, diag.ud_norm);
     const control::DesiredSignals r = reference_->evaluate(t);
-    const double tilt = math::tilt_angle(model::attitude_WB(x)) * 180.0 / math::kPi;
+    const double cos_tilt = math::body_z(model::attitude_WB(x)).z();
     const double e_x = (model::position_W(x) - r.x).norm(), e_v = (model::velocity_W(x) - r.v).norm();
     const double w = model::body_rate_B(x).norm();
-    inside_ = e_x <= criteria_.position && e_v <= criteria_.velocity && tilt <= criteria_.tilt_deg &&
+    inside_ = e_x <= criteria_.position && e_v <= criteria_.velocity && tilt_within(cos_tilt) &&
               w <= criteria_.body_rate;
-    last_[0] = e_x, last_[1] = e_v, last_[2] = tilt, last_[3] = w;
+    last_[0] = e_x, last_[1] = e_v, last_[2] = cos_tilt, last_[3] = w;
     if (t >= settle_) track(e_x, e_v);
     if (!inside_) last_outside_ = t;
     else if (std::isnan(entered_) || last_outside_ >= entered_) entered_ = t;
@@ -117,7 +121,7 @@ class FlightMetricsObserver final : public sim::FlightObserver {
     m.recovered = !first_ && inside_;
     if (!first_)
       m.final_recovery_ratio = std::max({last_[0] / criteria_.position, last_[1] / criteria_.velocity,
-                                         last_[2] / criteria_.tilt_deg, last_[3] / criteria_.body_rate});
+                                         tilt_deg(last_[2]) / criteria_.tilt_deg, last_[3] / criteria_.body_rate});
     if (m.tracking_samples > 0) {
       m.rms_position_error = std::sqrt(sum_ex2_ / m.tracking_samples);
       m.rms_velocity_error = std::sqrt(sum_ev2_ / m.tracking_samples);
@@ -128,6 +132,15 @@ class FlightMetricsObserver final : public sim::FlightObserver {
   }
 
  private:
+  static double tilt_deg(double cos_tilt) { return std::acos(std::clamp(cos_tilt, -1.0, 1.0)) * 180.0 / math::kPi; }
+  /// tilt ≤ criteria.tilt_deg for the body z axis' vertical component cos_tilt, as tilt_deg(cos_tilt) ≤
+  /// tilt_deg decides it: acos is decreasing, so away from the bound's cosine (±1e-9, far wider than acos's
+  /// rounding) the comparison of cosines gives the same answer without the acos.
+  bool tilt_within(double cos_tilt) const {
+    if (cos_tilt >= cos_within_) return true;
+    if (cos_tilt <= cos_outside_) return false;
+    return tilt_deg(cos_tilt) <= criteria_.tilt_deg;
+  }
   void track(double e_x, double e_v) {
     if (m_.tracking_samples++ == 0) m_.max_position_error = m_.max_velocity_error = 0.0;
     m_.max_position_error = std::max(m_.max_position_error, e_x);
@@ -142,7 +155,8 @@ class FlightMetricsObserver final : public sim::FlightObserver {
   FlightMetrics m_;
   bool first_ = true, inside_ = false;
   double z0_ = 0.0;
-  double last_[4] = {0, 0, 0, 0};  ///< the last sample's ‖x − x_r‖, ‖v − v_r‖, tilt [deg], ‖ω‖
+  double last_[4] = {0, 0, 1, 0};  ///< the last sample's ‖x − x_r‖, ‖v − v_r‖, cos(tilt), ‖ω‖
+  double cos_within_ = 1.0, cos_outside_ = 1.0;  ///< cos(tilt bound) ± 1e-9 (tilt_within)
   double settle_ = std::numeric_limits<double>::infinity();       ///< tracking from this time [s]
   double sum_ex2_ = 0.0, sum_ev2_ = 0.0;                           ///< Σ e_x², Σ e_v² after settling
   double last_outside_ = std::numeric_limits<double>::quiet_NaN();  ///< last sample outside the bounds
