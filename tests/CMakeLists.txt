@@ -88,3 +88,13 @@ add_test(NAME "tools: every public type in include/quadsim has a doc comment"
   COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/check_doc_comments.py)
 set_tests_properties("tools: the doc-comment checker flags an undocumented type (self-test)"
   "tools: every public type in include/quadsim has a doc comment" PROPERTIES LABELS tools TIMEOUT 60)
+
+# tools/setup.sh, without installing or building anything (tests/tools/test_setup_script.py): usage errors
+# exit 2 before anything runs; each mode's package list (--print-packages) is the documented one and covers
+# every find_package() and the tools' Python imports; run installs and builds only what the binary needs
+# (the quadsim target), test and build everything; libsundials-dev only on the SUNDIALS fallback path; one
+# timing line per step. apt-get, dpkg-query, cmake and ctest are stubs there.
+add_test(NAME "tools: setup.sh installs and builds per mode only what it needs, usage errors exit 2"
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_setup_script.py ${PROJECT_SOURCE_DIR})
+set_tests_properties("tools: setup.sh installs and builds per mode only what it needs, usage errors exit 2"
+  PROPERTIES LABELS tools TIMEOUT 300)

@@ -14,6 +14,10 @@
 #   stdout, and nothing else (all messages go to stderr):
 #   cmake -S . -B build -DSUNDIALS_DIR="$(tools/build_sundials.sh)"
 #
+# Needs (tools/setup.sh installs them in every mode): a C compiler (gcc), make, cmake, tar with xz
+# (xz-utils), and apt for `apt-get source --download-only`, which only downloads (no dpkg-dev: nothing
+# is unpacked with dpkg-source). Not Debian's libsundials-dev: quadsim then uses this install's headers,
+# libraries and CMake package alone.
 # Environment: SUNDIALS_CFLAGS (default "-O3 -fno-semantic-interposition": 2.5 % faster than -O2, same results;
 # the flag lets calls inside the library skip the PLT), JOBS (default nproc), QUADSIM_SKIP_APT=1 to never
 # touch apt (the source must then already be in build/_deps/sundials-src).
@@ -48,6 +52,11 @@ sudo_cmd() {
     log "need root (or sudo) for: $*"; return 1; fi
 }
 
+# 0. The tools the build needs, named when missing (before anything is downloaded).
+for tool in cc make cmake tar xz; do
+  command -v "$tool" >/dev/null || { log "$tool is missing (tools/setup.sh installs gcc make cmake xz-utils)"; exit 1; }
+done
+
 # 1. The source package: apt-get source needs a deb-src entry for the suite of the binary packages.
 mkdir -p "$src_dl"
 orig="$(ls "$src_dl"/sundials_${version}*.orig.tar.* 2>/dev/null | head -1 || true)"
@@ -67,7 +76,8 @@ Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
 EOF
     sudo_cmd apt-get update -q >/dev/null
   fi
-  # The source of exactly the installed binary package when there is one.
+  # The source of exactly the installed binary package when there is one (libsundials-dev is not needed
+  # and not installed by tools/setup.sh, so usually the suite's newest source of 6.4.1).
   binver="$(dpkg-query -W -f='${Version}' libsundials-dev 2>/dev/null || true)"
   fetch() { (cd "$src_dl" && apt-get source --download-only "sundials${binver:+=$binver}" >/dev/null 2>&1); }
   fetch || { sudo_cmd apt-get update -q >/dev/null && fetch; } || {
@@ -79,7 +89,6 @@ fi
 #    test lists and installed headers only, nothing that is compiled into the libraries we use.
 rm -rf "$src_dir" "$bld"
 mkdir -p "$src_dir"
-command -v xz >/dev/null || { log "xz is missing (apt-get install xz-utils)"; exit 1; }
 tar -xf "$orig" -C "$src_dir" --strip-components=1
 
 # 3. Configure and build: shared libraries (the SUNDIALS::*_shared targets quadsim links), 64-bit

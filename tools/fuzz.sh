@@ -48,8 +48,17 @@ command -v python3 >/dev/null || { echo "fuzz: python3 is needed to write the di
 dict="$build_dir/fuzz-config.dict"
 python3 tools/fuzz_dict.py --output "$dict"
 
+# SUNDIALS: tools/setup.sh's optimised source build when it is there, else Debian's libsundials-dev
+# (which tools/setup.sh installs only when the source build fails).
+sundials=()
+if [ -f build/_deps/sundials-install/lib/cmake/sundials/SUNDIALSConfig.cmake ]; then
+  sundials=(-DSUNDIALS_DIR="$here/build/_deps/sundials-install/lib/cmake/sundials")
+else
+  dpkg-query -W -f='${Status}' libsundials-dev 2>/dev/null | grep -q "install ok installed" ||
+    apt_install libsundials-dev
+fi
 CC=clang CXX=clang++ cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADSIM_FUZZ=ON \
-  -DQUADSIM_BUILD_TESTS=OFF -DQUADSIM_BUILD_BENCH=OFF >/dev/null
+  -DQUADSIM_BUILD_TESTS=OFF -DQUADSIM_BUILD_BENCH=OFF "${sundials[@]}" >/dev/null
 cmake --build "$build_dir" -j "$jobs" --target fuzz_config
 fuzzer="$build_dir/tests/fuzz/fuzz_config"
 

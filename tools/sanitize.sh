@@ -33,8 +33,12 @@ case "$mode" in
     ;;
 esac
 
+# SUNDIALS: tools/setup.sh's optimised source build when it is there, else Debian's libsundials-dev.
+sundials=()
+[ -f build/_deps/sundials-install/lib/cmake/sundials/SUNDIALSConfig.cmake ] &&
+  sundials=(-DSUNDIALS_DIR="$here/build/_deps/sundials-install/lib/cmake/sundials")
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DQUADSIM_SANITIZE="$sanitize" \
-  -DQUADSIM_BUILD_BENCH=OFF >/dev/null
+  -DQUADSIM_BUILD_BENCH=OFF "${sundials[@]}" >/dev/null
 cmake --build "$build_dir" -j "$jobs" "${targets[@]}"
 
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1}"
