@@ -17,6 +17,7 @@ Exit 0 when every check passes, 1 with a FAIL line per failed check.
 import os
 import re
 import shutil
+import signal
 import stat
 import subprocess
 import sys
@@ -54,8 +55,16 @@ def check(ok, what, detail=""):
 
 
 def run(args, env=None, cwd=None):
-    return subprocess.run(args, env=env, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                          timeout=60)
+    """Runs ARGS in its own process group, killed whole after 60 s (a set-up that builds must not linger)."""
+    p = subprocess.Popen(args, env=env, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    try:
+        out, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(p.pid, signal.SIGKILL)
+        out, err = p.communicate()
+        err += "\n(killed after 60 s)"
+    return subprocess.CompletedProcess(args, p.returncode, out, err)
 
 
 def setup_in(repo, *args, env=None):
@@ -83,7 +92,9 @@ def package_lists():
     documented = header_lists()
     printed = {}
     for mode, want in EXPECTED.items():
-        p = setup_in(SRC, "--print-packages", mode)
+        with Sandbox() as sb:  # stubs first on PATH: a set-up that ignored the option would install nothing
+            p = sb.setup("--print-packages", mode)
+            check(not sb.calls(), f"--print-packages {mode} calls no apt-get, dpkg-query or cmake")
         got = p.stdout.split()
         printed[mode] = set(got)
         check(p.returncode == 0 and set(got) == want,
@@ -157,6 +168,7 @@ case "$(basename "$0")" in
     pkg="${!#}"
     case " $STUB_INSTALLED " in *" ALL "* | *" $pkg "*) printf 'install ok installed' ;; *) exit 1 ;; esac ;;
   sudo) exec "$@" ;;
+  tee) cat >/dev/null ;;
 esac
 exit 0
 """
@@ -173,7 +185,7 @@ class Sandbox:
             shutil.copy(os.path.join(SRC, "tools", f), os.path.join(self.repo, "tools", f))
         stubs = os.path.join(self.dir, "stubs")
         os.makedirs(stubs)
-        for name in ("apt-get", "dpkg-query", "cmake", "ctest", "sudo"):
+        for name in ("apt-get", "dpkg-query", "cmake", "ctest", "sudo", "tee"):
             path = os.path.join(stubs, name)
             with open(path, "w") as f:
                 f.write(STUB)
