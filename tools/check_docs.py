@@ -21,6 +21,9 @@ import re
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _common  # noqa: E402
+
 MAX_README_LINES = 250
 MAX_CELL_CHARS = 300
 
@@ -181,10 +184,8 @@ def self_test():
     for name, (readme, page, expect) in cases.items():
         with tempfile.TemporaryDirectory() as d:
             os.makedirs(os.path.join(d, "docs"))
-            with open(os.path.join(d, "README.md"), "w", encoding="utf-8") as f:
-                f.write(readme)
-            with open(os.path.join(d, "docs", "p.md"), "w", encoding="utf-8") as f:
-                f.write(page)
+            _common.write_text(os.path.join(d, "README.md"), readme)
+            _common.write_text(os.path.join(d, "docs", "p.md"), page)
             problems, _ = check(d)
         ok = (not problems) if expect is None else (len(problems) == 1 and expect in problems[0])
         print(f"{'ok  ' if ok else 'FAIL'} {name}: {problems if problems else 'no problem found'}")

@@ -24,14 +24,17 @@ Standard library only.
 import argparse
 import json
 import math
+import os
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _common  # noqa: E402
 
 SCHEMA = "quadsim.compare/1"
 
 
 def fail(message):
-    print(f"count_lee_losses: error: {message}", file=sys.stderr)
-    sys.exit(2)
+    _common.fail("count_lee_losses", message, 2)
 
 
 def binom_cdf(k, n, p):
@@ -142,11 +145,10 @@ def paired(a, b):
 
 def load(path):
     try:
-        with open(path, encoding="utf-8") as f:
-            rep = json.load(f)
-    except (OSError, ValueError) as e:
-        fail(f"cannot read {path}: {e}")
-    if not isinstance(rep, dict) or rep.get("schema") != SCHEMA:
+        rep = _common.load_json(path, "report")
+    except _common.InputError as e:
+        fail(str(e))
+    if rep.get("schema") != SCHEMA:
         fail(f"{path} is not a {SCHEMA} report")
     if not rep.get("configurations"):
         fail(f"{path} has no configurations")

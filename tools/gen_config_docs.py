@@ -30,7 +30,7 @@ import os
 import sys
 import tempfile
 
-import _atomic
+import _common
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMA = os.path.join("configs", "schema", "quadsim.config.schema.json")
@@ -304,7 +304,7 @@ def same(a, b):
 
 def check_defaults(quadsim):
     import subprocess
-    schema = json.load(open(os.path.join(ROOT, SCHEMA), encoding="utf-8"))
+    schema = _common.load_json(os.path.join(ROOT, SCHEMA), "schema")
     gen = Generator(schema)
     problems, unchecked, checked = [], set(), set()
     with tempfile.TemporaryDirectory() as d:
@@ -329,10 +329,9 @@ def check_defaults(quadsim):
 
 def generate():
     try:
-        with open(os.path.join(ROOT, SCHEMA), encoding="utf-8") as f:
-            schema = json.load(f)
-    except (OSError, json.JSONDecodeError) as e:
-        raise SchemaError(f"{SCHEMA}: cannot read: {e}") from None
+        schema = _common.load_json(os.path.join(ROOT, SCHEMA), "schema", shown=SCHEMA)
+    except _common.InputError as e:
+        raise SchemaError(str(e)) from None
     try:
         with open(os.path.join(ROOT, INTRO), encoding="utf-8") as f:
             intro = f.read()
@@ -367,7 +366,7 @@ def main():
         print(f"gen_config_docs: {e}", file=sys.stderr)
         return 2
     if not args.check:
-        _atomic.write_text_atomically(os.path.join(ROOT, OUTPUT), text, prefix=".gen_config_docs.")
+        _common.write_text(os.path.join(ROOT, OUTPUT), text, prefix=".gen_config_docs.")
         print(f"gen_config_docs: wrote {OUTPUT}", file=sys.stderr)
         return 0
     try:

@@ -83,9 +83,12 @@ void print_failed_claims(std::ostream& os, const json& rep) {
     if (at_or_null(w, "threshold").is_number()) threshold = number_cell(w["threshold"]);
     else if (!threshold_key(name, w).empty()) threshold = number_cell(at_or_null(checks, threshold_key(name, w).c_str()));
     std::string value = number_cell(at_or_null(w, "value"));
-    // A converged entry's value is the largest error/threshold ratio, unless the entry carries its own
-    // threshold: shown as the error itself (ratio x threshold), named, with the ratio beside it.
-    if (name == "converged" && !at_or_null(w, "threshold").is_number() && at_or_null(w, "value").is_number()) {
+    // A converged entry's value is the error itself, named, with its ratio to the threshold beside it
+    // (reports before the entry had `ratio` stored the ratio as the value: shown as ratio x threshold).
+    if (name == "converged" && at_or_null(w, "ratio").is_number() && at_or_null(w, "value").is_number()) {
+      const std::string q = at_or_null(w, "quantity").is_string() ? w["quantity"].get<std::string>() + " " : "";
+      value = q + number_cell(w["value"]) + " (" + number_cell(w["ratio"]) + " x threshold)";
+    } else if (name == "converged" && !at_or_null(w, "threshold").is_number() && at_or_null(w, "value").is_number()) {
       const json thr = at_or_null(checks, threshold_key(name, w).c_str());
       const std::string q = at_or_null(w, "quantity").is_string() ? w["quantity"].get<std::string>() + " " : "";
       if (thr.is_number())

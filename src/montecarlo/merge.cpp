@@ -56,6 +56,8 @@ json merge_checked_reports(const std::vector<json>& shards, const verify::Checke
   json rep = build_report(model, resolved, mc, all, complete, 0, 1,
                           {{"wall_s", wall}, {"cpu_s", cpu}, {"merged_from", shards.size()}});
   if (!missing.empty()) rep["missing_shards"] = {{"of", m}, {"indices", missing}};
+  // The study's notes (e.g. an ignored initial_state) are its config's, the same in every shard.
+  if (shards.front().contains("notes")) rep["notes"] = shards.front()["notes"];
   return rep;
 }
 

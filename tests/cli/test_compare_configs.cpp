@@ -30,7 +30,7 @@ SCENARIO("the RotorPy-tuned Lee configs validate and carry RotorPy's gains scale
     THEN("they are valid Lee configs with k_x = m kp, k_v = m kd, k_R = J_xx kp_att, k_Omega = J_xx kd_att") {
       CHECK(ok.code == 0);
       INFO(ok.err);
-      CHECK(std::count(ok.out.begin(), ok.out.end(), '\n') == 2);
+      CHECK(std::count(ok.out.begin(), ok.out.end(), '\n') == 4);  // a valid line and a vehicle line each
       CHECK(contains(ok.out, "lee_rotorpy.json: valid (lee controller"));
       CHECK(contains(ok.out, "lee_rotorpy_lag.json: valid (lee controller"));
       REQUIRE(shown.code == 0);

@@ -80,9 +80,10 @@ SCENARIO("a failing study's table shows failures by status and claim, worst runs
       const std::string row = line_starting(r.out, "converged yes " + rep["claims"]["converged"]["fails_inside"].dump());
       CHECK_FALSE(row.empty());
       CHECK(contains(row, " " + w["index"].dump() + " yes " + w["status"].get<std::string>() + " "));
-      // value = the error itself: the stored ratio times its threshold (checks.converged_position 1e-12)
+      // value = the error itself, with its ratio to the threshold (checks.converged_position 1e-12)
       REQUIRE(w["quantity"] == "position_error");
-      CHECK(contains(row, "position_error " + g4(w["value"].get<double>() * 1e-12) + " (" + g4(w["value"].get<double>()) +
+      CHECK(w["ratio"].get<double>() == Approx(w["value"].get<double>() / 1e-12));
+      CHECK(contains(row, "position_error " + g4(w["value"].get<double>()) + " (" + g4(w["ratio"].get<double>()) +
                               " x threshold) 1e-12"));
       const std::string replay = "quadsim run --replay r.json --index " + w["index"].dump() + " --output out/run_" + w["index"].dump();
       CHECK(contains(r.out, "converged (run " + w["index"].dump() + "): " + replay));

@@ -125,6 +125,26 @@ def cmake_coverage(printed):
             check("catch2" not in printed["run"], "run does not install catch2 (it builds no test)")
 
 
+def imported_modules(path):
+    """The top-level modules a Python file imports: import statements (parsed, so a docstring's words are
+    not taken for one) and the names passed to tools/_common.py's require_modules(prog, "numpy", ...)."""
+    import ast
+    tree = ast.parse(open(path, encoding="utf-8").read(), path)
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found.update(a.name.split(".")[0] for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.add(node.module.split(".")[0])
+        elif isinstance(node, ast.Call):
+            f = node.func
+            name = f.attr if isinstance(f, ast.Attribute) else f.id if isinstance(f, ast.Name) else ""
+            if name == "require_modules":
+                found.update(a.value.split(".")[0] for a in node.args[1:]
+                             if isinstance(a, ast.Constant) and isinstance(a.value, str))
+    return found
+
+
 def python_coverage(printed):
     local = {os.path.splitext(f)[0] for f in os.listdir(os.path.join(SRC, "tools"))}
     files = []
@@ -137,17 +157,15 @@ def python_coverage(printed):
                     files.append(p)
     seen, done = set(), set()
     for p in files:
-        for m in re.finditer(r"^\s*(?:import|from)\s+([A-Za-z_][\w.]*(?:\s*,\s*[A-Za-z_][\w.]*)*)", open(p).read(), re.M):
-            for mod in m.group(1).split(","):
-                top = mod.strip().split(".")[0]
-                if top in sys.stdlib_module_names or top in local or top == "__future__":
-                    continue
-                seen.add(top)
-                if (p, top) in done:
-                    continue
-                done.add((p, top))
-                if check(top in PYTHON_PACKAGES, f"{os.path.relpath(p, SRC)}: import {top} has a Debian package"):
-                    check(PYTHON_PACKAGES[top] in printed["test"], f"import {top}: test installs {PYTHON_PACKAGES[top]}")
+        for top in sorted(imported_modules(p)):
+            if top in sys.stdlib_module_names or top in local or top == "__future__":
+                continue
+            seen.add(top)
+            if (p, top) in done:
+                continue
+            done.add((p, top))
+            if check(top in PYTHON_PACKAGES, f"{os.path.relpath(p, SRC)}: import {top} has a Debian package"):
+                check(PYTHON_PACKAGES[top] in printed["test"], f"import {top}: test installs {PYTHON_PACKAGES[top]}")
     check({"numpy", "matplotlib"} <= seen, "the import scan finds the plot tools' numpy and matplotlib")
 
 
