@@ -199,7 +199,11 @@ SCENARIO("recovery's tilt bound is decided as acos decides it, also within 1e-9 
   };
   CHECK(recovered_at(4.0));
   CHECK_FALSE(recovered_at(6.0));
-  // 1e-7 degrees from the bound: cosines 1.5e-10 apart, inside the ±1e-9 band where acos decides.
+  // 1e-7 degrees from the bound: cosines 1.5e-10 apart, inside the ±1e-9 band where acos decides (the
+  // branch this case is for: asserted, not assumed).
+  const double cos_bound = std::cos(crit.tilt_deg * math::kPi / 180.0);
+  for (const double tilt : {5.0 - 1e-7, 5.0 + 1e-7})
+    CHECK(std::abs(std::cos(tilt * math::kPi / 180.0) - cos_bound) < 1e-9);
   CHECK(recovered_at(5.0 - 1e-7));
   CHECK_FALSE(recovered_at(5.0 + 1e-7));
 }
