@@ -34,18 +34,6 @@ namespace {
 
 namespace imp = montecarlo::importance;
 
-/// A real option in (lo, hi] (or [lo, hi] with closed_lo): plain decimal notation, named in the error.
-double real_option(const std::string& option, const std::string& text, double lo, double hi, const char* range) {
-  const char* b = text.c_str();
-  char* e = nullptr;
-  errno = 0;
-  const double x = std::strtod(b, &e);
-  const bool starts_ok = !text.empty() && (std::isdigit(static_cast<unsigned char>(text[0])) || text[0] == '.');
-  if (!starts_ok || e != b + text.size() || errno != 0 || !std::isfinite(x) || !(x > lo && x <= hi))
-    throw io::ConfigError(option, std::string("must be a number in ") + range + " (got \"" + text + "\")");
-  return x;
-}
-
 std::string claim_list() {
   std::string s;
   for (int c = 0; c < verify::kClaimCount; ++c)

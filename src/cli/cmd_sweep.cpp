@@ -11,6 +11,7 @@
 
 #include "common.hpp"
 #include "provenance.hpp"
+#include "study_point.hpp"
 #include "quadsim/io/output.hpp"
 #include "table.hpp"
 
@@ -29,19 +30,6 @@ struct Axis {
   std::vector<nlohmann::json> values;
 };
 
-double spec_number(const std::string& text, const std::string& whole) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(v))
-    throw io::ConfigError("--vary", "\"" + whole + "\": \"" + text + "\" is not a finite number");
-  return v;
-}
-
 /// KEY=lin:a:b:k, KEY=log:a:b:k (a, b > 0) or KEY=[v1, v2, ...] (JSON values).
 Axis parse_axis(const std::string& text) {
   const std::size_t eq = text.find('=');
@@ -54,7 +42,7 @@ Axis parse_axis(const std::string& text) {
     std::stringstream ss(spec.substr(4));
     for (std::string part; std::getline(ss, part, ':');) f.push_back(part);
     if (f.size() != 3) throw io::ConfigError("--vary", "\"" + text + "\": " + spec.substr(0, 3) + " needs a:b:k");
-    const double lo = spec_number(f[0], text), hi = spec_number(f[1], text);
+    const double lo = finite_number(f[0], "--vary", text), hi = finite_number(f[1], "--vary", text);
     const std::optional<std::uint64_t> k = decimal(f[2]);
     if (!k || *k < 1 || *k > 1000) throw io::ConfigError("--vary", "\"" + text + "\": k must be a decimal integer in [1, 1000]");
     const bool log = spec[1] == 'o';
@@ -77,11 +65,17 @@ Axis parse_axis(const std::string& text) {
   return a;
 }
 
-/// The document of one grid point: the config, then --set, then the point's values.
-nlohmann::json point_document(const nlohmann::json& base, const std::vector<Axis>& axes, const std::vector<std::size_t>& at) {
-  nlohmann::json doc = base;
-  for (std::size_t d = 0; d < axes.size(); ++d) apply_assignment(doc, axes[d].key + "=" + axes[d].values[at[d]].dump());
-  return doc;
+/// The assignments of one grid point, as --set would give them.
+std::vector<std::string> point_assignments(const std::vector<Axis>& axes, const std::vector<std::size_t>& at) {
+  std::vector<std::string> out;
+  for (std::size_t d = 0; d < axes.size(); ++d) out.push_back(axes[d].key + "=" + axes[d].values[at[d]].dump());
+  return out;
+}
+
+std::string point_name(const std::vector<std::string>& assignments) {
+  std::string where;
+  for (const std::string& a : assignments) where += (where.empty() ? "" : ", ") + a;
+  return where;
 }
 
 /// What a sweep keeps of one point's Monte-Carlo report (its per-run table is left out: replay a point
@@ -93,28 +87,14 @@ nlohmann::json point_summary(const nlohmann::json& rep) {
   return p;
 }
 
-/// The study of one point, or a ConfigError naming the point when its document is invalid.
-nlohmann::json fly_point(const nlohmann::json& doc, const std::string& source, unsigned threads) {
-  io::Config config;
-  montecarlo::MonteCarloConfig mc;
-  try {
-    config = io::parse_config(doc, source);
-    mc = io::parse_montecarlo(doc, config.simulation.divergence);
-    take_exact_seed(doc, mc);
-  } catch (const io::ConfigError& e) {
-    throw e.with_source(source);
-  }
-  nlohmann::json resolved = io::to_json(config);
-  resolved.erase("initial_state");
-  resolved["montecarlo"] = montecarlo::to_json(mc);
-  auto model = make_model(config, source);
+/// The Monte-Carlo report of one point.
+nlohmann::json fly_point(const StudyPoint& point, unsigned threads) {
   montecarlo::BatchOptions opt;
   opt.threads = threads;
   opt.progress = false;
   opt.stop = &stop_flag();
-  const montecarlo::BatchResult b = montecarlo::run_batch(model, mc, opt);
-  nlohmann::json rep = montecarlo::build_report(*model, resolved, mc, b.records, b.complete, 0, 1, {{"wall_s", b.wall_s}});
-  return rep;
+  const montecarlo::BatchResult b = montecarlo::run_batch(point.model, point.mc, opt);
+  return montecarlo::build_report(*point.model, point.resolved, point.mc, b.records, b.complete, 0, 1, {{"wall_s", b.wall_s}});
 }
 
 std::string cell_fraction(const nlohmann::json& c, const char* k, const char* interval) {
@@ -165,12 +145,8 @@ int cmd_sweep(const SweepArgs& a) {
   for (const std::string& v : a.vary) axes.push_back(parse_axis(v));
   if (axes.size() == 2 && axes[0].key == axes[1].key) throw io::ConfigError("--vary", "the two keys are the same");
   check_report_path(a.output);
-  nlohmann::json base = a.config.empty() ? io::parse_json_text(io::default_config_text()) : read_config_document(a.config);
-  apply_overrides(base);
-  if (base.is_object() && (!base.contains("montecarlo") || base["montecarlo"].is_object())) {
-    if (a.n_given) base["montecarlo"]["n"] = numeric_option("--n", a.n, 1, kMaxRuns);
-    if (a.seed_given) base["montecarlo"]["seed"] = numeric_option("--seed", a.seed, 0, kMaxSeed);
-  }
+  const nlohmann::json base =
+      search_base_document(a.config, a.n_given ? &a.n : nullptr, a.seed_given ? &a.seed : nullptr);
   const std::string source = a.config.empty() ? "<embedded default>" : a.config;
   // Every point is validated before the first flight: a bad value is refused naming its point.
   std::vector<std::vector<std::size_t>> grid;
@@ -178,16 +154,8 @@ int cmd_sweep(const SweepArgs& a) {
     for (std::size_t j = 0; j < (axes.size() > 1 ? axes[1].values.size() : 1); ++j)
       grid.push_back(axes.size() > 1 ? std::vector<std::size_t>{i, j} : std::vector<std::size_t>{i});
   for (const auto& at : grid) {
-    nlohmann::json doc = point_document(base, axes, at);
-    fit_output_rate(doc);
-    try {
-      io::Config c = io::parse_config(doc, source);
-      (void)io::parse_montecarlo(doc, c.simulation.divergence);
-    } catch (const io::ConfigError& e) {
-      std::string where;
-      for (std::size_t d = 0; d < axes.size(); ++d) where += (d ? ", " : "") + axes[d].key + "=" + axes[d].values[at[d]].dump();
-      throw io::ConfigError("--vary", "the point " + where + " is not a valid config: " + e.what());
-    }
+    const std::vector<std::string> as = point_assignments(axes, at);
+    (void)prepare_point(point_document(base, as), source, "--vary", point_name(as));
   }
   probe_writable(a.output);
   install_interrupt_handlers();
@@ -202,9 +170,8 @@ int cmd_sweep(const SweepArgs& a) {
   rep["points"] = nlohmann::json::array();
   bool complete = true;
   for (std::size_t p = 0; p < grid.size() && complete; ++p) {
-    nlohmann::json doc = point_document(base, axes, grid[p]);
-    fit_output_rate(doc);
-    const nlohmann::json r = fly_point(doc, source, threads);
+    const std::vector<std::string> as = point_assignments(axes, grid[p]);
+    const nlohmann::json r = fly_point(prepare_point(point_document(base, as), source, "--vary", point_name(as)), threads);
     complete = r.value("complete", false);
     nlohmann::json values = nlohmann::json::array();
     for (std::size_t d = 0; d < axes.size(); ++d) values.push_back(axes[d].values[grid[p][d]]);

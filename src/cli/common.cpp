@@ -11,6 +11,7 @@
 #include <charconv>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -401,6 +402,17 @@ extern "C" void on_signal(int) {
 void install_interrupt_handlers() {
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+}
+
+double real_option(const std::string& option, const std::string& text, double lo, double hi, const char* range) {
+  const char* b = text.c_str();
+  char* e = nullptr;
+  errno = 0;
+  const double x = std::strtod(b, &e);
+  const bool starts_ok = !text.empty() && (std::isdigit(static_cast<unsigned char>(text[0])) || text[0] == '.');
+  if (!starts_ok || e != b + text.size() || errno != 0 || !std::isfinite(x) || !(x > lo && x <= hi))
+    throw io::ConfigError(option, std::string("must be a number in ") + range + " (got \"" + text + "\")");
+  return x;
 }
 
 }  // namespace quadsim::cli

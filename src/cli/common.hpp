@@ -49,6 +49,7 @@ Command add_config(CLI::App& app);
 Command add_compare(CLI::App& app);
 Command add_falsify(CLI::App& app);
 Command add_sweep(CLI::App& app);
+Command add_margin(CLI::App& app);
 
 /// Digits only, read in base 10: no sign, no spaces, no 0x; leading zeros are plain decimal ("010" = 10).
 /// Empty if `text` is not such a number or does not fit in 64 bits.
@@ -57,6 +58,10 @@ std::optional<std::uint64_t> decimal(const std::string& text);
 /// A numeric command-line option: decimal, in [lo, hi], or a usage error naming the option,
 /// e.g. `--n: must be a decimal integer in [1, 100000000] (got "-5")`.
 std::uint64_t numeric_option(const std::string& option, const std::string& text, std::uint64_t lo, std::uint64_t hi);
+
+/// A real option in (lo, hi]: plain decimal notation (no sign), named in the error, e.g.
+/// `--level: must be a number in (0, 1) (got "x")`; `range` is the interval as the error prints it.
+double real_option(const std::string& option, const std::string& text, double lo, double hi, const char* range);
 
 /// The seed exactly as the document states it. parse_montecarlo reads numbers through a double, which
 /// cannot hold every integer above 2^53; the report must record (and the sampler use) the seed given.
