@@ -13,6 +13,7 @@
 #include "importance_cli.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
+#include "quadsim/montecarlo/study_refinement.hpp"
 #include "quadsim/verify/assumptions.hpp"
 #include "table.hpp"
 #include "until_bound.hpp"
@@ -22,6 +23,8 @@ namespace {
 
 struct McArgs {
   std::string config, output = "montecarlo.json", shard, n, seed, threads, resume, until_bound, confidence, max_n;
+  std::string refine_rate = std::to_string(montecarlo::kStudyRefinementLevels),
+              refine_max = std::to_string(montecarlo::kStudyRefinementMaxRuns);
   bool n_given = false, seed_given = false, threads_given = false, shard_given = false, output_given = false,
        resume_given = false, until_bound_given = false, confidence_given = false, max_n_given = false;
   bool quiet = false, progress = false, json = false;
@@ -164,10 +167,42 @@ void check_resume_target(const std::string& target, const McArgs& a) {
                                         "finished report, or remove " + target);
 }
 
+/// Rate refinement of the runs inside that fail a claim (montecarlo/study_refinement.hpp): flown once the
+/// study is complete, added as `rate_refinement` and as one sentence in the verdict. Nothing is added
+/// when no run inside fails (so such a report is unchanged) or with --refine-rate 0.
+void add_rate_refinement(nlohmann::json& rep, const Study& s, const verify::CheckedModel& model,
+                         const std::vector<montecarlo::RunRecord>& records, int levels, std::size_t max_runs,
+                         unsigned threads, bool quiet) {
+  const std::uint64_t violations = rep["verdict"].value("runs_inside_with_a_failed_claim", std::uint64_t{0});
+  if (levels == 0 || violations == 0) return;
+  const double base = s.config.controller.rate_hz;
+  if (std::string(model.claim_set_name()) != "kang") {
+    rep["rate_refinement"] = {{"skipped", "rate refinement flies the kang claim set only"}};
+    return;
+  }
+  while (levels > 0 && std::ldexp(base, levels) > sim::kMaxControllerRateHz) --levels;
+  if (levels == 0) {
+    rep["rate_refinement"] = {{"skipped", "controller.rate_hz x 2 is above the highest controller rate"}};
+    return;
+  }
+  if (!quiet)
+    std::fprintf(stderr, "[montecarlo] rate refinement: up to %zu of %llu violation(s) inside at %d higher rates\n",
+                 max_runs, static_cast<unsigned long long>(violations), levels);
+  bool complete = true;
+  const auto refined = montecarlo::refine_violations(model, s.config, s.config.checks, s.mc, records, levels, max_runs,
+                                                     threads, &stop_flag(), complete);
+  nlohmann::json runs = nlohmann::json::array();
+  for (const auto& r : refined) runs.push_back(montecarlo::refined_run_json(r));
+  rep["rate_refinement"] = montecarlo::refinement_section(runs, violations, levels, max_runs, base, complete);
+  rep["verdict"]["rate_refinement"] = rep["rate_refinement"]["text"];
+}
+
 int cmd_montecarlo(const McArgs& a) {
   if (a.quiet && a.progress) throw io::ConfigError("", "-q/--quiet and --progress are mutually exclusive");
   // Every number of the command line is checked (and named) before anything else is read.
   const unsigned threads = a.threads_given ? static_cast<unsigned>(numeric_option("--threads", a.threads, 1, kMaxThreads)) : 0;
+  const int refine_levels = static_cast<int>(numeric_option("--refine-rate", a.refine_rate, 0, montecarlo::kMaxRefinementLevels));
+  const std::size_t refine_max = numeric_option("--refine-max", a.refine_max, 1, 100000);
   if (!a.until_bound_given && (a.confidence_given || a.max_n_given))
     throw io::ConfigError(a.confidence_given ? "--confidence" : "--max-n", "needs --until-bound P");
   if (a.until_bound_given && a.shard_given)
@@ -236,6 +271,7 @@ int cmd_montecarlo(const McArgs& a) {
                                  {"flights_per_s", b.wall_s > 0 ? flown / b.wall_s : 0.0}};
   nlohmann::json rep =
       montecarlo::build_report(*model, s.resolved, s.mc, b.records, b.complete, s.shard_index, s.shard_count, timing);
+  if (b.complete) add_rate_refinement(rep, s, *model, b.records, refine_levels, refine_max, threads, a.quiet);
   if (a.resume_given) rep["timing"]["resumed_from"] = {{"report", a.resume}, {"runs_taken", s.prior.size()}};
   if (bound) add_until_bound(rep, until, bound->confidence);
   // An interrupted study never replaces an existing file (it may be a complete report), unless that
@@ -256,6 +292,8 @@ int cmd_montecarlo(const McArgs& a) {
     if (!io::writes_to_stdout(output)) std::cout << rep.dump(2) << '\n';  // with -o -, once
   } else if (!a.quiet) {
     print_study(table_stream(output), rep, output);  // on stderr when the report is on stdout
+    if (rep.contains("rate_refinement") && rep["rate_refinement"].contains("text"))
+      table_stream(output) << "rate refinement: " << rep["rate_refinement"]["text"].get<std::string>() << '\n';
   }
   // The partial report a finished resume consumed is removed when this study wrote it beside its target
   // (X.partial.json for X): every run of it is in the complete report.
@@ -350,6 +388,16 @@ Command add_montecarlo(CLI::App& app) {
       mcc->add_option("--max-n", a->max_n, "Cap on the runs of --until-bound, in [1, 100000000] (default: -n or\n"
                                            "montecarlo.n; not with -n)")
           ->type_name("N");
+  mcc->add_option("--refine-rate", a->refine_rate,
+                  "Rate refinement of the violations inside: each run inside the assumptions that fails a claim\n"
+                  "of the theorem's statement is flown again at controller.rate_hz x 2^k, k = 1..K, and classified\n"
+                  "sampled_data (the hold's effect) / persists / inconclusive; the verdict says which. K in [0, 6]\n"
+                  "(0: off); kang only")
+      ->type_name("K")
+      ->capture_default_str();
+  mcc->add_option("--refine-max", a->refine_max, "Refine at most this many violations (the first by index)")
+      ->type_name("M")
+      ->capture_default_str();
   add_importance_options(*mcc, a->imp);
   add_set_option(*mcc);
   mcc->add_flag("-q,--quiet", a->quiet, "No progress, no table and no summary line (not with --progress)");

@@ -74,7 +74,7 @@ SCENARIO("margin: a point's failures are those of the montecarlo study its repla
   CHECK(some_failures);
 }
 
-SCENARIO("margin: refusals are reports with exit 3; bad options exit 2 naming the option, nothing written", "[cli][margin]") {
+SCENARIO("margin: refusals are reports with exit 3, bad options exit 2 naming the option and nothing is written", "[cli][margin]") {
   const Sandbox box;
   GIVEN("a bracket in which every flight ends ok") {
     const Result r = box.quadsim("margin small.json --vary controller.rate_hz=200:400 --claim status --first-batch 10 "
@@ -105,5 +105,69 @@ SCENARIO("margin: refusals are reports with exit 3; bad options exit 2 naming th
     CHECK(r.code == 2);
     CHECK(r.err.find(option) != std::string::npos);
     CHECK_FALSE(fs::exists(box.path("x.json")));
+  }
+}
+
+SCENARIO("montecarlo: violations inside are refined in rate and the verdict says whose they are", "[cli][refinement]") {
+  const Sandbox box;
+  GIVEN("the default study at 26 Hz: its violations inside are effects of the hold") {
+    REQUIRE(box.quadsim("montecarlo --set controller.rate_hz=26 -n 200 -q -o r.json").code == 3);
+    const json r = box.load("r.json");
+    REQUIRE(r.contains("rate_refinement"));
+    const json& x = r["rate_refinement"];
+    const std::uint64_t violations = r["verdict"]["runs_inside_with_a_failed_claim"];
+    REQUIRE(violations > 0);
+    CHECK(x["violations_inside"] == violations);
+    CHECK(x["refined"] == std::min<std::uint64_t>(violations, 20));
+    CHECK(x["counts"]["sampled_data"] == x["refined"]);
+    CHECK(x["continuous_time"] == (violations <= 20 ? "holds" : "inconclusive"));
+    CHECK(r["verdict"]["rate_refinement"] == x["text"]);
+    for (const auto& run : x["runs"]) {
+      CHECK(run["pattern"].get<std::string>().find("at 26 Hz") != std::string::npos);
+    }
+    AND_THEN("without refinement the report is the same but for the refinement") {
+      REQUIRE(box.quadsim("montecarlo --set controller.rate_hz=26 -n 200 -q --refine-rate 0 -o off.json").code == 3);
+      json a = r, b = box.load("off.json");
+      a.erase("rate_refinement");
+      a["verdict"].erase("rate_refinement");
+      for (json* j : {&a, &b}) {
+        j->erase("provenance");
+        j->erase("timing");
+        j->erase("worst_runs");  // its replay commands name the report file
+      }
+      CHECK(a == b);
+    }
+    AND_THEN("at most --refine-max are refined, and then the reading is inconclusive") {
+      REQUIRE(box.quadsim("montecarlo --set controller.rate_hz=26 -n 200 -q --refine-max 2 -o two.json").code == 3);
+      const json t = box.load("two.json")["rate_refinement"];
+      CHECK(t["refined"] == 2);
+      CHECK(t["continuous_time"] == "inconclusive");
+      CHECK(t["runs"][0] == x["runs"][0]);
+    }
+    AND_THEN("three shards merge to the same refinement") {
+      for (int k = 1; k <= 3; ++k)
+        REQUIRE(box.quadsim("montecarlo --set controller.rate_hz=26 -n 200 -q --shard " + std::to_string(k) + "/3 -o s" +
+                            std::to_string(k) + ".json").code != 2);
+      box.quadsim("merge s1.json s2.json s3.json -o m.json");
+      const json m = box.load("m.json");
+      CHECK(m["rate_refinement"] == x);
+      CHECK(m["verdict"]["rate_refinement"] == x["text"]);
+    }
+  }
+  GIVEN("a convergence threshold no flight meets at any rate: the violations persist") {
+    REQUIRE(box.quadsim("montecarlo -c fails.json -q -o f.json").code == 3);
+    const json x = box.load("f.json")["rate_refinement"];
+    CHECK(x["continuous_time"] == "fails");
+    CHECK(x["counts"]["persists"].get<int>() > 0);
+  }
+  GIVEN("a study with no violation inside: no refinement section at all") {
+    REQUIRE(box.quadsim("montecarlo -c small.json -q -o ok.json").code == 0);
+    CHECK_FALSE(box.load("ok.json").contains("rate_refinement"));
+  }
+  GIVEN("a bad --refine-rate") {
+    const Result r = box.quadsim("montecarlo -c small.json -q --refine-rate 7 -o bad.json");
+    CHECK(r.code == 2);
+    CHECK(r.err.find("--refine-rate") != std::string::npos);
+    CHECK_FALSE(fs::exists(box.path("bad.json")));
   }
 }
