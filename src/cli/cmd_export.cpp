@@ -3,6 +3,7 @@
 
 #include "common.hpp"
 #include "quadsim/io/output.hpp"
+#include "sweep_report.hpp"
 
 namespace quadsim::cli {
 namespace {
@@ -26,6 +27,12 @@ int cmd_export(const std::string& report_path, const std::string& csv_path) {
   const nlohmann::json rep = read_json_file(report_path);
   check_report_path(csv_path, "--csv");
   probe_writable(csv_path, "--csv");
+  if (rep.value("schema", "") == "quadsim.sweep/1") {  // one row per point
+    io::write_file_atomic(csv_path, [&](std::ostream& os) { write_sweep_csv(os, rep); });
+    std::fprintf(stderr, "wrote %s (%zu points)\n", io::is_stdout_path(csv_path) ? "standard output" : csv_path.c_str(),
+                 rep["points"].size());
+    return 0;
+  }
   const montecarlo::MonteCarloConfig mc = study_of_report(rep, report_path).mc;
   const nlohmann::json& t = rep.at("runs");
   std::vector<std::string> cols;
@@ -61,11 +68,12 @@ int cmd_export(const std::string& report_path, const std::string& csv_path) {
 Command add_export(CLI::App& app) {
   auto in = std::make_shared<std::string>(), csv = std::make_shared<std::string>();
   CLI::App* exp = app.add_subcommand("export", "Write a Monte-Carlo report's per-run table as CSV, one row per run with its\n"
+                                               "initial state; a sweep report (quadsim.sweep/1): one row per point. Per run:\n"
                                                "initial state (x0..wz0: position [m], velocity [m/s], q_WB [w,x,y,z],\n"
                                                "body rate [rad/s]); empty fields are null (NaN), claim_* are true/false/empty\n"
                                                "(= not judged). For pandas: pd.read_csv(FILE).\n"
                                                "Example: quadsim export out/montecarlo.json --csv out/runs.csv");
-  exp->add_option("report", *in, "A quadsim.montecarlo/2 report")->required()->type_name("REPORT");
+  exp->add_option("report", *in, "A quadsim.montecarlo/2 or quadsim.sweep/1 report")->required()->type_name("REPORT");
   exp->add_option("--csv", *csv, "CSV file to write (atomically; - = stdout; a device, FIFO\n"
                                 "or symlink target is written, never replaced: docs/outputs_paths.md)")->required()->type_name("FILE");
   return {exp, [in, csv] { return cmd_export(*in, *csv); }};

@@ -7,6 +7,7 @@
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
 #include "quadsim/montecarlo/study_refinement.hpp"
+#include "sweep_report.hpp"
 #include "table.hpp"
 
 namespace quadsim::cli {
@@ -37,10 +38,39 @@ void merge_rate_refinement(nlohmann::json& merged, const std::vector<nlohmann::j
   merged["verdict"]["rate_refinement"] = merged["rate_refinement"]["text"];
 }
 
+/// Shards of a sweep (`sweep --shard K/M`) into the unsharded sweep report.
+int merge_sweeps(const std::vector<nlohmann::json>& shards, const std::string& out, bool out_given, bool json) {
+  nlohmann::json merged;
+  try {
+    merged = merge_sweep_reports(shards);
+  } catch (const std::runtime_error& e) {
+    throw io::ConfigError("", e.what());
+  }
+  check_report_path(out);
+  std::error_code ec;
+  if (!out_given && std::filesystem::exists(out, ec))
+    throw io::ConfigError("--output", out + " exists and merge replaces a file only when told to: give -o " + out);
+  probe_writable(out);
+  merged["provenance"] = provenance();
+  io::write_json_atomic(out, merged);
+  if (json) {
+    if (!io::writes_to_stdout(out)) std::cout << merged.dump(2) << '\n';
+  } else {
+    print_sweep(table_stream(out), merged);
+  }
+  if (merged.contains("missing_points")) {
+    std::fprintf(stderr, "error: merge: point(s) %s of the sweep missing: %s is marked complete=false\n",
+                 merged["missing_points"].dump().c_str(), out.c_str());
+    return kExitRuntime;
+  }
+  return kExitOk;
+}
+
 int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bool out_given, bool json) {
   // The inputs first: a bad input (a folder, not a report, another study) is the error to hear about.
   std::vector<nlohmann::json> shards;
   for (const auto& p : inputs) shards.push_back(read_json_file(p));
+  if (!shards.empty() && shards[0].value("schema", "") == "quadsim.sweep/1") return merge_sweeps(shards, out, out_given, json);
   nlohmann::json merged;
   try {
     merged = io::merge_reports(shards);

@@ -44,17 +44,6 @@ struct Study {
   std::optional<UntilBound> bound;  ///< resume of an interrupted --until-bound study: its stored rule
 };
 
-/// The shard of --shard K/M (K 1-based) as (K−1, M).
-std::pair<std::uint64_t, std::uint64_t> parse_shard(const std::string& text) {
-  const std::size_t slash = text.find('/');
-  const std::optional<std::uint64_t> k = slash == std::string::npos ? std::nullopt : decimal(text.substr(0, slash));
-  const std::optional<std::uint64_t> m = slash == std::string::npos ? std::nullopt : decimal(text.substr(slash + 1));
-  if (!k || !m || *k < 1 || *k > *m || *m > kMaxRuns)
-    throw io::ConfigError("--shard", "must be K/M, decimal integers with 1 <= K <= M <= " + std::to_string(kMaxRuns) +
-                                         " (got \"" + text + "\")");
-  return {*k - 1, *m};
-}
-
 /// A new study from -c CONFIG (or the embedded default), -n, -s, --shard and --set.
 Study new_study(const McArgs& a) {
   const std::optional<std::uint64_t> n = a.n_given ? std::optional(numeric_option("--n", a.n, 1, kMaxRuns)) : std::nullopt;

@@ -7,11 +7,13 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "common.hpp"
 #include "provenance.hpp"
 #include "study_point.hpp"
+#include "sweep_report.hpp"
 #include "quadsim/io/output.hpp"
 #include "table.hpp"
 
@@ -19,9 +21,10 @@ namespace quadsim::cli {
 namespace {
 
 struct SweepArgs {
-  std::string config, output = "sweep.json", n, seed, threads;
+  std::string config, output = "sweep.json", n, seed, threads, shard, resume;
   std::vector<std::string> vary;
-  bool n_given = false, seed_given = false, threads_given = false, quiet = false, json = false;
+  bool n_given = false, seed_given = false, threads_given = false, quiet = false, json = false, shard_given = false,
+       resume_given = false;
 };
 
 /// One swept key and its values (each a JSON value, as --set would give it).
@@ -84,7 +87,38 @@ nlohmann::json point_summary(const nlohmann::json& rep) {
   nlohmann::json p;
   for (const char* k : {"n", "finished", "complete", "verdict", "inside_assumptions", "failures", "claims", "generic_claims"})
     if (rep.contains(k)) p[k] = rep[k];
+  // The worst run of each failing claim, by index: replay it with the point's montecarlo command, then
+  // `quadsim run --replay POINT.json --index I`.
+  nlohmann::json worst = nlohmann::json::object();
+  if (rep.contains("worst_runs"))
+    for (const auto& [claim, list] : rep["worst_runs"].items())
+      if (list.is_array() && !list.empty() && list[0].contains("index")) worst[claim] = list[0]["index"];
+  p["worst_runs"] = worst;
   return p;
+}
+
+/// The command that flies one point's study on its own (its per-run table, for replaying its worst runs).
+std::string point_replay(const SweepArgs& a, const nlohmann::json& base, const std::vector<std::string>& assignments) {
+  std::string cmd = "quadsim montecarlo";
+  if (!a.config.empty()) cmd += " -c " + shell_word(a.config);
+  for (const std::string& o : overrides()) cmd += " --set " + shell_word(o);
+  for (const std::string& as : assignments) cmd += " --set " + shell_word(as);
+  const nlohmann::json& mc = base.contains("montecarlo") ? base["montecarlo"] : nlohmann::json::object();
+  if (mc.contains("n")) cmd += " -n " + mc["n"].dump();
+  if (mc.contains("seed")) cmd += " -s " + mc["seed"].dump();
+  return cmd + " -o sweep_point.json";
+}
+
+/// The points a partial report (--resume) has finished, by grid index, after checking it is this sweep's.
+std::map<std::size_t, nlohmann::json> finished_points(const std::string& path, const nlohmann::json& axes) {
+  const nlohmann::json prev = read_json_file(path);
+  if (prev.value("schema", "") != "quadsim.sweep/1")
+    throw io::ConfigError("--resume", path + " is not a quadsim.sweep/1 report");
+  if (prev["axes"] != axes) throw io::ConfigError("--resume", path + " sweeps other keys or values than --vary gives");
+  std::map<std::size_t, nlohmann::json> done;
+  for (const auto& p : prev["points"])
+    if (p.contains("index") && p["report"].value("complete", false)) done[p["index"].get<std::size_t>()] = p;
+  return done;
 }
 
 /// The Monte-Carlo report of one point.
@@ -104,6 +138,9 @@ std::string cell_fraction(const nlohmann::json& c, const char* k, const char* in
   std::snprintf(b, sizeof b, "%.3g [%.3g, %.3g]", c[k].get<double>(), i[0].get<double>(), i[1].get<double>());
   return b;
 }
+
+
+}  // namespace
 
 void print_sweep(std::ostream& os, const nlohmann::json& rep) {
   std::vector<std::string> head;
@@ -138,6 +175,85 @@ void print_sweep(std::ostream& os, const nlohmann::json& rep) {
   t.print(os);
 }
 
+
+nlohmann::json merge_sweep_reports(const std::vector<nlohmann::json>& shards) {
+  if (shards.empty()) throw std::runtime_error("merge: no sweep report given");
+  const nlohmann::json& first = shards.front();
+  const nlohmann::json shard0 = first.value("shard", nlohmann::json{{"count", 1}});
+  std::map<std::size_t, nlohmann::json> points;
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < shards.size(); ++i) {
+    const nlohmann::json& s = shards[i];
+    const std::string which = "report " + std::to_string(i + 1);
+    if (s.value("schema", "") != "quadsim.sweep/1") throw std::runtime_error("merge: " + which + " is not a sweep report");
+    if (s["axes"] != first["axes"]) throw std::runtime_error("merge: " + which + " sweeps other keys or values");
+    if (s.value("source", "") != first.value("source", "")) throw std::runtime_error("merge: " + which + " has another config");
+    const nlohmann::json sh = s.value("shard", nlohmann::json{{"count", 1}});
+    if (sh["count"] != shard0["count"]) throw std::runtime_error("merge: " + which + " is a shard of another split");
+    std::size_t grid = 1;
+    for (const auto& ax : s["axes"]) grid *= ax["values"].size();
+    total = grid;
+    for (const auto& p : s["points"]) {
+      const std::size_t k = p.at("index").get<std::size_t>();
+      if (points.count(k)) throw std::runtime_error("merge: point " + std::to_string(k) + " is given twice");
+      points[k] = p;
+    }
+  }
+  nlohmann::json rep = first;
+  rep.erase("shard");
+  rep.erase("provenance");
+  rep["points"] = nlohmann::json::array();
+  bool complete = true;
+  nlohmann::json missing = nlohmann::json::array();
+  for (std::size_t k = 0; k < total; ++k) {
+    const auto it = points.find(k);
+    if (it == points.end()) {
+      missing.push_back(k);
+      complete = false;
+      continue;
+    }
+    complete = complete && it->second["report"].value("complete", false);
+    rep["points"].push_back(it->second);
+  }
+  rep["complete"] = complete;
+  if (!missing.empty()) rep["missing_points"] = missing;
+  return rep;
+}
+
+namespace {
+std::string csv_number(const nlohmann::json& v) { return v.is_number() ? v.dump() : ""; }
+}  // namespace
+
+void write_sweep_csv(std::ostream& os, const nlohmann::json& rep) {
+  std::vector<std::string> claims;
+  if (!rep["points"].empty())
+    for (const auto& [name, c] : rep["points"][0]["report"]["claims"].items())
+      if (c.is_object() && c.contains("fails_inside")) claims.push_back(name);
+  for (const auto& ax : rep["axes"]) os << ax["key"].get<std::string>() << ',';
+  os << "verdict,runs,inside,ok,diverged,crashed,controller_failure,solver_failure";
+  for (const auto& c : claims) os << ",fails_inside_" << c;
+  for (const char* g : {"recovered", "tracking_error_bounded"}) os << ',' << g << ',' << g << "_lo," << g << "_hi";
+  os << '\n';
+  for (const auto& p : rep["points"]) {
+    for (const auto& v : p["values"]) os << (v.is_string() ? v.get<std::string>() : v.dump()) << ',';
+    const auto& r = p["report"];
+    os << r["verdict"].value("status", "") << ',' << r.value("n", 0) << ','
+       << (r.contains("inside_assumptions") ? csv_number(r["inside_assumptions"]["count"]) : "");
+    for (const char* s : {"ok", "diverged", "crashed", "controller_failure", "solver_failure"})
+      os << ',' << (r["failures"].contains(s) ? csv_number(r["failures"][s]) : "");
+    for (const auto& c : claims) os << ',' << csv_number(r["claims"][c]["fails_inside"]);
+    for (const char* g : {"recovered", "tracking_error_bounded"}) {
+      const auto& gc = r["generic_claims"]["claims"][g];
+      const bool has = gc.is_object() && gc.contains("fraction") && gc["fraction"].is_number();
+      os << ',' << (has ? csv_number(gc["fraction"]) : "") << ','
+         << (has ? csv_number(gc["interval_95"]["fraction"][0]) : "") << ','
+         << (has ? csv_number(gc["interval_95"]["fraction"][1]) : "");
+    }
+    os << '\n';
+  }
+}
+
+namespace {
 int cmd_sweep(const SweepArgs& a) {
   if (a.vary.empty() || a.vary.size() > 2) throw io::ConfigError("--vary", "give one or two --vary KEY=SPEC");
   const unsigned threads = a.threads_given ? static_cast<unsigned>(numeric_option("--threads", a.threads, 1, kMaxThreads)) : 0;
@@ -157,28 +273,45 @@ int cmd_sweep(const SweepArgs& a) {
     const std::vector<std::string> as = point_assignments(axes, at);
     (void)prepare_point(point_document(base, as), source, "--vary", point_name(as));
   }
+  std::uint64_t shard = 0, shards = 1;
+  if (a.shard_given) std::tie(shard, shards) = parse_shard(a.shard);
+  const auto [begin, end] = montecarlo::shard_range(grid.size(), shard, shards);
+  nlohmann::json ax = nlohmann::json::array();
+  for (const Axis& x : axes) ax.push_back({{"key", x.key}, {"values", x.values}});
+  const std::map<std::size_t, nlohmann::json> prior = a.resume_given ? finished_points(a.resume, ax)
+                                                                     : std::map<std::size_t, nlohmann::json>{};
   probe_writable(a.output);
   install_interrupt_handlers();
   nlohmann::json rep;
   rep["schema"] = "quadsim.sweep/1";
   rep["source"] = source;
-  nlohmann::json ax = nlohmann::json::array();
-  for (const Axis& x : axes) ax.push_back({{"key", x.key}, {"values", x.values}});
   rep["axes"] = ax;
   rep["common_random_numbers"] = "every point flies the same montecarlo.seed and environment.seed: run i has the same "
                                  "start and the same world realisation at every point";
+  if (shards > 1) rep["shard"] = {{"index", shard + 1}, {"count", shards}, {"points", grid.size()}};
   rep["points"] = nlohmann::json::array();
   bool complete = true;
-  for (std::size_t p = 0; p < grid.size() && complete; ++p) {
+  for (std::size_t p = begin; p < end && complete; ++p) {
     const std::vector<std::string> as = point_assignments(axes, grid[p]);
-    const nlohmann::json r = fly_point(prepare_point(point_document(base, as), source, "--vary", point_name(as)), threads);
+    const StudyPoint point = prepare_point(point_document(base, as), source, "--vary", point_name(as));
+    if (const auto it = prior.find(p); it != prior.end()) {
+      if (it->second.value("config_hash", "") != montecarlo::config_hash(point.resolved))
+        throw io::ConfigError("--resume", "point " + point_name(as) + " of " + a.resume + " was flown with another config");
+      rep["points"].push_back(it->second);
+      continue;
+    }
+    const nlohmann::json r = fly_point(point, threads);
     complete = r.value("complete", false);
     nlohmann::json values = nlohmann::json::array();
     for (std::size_t d = 0; d < axes.size(); ++d) values.push_back(axes[d].values[grid[p][d]]);
-    rep["points"].push_back({{"values", values}, {"config_hash", r.value("config_hash", "")}, {"report", point_summary(r)}});
-    if (!a.quiet) std::fprintf(stderr, "[sweep] point %zu/%zu done\n", p + 1, grid.size());
+    rep["points"].push_back({{"index", p},
+                             {"values", values},
+                             {"config_hash", r.value("config_hash", "")},
+                             {"replay", point_replay(a, base, as)},
+                             {"report", point_summary(r)}});
+    if (!a.quiet) std::fprintf(stderr, "[sweep] point %zu/%zu done\n", p + 1 - begin, static_cast<std::size_t>(end - begin));
   }
-  rep["complete"] = complete && rep["points"].size() == grid.size();
+  rep["complete"] = complete && rep["points"].size() == end - begin;
   if (!overrides().empty()) rep["overrides"] = overrides();
   rep["provenance"] = provenance();
   io::write_json_atomic(a.output, rep);
@@ -209,11 +342,17 @@ Command add_sweep(CLI::App& app) {
   CLI::Option* seed_opt = sw->add_option("-s,--seed", a->seed, "Seed of every point's sampler")->type_name("SEED");
   CLI::Option* threads_opt = sw->add_option("-j,--threads", a->threads, "Worker threads; the report does not depend on it")
                                  ->type_name("THREADS");
+  CLI::Option* shard_opt = sw->add_option("--shard", a->shard, "Fly only slice K of M of the grid's points (1-based); `quadsim merge` "
+                                                            "joins the slices into the unsharded report")->type_name("K/M");
+  CLI::Option* resume_opt = sw->add_option("--resume", a->resume, "A partial sweep report of the same command: its finished "
+                                                               "points are taken, the rest flown")->type_name("PARTIAL.json");
   sw->add_option("-o,--output", a->output, "Report file (written atomically; - = stdout)")->type_name("FILE")->capture_default_str();
   add_set_option(*sw);
   sw->add_flag("-q,--quiet", a->quiet, "No progress and no table");
   sw->add_flag("--json", a->json, "Print the report JSON on stdout instead of the table");
-  return {sw, [a, n_opt, seed_opt, threads_opt] {
+  return {sw, [a, n_opt, seed_opt, threads_opt, shard_opt, resume_opt] {
+            a->shard_given = shard_opt->count() > 0;
+            a->resume_given = resume_opt->count() > 0;
             a->n_given = n_opt->count() > 0;
             a->seed_given = seed_opt->count() > 0;
             a->threads_given = threads_opt->count() > 0;

@@ -415,4 +415,14 @@ double real_option(const std::string& option, const std::string& text, double lo
   return x;
 }
 
+std::pair<std::uint64_t, std::uint64_t> parse_shard(const std::string& text) {
+  const std::size_t slash = text.find('/');
+  const std::optional<std::uint64_t> k = slash == std::string::npos ? std::nullopt : decimal(text.substr(0, slash));
+  const std::optional<std::uint64_t> m = slash == std::string::npos ? std::nullopt : decimal(text.substr(slash + 1));
+  if (!k || !m || *k < 1 || *k > *m || *m > kMaxRuns)
+    throw io::ConfigError("--shard", "must be K/M, decimal integers with 1 <= K <= M <= " + std::to_string(kMaxRuns) +
+                                         " (got \"" + text + "\")");
+  return {*k - 1, *m};
+}
+
 }  // namespace quadsim::cli

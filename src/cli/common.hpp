@@ -63,6 +63,10 @@ std::uint64_t numeric_option(const std::string& option, const std::string& text,
 /// `--level: must be a number in (0, 1) (got "x")`; `range` is the interval as the error prints it.
 double real_option(const std::string& option, const std::string& text, double lo, double hi, const char* range);
 
+/// The shard of --shard K/M (K 1-based, decimal, 1 <= K <= M <= kMaxRuns) as (K−1, M); a usage error
+/// naming --shard otherwise.
+std::pair<std::uint64_t, std::uint64_t> parse_shard(const std::string& text);
+
 /// The seed exactly as the document states it. parse_montecarlo reads numbers through a double, which
 /// cannot hold every integer above 2^53; the report must record (and the sampler use) the seed given.
 void take_exact_seed(const nlohmann::json& doc, montecarlo::MonteCarloConfig& mc);

@@ -26,7 +26,7 @@ SCENARIO("sweep: each point's claims and statuses are those of the montecarlo st
     const int rate = p["values"][0];
     INFO("rate " << rate);
     const std::string out = "mc_" + std::to_string(rate) + ".json";
-    REQUIRE(box.quadsim("montecarlo -c small.json -n 12 -q --set controller.rate_hz=" + std::to_string(rate) + " -o " + out)
+    REQUIRE(box.quadsim("montecarlo -c small.json -n 12 -q --refine-rate 0 --set controller.rate_hz=" + std::to_string(rate) + " -o " + out)
                 .code != 2);
     const json mc = box.load(out);
     CHECK(p["config_hash"] == mc["config_hash"]);
@@ -57,5 +57,51 @@ SCENARIO("sweep: bad specs and invalid points are refused before flying, naming 
     CHECK(r.code == 2);
     CHECK(r.err.find("--vary") != std::string::npos);
     CHECK_FALSE(fs::exists(box.path("x.json")));
+  }
+}
+
+SCENARIO("sweep: shards of the grid merge into the unsharded report byte for byte, and --resume takes finished points",
+         "[cli][sweep]") {
+  const Sandbox box;
+  const std::string cmd = "sweep small.json --vary 'controller.rate_hz=[10,25,400]' --vary controller.k_q=lin:1.5:2.5:3 -n 8 -q";
+  REQUIRE(box.quadsim(cmd + " -o full.json").code == 0);
+  for (int k = 1; k <= 4; ++k)
+    REQUIRE(box.quadsim(cmd + " --shard " + std::to_string(k) + "/4 -o s" + std::to_string(k) + ".json").code == 0);
+  CHECK(box.load("s1.json")["shard"]["count"] == 4);
+  REQUIRE(box.quadsim("merge s4.json s2.json s1.json s3.json -o m.json").code == 0);
+  CHECK(without_timing(box.load("m.json")) == without_timing(box.load("full.json")));
+  AND_THEN("a missing shard is named and the merge is marked incomplete (exit 1)") {
+    CHECK(box.quadsim("merge s1.json s2.json s3.json -o part.json").code == 1);
+    const json part = box.load("part.json");
+    CHECK_FALSE(part["complete"].get<bool>());
+    CHECK(part["missing_points"].size() == box.load("s4.json")["points"].size());
+    CHECK(box.quadsim("merge s1.json s1.json -o twice.json").code == 2);
+  }
+  AND_THEN("a sweep resumed from a partial report flies only the missing points and equals the full one") {
+    json partial = box.load("full.json");
+    partial["points"].erase(partial["points"].begin() + 4, partial["points"].end());
+    partial["points"][3]["report"]["complete"] = false;  // an interrupted point is flown again
+    partial["complete"] = false;
+    std::ofstream(box.path("partial.json")) << partial.dump();
+    REQUIRE(box.quadsim(cmd + " --resume partial.json -o resumed.json").code == 0);
+    CHECK(without_timing(box.load("resumed.json")) == without_timing(box.load("full.json")));
+    CHECK(box.quadsim("sweep small.json --vary 'controller.rate_hz=[10,400]' -n 8 -q --resume partial.json -o x.json").code == 2);
+  }
+  AND_THEN("export writes one CSV row per point, and each point names its worst runs and its replay command") {
+    REQUIRE(box.quadsim("export full.json --csv points.csv").code == 0);
+    std::ifstream in(box.path("points.csv"));
+    std::string header, line;
+    std::getline(in, header);
+    CHECK(header.rfind("controller.rate_hz,controller.k_q,verdict,runs,", 0) == 0);
+    int rows = 0;
+    while (std::getline(in, line)) ++rows;
+    CHECK(rows == 9);
+    const json p = box.load("full.json")["points"][0];  // 10 Hz: every run fails
+    REQUIRE(p["report"]["worst_runs"].contains("converged"));
+    const std::string replay = p["replay"];
+    REQUIRE(box.quadsim(replay.substr(8) + " -q").code == 3);
+    const json mc = box.load("sweep_point.json");
+    CHECK(mc["worst_runs"]["converged"][0]["index"] == p["report"]["worst_runs"]["converged"]);
+    CHECK(mc["claims"] == p["report"]["claims"]);
   }
 }
