@@ -48,10 +48,13 @@ montecarlo::MonteCarloConfig parse_montecarlo(const json& document, const sim::D
     mc.sampler.attitude = d == "uniform"        ? montecarlo::AttitudeDistribution::UniformSO3
                           : d == "tilt_limited" ? montecarlo::AttitudeDistribution::TiltLimited
                                                 : montecarlo::AttitudeDistribution::Fixed;
-    if (d == "tilt_limited")
+    if (d == "tilt_limited") {
       mc.sampler.max_tilt_deg = a->number("max_tilt_deg", 180.0);
-    else if (a->has("max_tilt_deg"))
-      a->fail("max_tilt_deg", "applies only to \"distribution\": \"tilt_limited\" (got \"" + d + "\")");
+      mc.sampler.min_tilt_deg = a->number("min_tilt_deg", 0.0);
+    } else {
+      for (const char* k : {"max_tilt_deg", "min_tilt_deg"})
+        if (a->has(k)) a->fail(k, "applies only to \"distribution\": \"tilt_limited\" (got \"" + d + "\")");
+    }
     if (d == "fixed") {
       const Eigen::VectorXd q = a->vector("quaternion", 4);
       if (!(q.norm() > 1e-9)) a->fail("quaternion", "must be a unit quaternion [w,x,y,z] (got a zero quaternion)");
@@ -66,6 +69,8 @@ montecarlo::MonteCarloConfig parse_montecarlo(const json& document, const sim::D
   mc.sampler.position_max = o.vec3("position_max", mc.sampler.position_max);
   mc.sampler.velocity_radius = o.nonnegative("velocity_radius", mc.sampler.velocity_radius);
   mc.sampler.body_rate_radius = o.nonnegative("body_rate_radius", mc.sampler.body_rate_radius);
+  mc.sampler.velocity_min_radius = o.nonnegative("velocity_min_radius", 0.0);
+  mc.sampler.body_rate_min_radius = o.nonnegative("body_rate_min_radius", 0.0);
   o.finish();
   if (auto err = validate(mc.sampler)) throw ConfigError("montecarlo", *err);
   // Every sampled start must be inside simulation.divergence: a run that starts diverged says nothing.

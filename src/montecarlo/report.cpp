@@ -24,16 +24,21 @@ json to_json(const MonteCarloConfig& mc) {
                                                                     : "fixed";
   json att = {{"distribution", d}};
   if (s.attitude == AttitudeDistribution::TiltLimited) att["max_tilt_deg"] = s.max_tilt_deg;
+  // Written only when set, so that a study without them keeps its resolved config and config hash.
+  if (s.attitude == AttitudeDistribution::TiltLimited && s.min_tilt_deg > 0) att["min_tilt_deg"] = s.min_tilt_deg;
   if (s.attitude == AttitudeDistribution::Fixed)
     att["quaternion"] = {s.fixed_attitude.w(), s.fixed_attitude.x(), s.fixed_attitude.y(), s.fixed_attitude.z()};
-  return {{"n", mc.n},
-          {"seed", mc.seed},
-          {"attitude", att},
-          {"position_min", util::json_array(s.position_min)},
-          {"position_max", util::json_array(s.position_max)},
-          {"velocity_radius", s.velocity_radius},
-          {"body_rate_radius", s.body_rate_radius},
-          {"worst_runs", mc.worst_runs}};
+  json j = {{"n", mc.n},
+            {"seed", mc.seed},
+            {"attitude", att},
+            {"position_min", util::json_array(s.position_min)},
+            {"position_max", util::json_array(s.position_max)},
+            {"velocity_radius", s.velocity_radius},
+            {"body_rate_radius", s.body_rate_radius},
+            {"worst_runs", mc.worst_runs}};
+  if (s.velocity_min_radius > 0) j["velocity_min_radius"] = s.velocity_min_radius;
+  if (s.body_rate_min_radius > 0) j["body_rate_min_radius"] = s.body_rate_min_radius;
+  return j;
 }
 
 std::string config_hash(const json& resolved) {

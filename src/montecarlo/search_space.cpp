@@ -20,8 +20,9 @@ Quat canonical(const Quat& q) {  // as the sampler: normalised, w ≥ 0
 }
 
 // Uniform in the ball of radius R from (radius, polar, azimuth) coordinates (header comment).
-Vector3d ball(double R, const double* u) {
-  const double r = R * std::cbrt(u[0]);
+// With a shell (r0 > 0): r³ uniform on [r0³, R³], as the sampler.
+Vector3d ball(double R, double r0, const double* u) {
+  const double r = r0 > 0.0 ? std::cbrt(r0 * r0 * r0 + u[0] * (R * R * R - r0 * r0 * r0)) : R * std::cbrt(u[0]);
   const double z = 1.0 - 2.0 * u[1];
   const double s = std::sqrt(std::max(0.0, 1.0 - z * z));
   const double phi = 2.0 * kPi * u[2];
@@ -64,7 +65,10 @@ InitialCondition SearchSpace::at(const double* u_in) const {
     }
     case AttitudeDistribution::TiltLimited: {  // the sampler's formula; u1 < 1 keeps n_z > −1
       const double c_min = std::cos(p.max_tilt_deg * kPi / 180.0);
-      const double c = std::clamp(1.0 - std::min(u[0], kBelowOne) * (1.0 - c_min), c_min, 1.0);
+      const double c_max = p.min_tilt_deg > 0.0 ? std::cos(p.min_tilt_deg * kPi / 180.0) : 1.0;
+      const double u0 = std::min(u[0], kBelowOne);
+      const double c = p.min_tilt_deg > 0.0 ? std::clamp(c_max - u0 * (c_max - c_min), c_min, c_max)
+                                            : std::clamp(1.0 - u0 * (1.0 - c_min), c_min, 1.0);
       const double s = std::sqrt(std::max(0.0, 1.0 - c * c));
       const double phi = 2.0 * kPi * u[1];
       const double psi = -kPi + 2.0 * kPi * u[2];
@@ -77,8 +81,8 @@ InitialCondition SearchSpace::at(const double* u_in) const {
     const double lo = p.position_min[i], hi = p.position_max[i];
     ic.position_W[i] = position_axes_[i] < 0 ? lo : std::clamp(lo + (hi - lo) * u[position_axes_[i]], lo, hi);
   }
-  if (velocity_at_ >= 0) ic.velocity_W = ball(p.velocity_radius, u + velocity_at_);
-  if (body_rate_at_ >= 0) ic.body_rate_B = ball(p.body_rate_radius, u + body_rate_at_);
+  if (velocity_at_ >= 0) ic.velocity_W = ball(p.velocity_radius, p.velocity_min_radius, u + velocity_at_);
+  if (body_rate_at_ >= 0) ic.body_rate_B = ball(p.body_rate_radius, p.body_rate_min_radius, u + body_rate_at_);
   return ic;
 }
 

@@ -518,3 +518,58 @@ SCENARIO("Invalid sampler parameters are rejected with a clear message", "[monte
     }
   }
 }
+
+SCENARIO("TiltLimited with min_tilt_deg samples a band uniformly by area, and a fixed tilt exactly", "[montecarlo][sampler][tilt]") {
+  SamplerParams p;
+  p.attitude = AttitudeDistribution::TiltLimited;
+  p.min_tilt_deg = 40.0;
+  p.max_tilt_deg = 110.0;
+  const std::vector<Quat> q = sample_attitudes(p, kN);
+  const double c_lo = std::cos(110.0 * kPi / 180.0), c_hi = std::cos(40.0 * kPi / 180.0);
+  THEN("cos(tilt) is uniform on [cos 110°, cos 40°] (KS, alpha = 0.001)") {
+    CHECK(ks_statistic(cos_tilts(q), uniform_cdf(c_lo, c_hi)) < ks_critical(kN));
+    AND_THEN("the cap's law [cos 110°, 1] fails the same test (negative control)") {
+      CHECK(ks_statistic(cos_tilts(q), uniform_cdf(c_lo, 1.0)) > ks_critical(kN));
+    }
+  }
+  GIVEN("min_tilt_deg = max_tilt_deg = 75") {
+    p.min_tilt_deg = p.max_tilt_deg = 75.0;
+    for (const Quat& x : sample_attitudes(p, 200)) REQUIRE(tilt_angle(x) == Approx(75.0 * kPi / 180.0).epsilon(1e-12));
+  }
+  GIVEN("a band above max_tilt_deg") {
+    p.min_tilt_deg = 120.0;
+    CHECK(validate(p).value_or("").find("min_tilt_deg") != std::string::npos);
+  }
+}
+
+SCENARIO("A min radius samples the shell uniformly by volume, and equal radii fix the norm", "[montecarlo][sampler][ball]") {
+  SamplerParams p = busy_params();
+  p.body_rate_min_radius = 2.0;
+  p.body_rate_radius = 5.0;
+  p.velocity_min_radius = p.velocity_radius = 0.7;
+  std::vector<double> r3, cz, az;
+  for (std::size_t i = 0; i < kN; ++i) {
+    const InitialCondition ic = sample_initial_condition(p, kSeed, i);
+    REQUIRE(ic.velocity_W.norm() == Approx(0.7).epsilon(1e-12));
+    const double r = ic.body_rate_B.norm();
+    REQUIRE(r >= 2.0 - 1e-12);
+    REQUIRE(r <= 5.0 + 1e-12);
+    r3.push_back(r * r * r);
+    cz.push_back(ic.body_rate_B.z() / r);
+    az.push_back(std::atan2(ic.body_rate_B.y(), ic.body_rate_B.x()));
+  }
+  THEN("r^3 is uniform on [8, 125], and the direction uniform (KS, alpha = 0.001 each)") {
+    CHECK(ks_statistic(r3, uniform_cdf(8.0, 125.0)) < ks_critical(kN));
+    CHECK(ks_statistic(cz, uniform_cdf(-1.0, 1.0)) < ks_critical(kN));
+    CHECK(ks_statistic(az, uniform_cdf(-kPi, kPi)) < ks_critical(kN));
+    AND_THEN("r uniform on [2, 5] (the wrong law) fails (negative control)") {
+      std::vector<double> r(r3.size());
+      for (std::size_t i = 0; i < r.size(); ++i) r[i] = std::cbrt(r3[i]);
+      CHECK(ks_statistic(r, uniform_cdf(2.0, 5.0)) > ks_critical(kN));
+    }
+  }
+  THEN("a min radius above the radius is refused naming it") {
+    p.body_rate_min_radius = 6.0;
+    CHECK(validate(p).value_or("").find("body_rate_min_radius") != std::string::npos);
+  }
+}

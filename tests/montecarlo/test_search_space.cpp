@@ -234,6 +234,24 @@ SCENARIO("The push-forward of uniform points is the study's distribution (two-sa
       }
     }
   }
+  GIVEN("a tilt band [30°, 100°] and body-rate and velocity shells") {
+    SamplerParams p = busy();
+    p.attitude = AttitudeDistribution::TiltLimited;
+    p.min_tilt_deg = 30.0;
+    p.max_tilt_deg = 100.0;
+    p.body_rate_min_radius = 0.5 * p.body_rate_radius;
+    p.velocity_min_radius = 0.25 * p.velocity_radius;
+    const SearchSpace s(p);
+    const auto a = pushed(s, kN, 9), b = sampled(p, kN);
+    for (const auto& [what, f] : std::vector<std::pair<const char*, std::function<double(const InitialCondition&)>>>{
+             {"tilt", tilt_of},
+             {"speed", [](const InitialCondition& c) { return c.velocity_W.norm(); }},
+             {"body rate norm", [](const InitialCondition& c) { return c.body_rate_B.norm(); }}}) {
+      const double d = ks2(column(a, f), column(b, f));
+      INFO(what << ": D = " << d << ", critical " << crit);
+      CHECK(d < crit);
+    }
+  }
   GIVEN("a deliberately wrong map: ball radius R·u instead of R·u^(1/3) (negative control)") {
     const SamplerParams p = busy();
     const SearchSpace s(p);
