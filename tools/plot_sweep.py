@@ -2,12 +2,18 @@
 """A quadsim sweep report (schema quadsim.sweep/1) as a picture: for one swept key, each generic claim's
 fraction holding and the fraction of runs whose status is ok against the value, with their exact 95 %
 Clopper-Pearson intervals as error bars (log x axis when the values span more than a decade); for two keys,
-a heat map of the fraction recovered.
+a heat map of the fraction recovered (--z: or status ok, no claim of the statement failing, or inside the
+assumptions), with the 50 % contour of the fraction inside Theorem 2's assumptions (where the theorem
+certifies the starts) and the gain condition's boundary when the points carry a certificate; --mark puts a
+star at given values (e.g. the paper's gains).
 
     build/quadsim sweep --vary 'controller.rate_hz=[20,25,30,40,50,100,400]' -n 500 -o out/sweep_rate.json
     tools/plot_sweep.py out/sweep_rate.json -o docs/img/sweep_rate.png
+    build/quadsim region -n 100 -o out/region.json
+    tools/plot_sweep.py out/region.json --z statement -o docs/img/region.png
 """
 import argparse
+import math
 import sys
 
 sys.dont_write_bytecode = True  # keep tools/ free of __pycache__ when importing the helpers below
@@ -61,21 +67,128 @@ def render_1d(rep):
     return fig
 
 
-def render_2d(rep):
+def is_log(vals):
+    """A geometric axis (log:a:b:k): every value > 0, constant ratios, not constant steps."""
+    if len(vals) < 3 or not all(isinstance(v, (int, float)) and v > 0 for v in vals):
+        return False
+    ratios = [b / a for a, b in zip(vals, vals[1:])]
+    steps = [b - a for a, b in zip(vals, vals[1:])]
+    same = lambda xs: max(xs) - min(xs) <= 1e-6 * max(abs(x) for x in xs)  # noqa: E731
+    return same(ratios) and not same(steps)
+
+
+def cell_edges(vals):
+    """Cell edges around numeric values (midpoints, geometric on a log axis; the ends mirrored)."""
+    if len(vals) == 1:
+        return [vals[0] - 0.5, vals[0] + 0.5]
+    if is_log(vals):
+        mids = [(a * b) ** 0.5 for a, b in zip(vals, vals[1:])]
+        return [vals[0] ** 2 / mids[0]] + mids + [vals[-1] ** 2 / mids[-1]]
+    mids = [(a + b) / 2 for a, b in zip(vals, vals[1:])]
+    return [2 * vals[0] - mids[0]] + mids + [2 * vals[-1] - mids[-1]]
+
+
+Z_CHOICES = {
+    "recovered": ("recovered [%]", lambda r: r["generic_claims"]["claims"]["recovered"]["fraction"]),
+    "status_ok": ("status ok [%]", lambda r: status_ok(r)[0]),
+    "statement": ("no claim of the statement fails [%]",
+                  lambda r: 1 - r["starts"]["statement_fails"] / r["starts"]["runs"]),
+    "inside": ("inside the assumptions (certified) [%]", lambda r: r["starts"]["inside"] / r["starts"]["runs"]),
+}
+
+
+def render_2d(rep, z="recovered", marks=()):
     ax0, ax1 = rep["axes"]
-    nx, ny = len(ax0["values"]), len(ax1["values"])
+    xs, ys = ax0["values"], ax1["values"]
+    nx, ny = len(xs), len(ys)
+    numeric = all(isinstance(v, (int, float)) for v in xs + ys)
+    label, get = Z_CHOICES[z]
     grid = [[float("nan")] * nx for _ in range(ny)]
-    for k, p in enumerate(rep["points"]):
-        grid[k % ny][k // ny] = 100 * p["report"]["generic_claims"]["claims"]["recovered"]["fraction"]
+    inside = [[float("nan")] * nx for _ in range(ny)]
+    gain = [[float("nan")] * nx for _ in range(ny)]
+    for p in rep["points"]:
+        k = p.get("index", rep["points"].index(p))
+        i, j = k // ny, k % ny
+        v = get(p["report"])
+        grid[j][i] = float("nan") if v is None else 100 * v
+        st = p["report"].get("starts")
+        if st and st["runs"]:
+            inside[j][i] = 100 * st["inside"] / st["runs"]
+        cert = p["report"].get("certificate")
+        if cert is not None and isinstance(cert.get("gain_ratio"), (int, float)) and cert["gain_ratio"] > 0:
+            gain[j][i] = math.log10(cert["gain_ratio"])  # the condition holds where ratio > 1: level 0
     fig, ax = plt.subplots(figsize=(7.5, 5))
-    im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
-    ax.set_xticks(range(nx), [f"{v:g}" if isinstance(v, (int, float)) else str(v) for v in ax0["values"]])
-    ax.set_yticks(range(ny), [f"{v:g}" if isinstance(v, (int, float)) else str(v) for v in ax1["values"]])
+    if numeric:
+        im = ax.pcolormesh(cell_edges(xs), cell_edges(ys), grid, vmin=0, vmax=100, cmap="viridis", shading="flat")
+        cx, cy = xs, ys
+        if is_log(xs):
+            ax.set_xscale("log")
+        if is_log(ys):
+            ax.set_yscale("log")
+        # A region sweep: Theorem 2's certified bound on ||w~(0)|| per tilt (the cells' median), against
+        # ||w(0)|| on the y axis (for a hover reference w_r(0) = 0, so ||w~(0)|| = ||w(0)||).
+        if ax0["key"] == "start.tilt_deg" and ax1["key"] == "start.body_rate":
+            bounds = []
+            for i in range(nx):
+                col = [p for p in rep["points"] if p.get("index", -1) // ny == i]
+                med = [p["report"]["starts"]["omega_tilde0_bound"].get("median") for p in col if "starts" in p["report"]]
+                med = [m for m in med if m is not None and m > 0]
+                bounds.append(sorted(med)[len(med) // 2] if med else float("nan"))
+            if any(b == b for b in bounds):
+                ax.plot(xs, bounds, "w--", linewidth=2, label="Theorem 2's certified bound on ||w~(0)||")
+                ax.legend(loc="upper right", fontsize=8)
+    else:
+        im = ax.imshow(grid, origin="lower", aspect="auto", vmin=0, vmax=100, cmap="viridis")
+        ax.set_xticks(range(nx), [str(v) for v in xs])
+        ax.set_yticks(range(ny), [str(v) for v in ys])
+        cx, cy = list(range(nx)), list(range(ny))
+    has_gain = nx > 1 and ny > 1 and any(v < 0 for row in gain for v in row) and any(v > 0 for row in gain for v in row)
+    # Where the gain condition of Theorem 2 holds (certify's ratio > 1): its boundary.
+    if has_gain:
+        draw_level(ax, cx, cy, gain, 0.0, numeric, "r--", "gain condition boundary (certified above)")
+    # Otherwise, where Theorem 2 certifies the starts: the 50 % contour of the fraction inside its
+    # assumptions (a start is inside when ||w~(0)|| is within the certified bound and the gains pass).
+    elif z != "inside" and nx > 1 and ny > 1 and any(v == v for row in inside for v in row) and \
+            any(v < 100 for row in inside for v in row if v == v):
+        draw_level(ax, cx, cy, inside, 50.0, numeric, "w-", "certified: 50 % of the cell inside the assumptions")
+    for m in marks:
+        x, y, name = m
+        ax.plot([x], [y], marker="*", markersize=14, color="orange", markeredgecolor="black")
+        ax.annotate(name, (x, y), textcoords="offset points", xytext=(6, 6), fontsize=9, color="white")
     ax.set_xlabel(ax0["key"])
     ax.set_ylabel(ax1["key"])
-    fig.colorbar(im, ax=ax, label="recovered [%]")
+    fig.colorbar(im, ax=ax, label=label)
+    n = rep["points"][0]["report"]["n"]
+    ax.set_title(f"{rep['source']}: {n} runs per cell, common random numbers", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def draw_level(ax, xs, ys, grid, level, numeric, style, label):
+    """The contour grid == level, interpolated in the axes' own coordinates (log10 of a log axis, so that a
+    product law such as lambda_u * k_q = const comes out straight), drawn on ax with a legend entry."""
+    fx = math.log10 if numeric and is_log(xs) else (lambda v: v)
+    fy = math.log10 if numeric and is_log(ys) else (lambda v: v)
+    gx = (lambda v: 10 ** v) if fx is math.log10 else (lambda v: v)
+    gy = (lambda v: 10 ** v) if fy is math.log10 else (lambda v: v)
+    scratch = plt.figure()
+    cs = scratch.gca().contour([fx(v) for v in xs], [fy(v) for v in ys], grid, levels=[level])
+    segments = cs.allsegs[0]
+    plt.close(scratch)
+    for k, seg in enumerate(segments):
+        ax.plot([gx(p[0]) for p in seg], [gy(p[1]) for p in seg], style, linewidth=2, label=label if k == 0 else None)
+    if segments:
+        ax.legend(loc="upper right", fontsize=8)
+
+
+def parse_mark(text):
+    """X,Y[,LABEL] as a point to mark on a 2-D picture."""
+    parts = text.split(",", 2)
+    try:
+        x, y = float(parts[0]), float(parts[1])
+    except (ValueError, IndexError):
+        raise argparse.ArgumentTypeError(f"--mark must be X,Y[,LABEL] (got {text!r})")
+    return x, y, parts[2] if len(parts) > 2 else ""
 
 
 def main():
@@ -83,6 +196,11 @@ def main():
     ap.add_argument("report", help="a quadsim.sweep/1 report")
     ap.add_argument("--output", "-o", default="sweep.png", help="image file (default sweep.png; - for stdout)")
     ap.add_argument("--dpi", type=pl.positive_int, default=110)
+    ap.add_argument("--z", choices=sorted(Z_CHOICES), default="recovered",
+                    help="2-D: what the colour shows (default recovered; statement and inside need a sweep "
+                         "with per-point starts, e.g. quadsim region)")
+    ap.add_argument("--mark", type=parse_mark, action="append", default=[],
+                    help="2-D: mark X,Y[,LABEL] (repeatable), e.g. the paper's gains")
     a = ap.parse_args()
     _common.check_output_path("plot_sweep", a.output)
     try:
@@ -90,7 +208,7 @@ def main():
     except pl.InputError as e:
         _common.fail("plot_sweep", str(e), error=False)
     try:
-        fig = render_1d(rep) if len(rep["axes"]) == 1 else render_2d(rep)
+        fig = render_1d(rep) if len(rep["axes"]) == 1 else render_2d(rep, a.z, a.mark)
     except (KeyError, IndexError, TypeError, ValueError, ZeroDivisionError) as e:
         _common.fail("plot_sweep", f"{a.report}: malformed quadsim.sweep/1 report ({type(e).__name__}: {e})", error=False)
     try:

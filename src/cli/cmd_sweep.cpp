@@ -23,6 +23,7 @@ namespace {
 struct SweepArgs {
   std::string config, output = "sweep.json", n, seed, threads, shard, resume;
   std::vector<std::string> vary;
+  std::string preset;  ///< "region" for `quadsim region`
   bool n_given = false, seed_given = false, threads_given = false, quiet = false, json = false, shard_given = false,
        resume_given = false;
 };
@@ -52,7 +53,9 @@ Axis parse_axis(const std::string& text) {
     if (log && !(lo > 0 && hi > 0)) throw io::ConfigError("--vary", "\"" + text + "\": log: needs a > 0 and b > 0");
     for (std::uint64_t i = 0; i < *k; ++i) {
       const double u = *k == 1 ? 0.0 : double(i) / double(*k - 1);
-      a.values.emplace_back(log ? std::exp(std::log(lo) + u * (std::log(hi) - std::log(lo))) : lo + u * (hi - lo));
+      // The ends exactly as written (exp(log(b)) can miss b by an ulp, past a limit the config enforces).
+      const double v = i == 0 ? lo : i + 1 == *k ? hi : log ? std::exp(std::log(lo) + u * (std::log(hi) - std::log(lo))) : lo + u * (hi - lo);
+      a.values.emplace_back(v);
     }
     return a;
   }
@@ -68,10 +71,34 @@ Axis parse_axis(const std::string& text) {
   return a;
 }
 
+/// The start keys, which are not config keys: each sets the sampler so that one quantity of the start is
+/// fixed and the rest stays random (docs/sweep.md "Regions of attraction").
+///   start.tilt_deg = θ   the tilt exactly θ (montecarlo.attitude tilt_limited, min = max = θ), heading uniform
+///   start.body_rate = w  ‖ω(0)‖ exactly w (the shell body_rate_min_radius = body_rate_radius = w)
+///   start.speed = v      ‖v(0)‖ exactly v (velocity_min_radius = velocity_radius = v)
+bool is_start_key(const std::string& key) {
+  return key == "start.tilt_deg" || key == "start.body_rate" || key == "start.speed";
+}
+
+void add_assignments(const std::string& key, const nlohmann::json& v, std::vector<std::string>& out) {
+  const std::string x = v.dump();
+  if (key == "start.tilt_deg") {
+    out.push_back("montecarlo.attitude={\"distribution\":\"tilt_limited\",\"min_tilt_deg\":" + x + ",\"max_tilt_deg\":" + x + "}");
+  } else if (key == "start.body_rate") {
+    out.push_back("montecarlo.body_rate_radius=" + x);
+    out.push_back("montecarlo.body_rate_min_radius=" + x);
+  } else if (key == "start.speed") {
+    out.push_back("montecarlo.velocity_radius=" + x);
+    out.push_back("montecarlo.velocity_min_radius=" + x);
+  } else {
+    out.push_back(key + "=" + x);
+  }
+}
+
 /// The assignments of one grid point, as --set would give them.
 std::vector<std::string> point_assignments(const std::vector<Axis>& axes, const std::vector<std::size_t>& at) {
   std::vector<std::string> out;
-  for (std::size_t d = 0; d < axes.size(); ++d) out.push_back(axes[d].key + "=" + axes[d].values[at[d]].dump());
+  for (std::size_t d = 0; d < axes.size(); ++d) add_assignments(axes[d].key, axes[d].values[at[d]], out);
   return out;
 }
 
@@ -94,6 +121,13 @@ nlohmann::json point_summary(const nlohmann::json& rep) {
     for (const auto& [claim, list] : rep["worst_runs"].items())
       if (list.is_array() && !list.empty() && list[0].contains("index")) worst[claim] = list[0]["index"];
   p["worst_runs"] = worst;
+  if (rep.contains("starts")) p["starts"] = rep["starts"];
+  if (rep.contains("certificate") && rep["certificate"].is_object() && rep["certificate"].contains("gain_condition")) {
+    const auto& c = rep["certificate"];
+    p["certificate"] = {{"gain_condition", c["gain_condition"].value("holds", false)},
+                        {"gain_ratio", c["gain_condition"].value("ratio", nlohmann::json())},
+                        {"gamma", c.value("gamma", nlohmann::json())}};
+  }
   return p;
 }
 
@@ -121,14 +155,45 @@ std::map<std::size_t, nlohmann::json> finished_points(const std::string& path, c
   return done;
 }
 
-/// The Monte-Carlo report of one point.
+/// What the region pictures need of a point's runs: how many hold every claim of the statement and how many
+/// fail one (a claim may also be not judged, e.g. no decay to fit from a start at rest), how many
+/// are inside the assumptions (certified) and of those how many hold, and the median certified bound on
+/// ‖ω̃(0)‖ against the median ‖ω̃(0)‖ (Kang; zero elsewhere).
+nlohmann::json starts_summary(const std::vector<montecarlo::RunRecord>& records) {
+  std::size_t n = 0, hold = 0, fails = 0, inside = 0, inside_hold = 0, recovered = 0;
+  std::vector<double> bound, omega;
+  for (const auto& r : records) {
+    if (!r.done) continue;
+    ++n;
+    hold += r.theorem2_claims();
+    fails += r.theorem2_fails();
+    inside += r.inside();
+    inside_hold += r.inside() && r.theorem2_claims();
+    recovered += r.generic[0] == verify::Outcome::Holds;
+    if (std::isfinite(r.omega_tilde0_bound)) bound.push_back(r.omega_tilde0_bound);
+    if (std::isfinite(r.omega_tilde0)) omega.push_back(r.omega_tilde0);
+  }
+  return {{"runs", n},
+          {"statement_holds", hold},
+          {"statement_fails", fails},
+          {"inside", inside},
+          {"inside_and_statement_holds", inside_hold},
+          {"recovered", recovered},
+          {"omega_tilde0_bound", montecarlo::distribution(bound)},
+          {"omega_tilde0", montecarlo::distribution(omega)}};
+}
+
+/// The Monte-Carlo report of one point, with its starts summary and (Kang) the certificate's verdict.
 nlohmann::json fly_point(const StudyPoint& point, unsigned threads) {
   montecarlo::BatchOptions opt;
   opt.threads = threads;
   opt.progress = false;
   opt.stop = &stop_flag();
   const montecarlo::BatchResult b = montecarlo::run_batch(point.model, point.mc, opt);
-  return montecarlo::build_report(*point.model, point.resolved, point.mc, b.records, b.complete, 0, 1, {{"wall_s", b.wall_s}});
+  nlohmann::json rep =
+      montecarlo::build_report(*point.model, point.resolved, point.mc, b.records, b.complete, 0, 1, {{"wall_s", b.wall_s}});
+  rep["starts"] = starts_summary(b.records);
+  return rep;
 }
 
 std::string cell_fraction(const nlohmann::json& c, const char* k, const char* interval) {
@@ -288,6 +353,7 @@ int cmd_sweep(const SweepArgs& a) {
   rep["axes"] = ax;
   rep["common_random_numbers"] = "every point flies the same montecarlo.seed and environment.seed: run i has the same "
                                  "start and the same world realisation at every point";
+  if (!a.preset.empty()) rep["preset"] = a.preset;
   if (shards > 1) rep["shard"] = {{"index", shard + 1}, {"count", shards}, {"points", grid.size()}};
   rep["points"] = nlohmann::json::array();
   bool complete = true;
@@ -356,6 +422,46 @@ Command add_sweep(CLI::App& app) {
             a->n_given = n_opt->count() > 0;
             a->seed_given = seed_opt->count() > 0;
             a->threads_given = threads_opt->count() > 0;
+            return cmd_sweep(*a);
+          }};
+}
+
+Command add_region(CLI::App& app) {
+  auto a = std::make_shared<SweepArgs>();
+  auto tilt = std::make_shared<std::string>("lin:10:170:9"), rate = std::make_shared<std::string>("lin:0:8:9"),
+       speed = std::make_shared<std::string>();
+  a->output = "region.json";
+  a->preset = "region";
+  CLI::App* r = app.add_subcommand(
+      "region", "The region of attraction against the certificate: a sweep over the start's tilt x |w(0)| (or\n"
+                "x |v(0)| with --speed), each cell flown over the remaining random coordinates (position, the\n"
+                "directions, heading) with common random numbers. Per cell, beside the sweep's numbers: the runs\n"
+                "whose statement holds or fails, the runs inside the assumptions (Theorem 2 certifies them: the\n"
+                "gain condition and |w~(0)| within its certified bound), and that bound's distribution.\n"
+                "tools/plot_sweep.py REPORT --z statement draws it with the certified region's contour. The same\n"
+                "as quadsim sweep --vary start.tilt_deg=SPEC --vary start.body_rate=SPEC (docs/sweep.md).\n"
+                "Example: quadsim region -n 100 -o out/region.json");
+  r->add_option("config", a->config, "Flight configuration (file or shipped NAME; default: the default study)")->type_name("CONFIG");
+  r->add_option("-c,--config", a->config, "The same as CONFIG")->type_name("CONFIG");
+  r->add_option("--tilt", *tilt, "Initial tilt [deg], SPEC as sweep's (values in (0, 180])")->capture_default_str();
+  r->add_option("--body-rate", *rate, "Initial |w(0)| [rad/s], SPEC as sweep's")->capture_default_str();
+  r->add_option("--speed", *speed, "Initial |v(0)| [m/s] instead of the body rate (the body rate stays random)");
+  CLI::Option* n_opt = r->add_option("-n,--n", a->n, "Runs per cell (default: montecarlo.n)")->type_name("N");
+  CLI::Option* seed_opt = r->add_option("-s,--seed", a->seed, "Seed of every cell's sampler")->type_name("SEED");
+  CLI::Option* threads_opt = r->add_option("-j,--threads", a->threads, "Worker threads")->type_name("THREADS");
+  CLI::Option* shard_opt = r->add_option("--shard", a->shard, "Fly only slice K of M of the cells")->type_name("K/M");
+  CLI::Option* resume_opt = r->add_option("--resume", a->resume, "A partial region report of the same command")->type_name("PARTIAL.json");
+  r->add_option("-o,--output", a->output, "Report file (quadsim.sweep/1; - = stdout)")->type_name("FILE")->capture_default_str();
+  add_set_option(*r);
+  r->add_flag("-q,--quiet", a->quiet, "No progress and no table");
+  r->add_flag("--json", a->json, "Print the report JSON on stdout instead of the table");
+  return {r, [a, tilt, rate, speed, n_opt, seed_opt, threads_opt, shard_opt, resume_opt] {
+            a->n_given = n_opt->count() > 0;
+            a->seed_given = seed_opt->count() > 0;
+            a->threads_given = threads_opt->count() > 0;
+            a->shard_given = shard_opt->count() > 0;
+            a->resume_given = resume_opt->count() > 0;
+            a->vary = {"start.tilt_deg=" + *tilt, speed->empty() ? "start.body_rate=" + *rate : "start.speed=" + *speed};
             return cmd_sweep(*a);
           }};
 }

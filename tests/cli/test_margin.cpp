@@ -171,3 +171,20 @@ SCENARIO("montecarlo: violations inside are refined in rate and the verdict says
     CHECK_FALSE(fs::exists(box.path("bad.json")));
   }
 }
+
+SCENARIO("margin: Kang's mass-error margin for `recovered` lands on velocity mode's closed-form offset", "[cli][margin]") {
+  // Velocity mode settles where K_x x~ = g (1 − f), f = true mass / nominal (the controller's thrust is
+  // m_nom ||u_d||), so the final position error is g (f − 1) / K_x and `recovered` (0.1 m) fails for
+  // f > 1 + 0.1 K_x / g = 1.0408 (K_x = 4, g = 9.806): every run, whatever its start, once it has settled.
+  const Sandbox box;
+  const fs::path cfg = fs::path(QUADSIM_SOURCE_DIR) / "configs/compare/kang_dt.json";
+  const Result r = box.quadsim("margin " + cfg.string() + " --vary model_error.mass=1:1.2 --claim recovered --level 0.5 "
+                               "--first-batch 16 --max-runs 16 --rel-tol 0.0005 -q -o m.json");
+  REQUIRE(r.code == 0);
+  const json m = box.load("m.json");
+  REQUIRE(m["status"] == "found");
+  const double f_star = 1.0 + 0.1 * 4.0 / 9.806;
+  CHECK(m["critical"]["lo"].get<double>() <= f_star);
+  CHECK(f_star <= m["critical"]["hi"].get<double>());
+  CHECK(m["increasing"].get<bool>());
+}

@@ -105,3 +105,41 @@ SCENARIO("sweep: shards of the grid merge into the unsharded report byte for byt
     CHECK(mc["claims"] == p["report"]["claims"]);
   }
 }
+
+SCENARIO("region: cells fix the start's tilt and |w(0)|, the rest random, and carry the certificate's numbers",
+         "[cli][sweep][region]") {
+  const Sandbox box;
+  REQUIRE(box.quadsim("region small.json --tilt '[30,150]' --body-rate '[0,2]' -n 6 -q -o r.json").code == 0);
+  const json r = box.load("r.json");
+  CHECK(r["preset"] == "region");
+  CHECK(r["axes"][0]["key"] == "start.tilt_deg");
+  CHECK(r["axes"][1]["key"] == "start.body_rate");
+  REQUIRE(r["points"].size() == 4);
+  for (const auto& p : r["points"]) {
+    const double w = p["values"][1];
+    INFO("cell " << p["values"]);
+    const json& s = p["report"]["starts"];
+    CHECK(s["runs"] == 6);
+    // A hover reference has w_r(0) = 0, so ||w~(0)|| is ||w(0)||, the cell's value.
+    CHECK(s["omega_tilde0"]["min"].get<double>() == Approx(w).margin(1e-12));
+    CHECK(s["omega_tilde0"]["max"].get<double>() == Approx(w).margin(1e-12));
+    CHECK(s["omega_tilde0_bound"]["count"] == 6);
+    CHECK(p["report"]["certificate"]["gain_condition"] == true);
+    // A start is inside exactly when ||w~(0)|| is within its bound (every other assumption holds here).
+    if (w == 0) CHECK(s["inside"] == 6);
+  }
+  AND_THEN("the cell's replay flies exactly that tilt and body rate") {
+    const std::string replay = r["points"][3]["replay"];  // 150 deg, 2 rad/s
+    REQUIRE(box.quadsim(replay.substr(8) + " -q").code != 2);
+    const json mc = box.load("sweep_point.json")["config"]["montecarlo"];
+    CHECK(mc["attitude"]["min_tilt_deg"] == 150);
+    CHECK(mc["attitude"]["max_tilt_deg"] == 150);
+    CHECK(mc["body_rate_min_radius"] == 2);
+    CHECK(mc["body_rate_radius"] == 2);
+  }
+  AND_THEN("a tilt of 0 is refused naming the point") {
+    const Result bad = box.quadsim("region small.json --tilt '[0,90]' -n 2 -q -o bad.json");
+    CHECK(bad.code == 2);
+    CHECK(bad.err.find("max_tilt_deg must be in (0, 180]") != std::string::npos);
+  }
+}
