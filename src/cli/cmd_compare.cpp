@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "common.hpp"
+#include "report_print.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
 #include "quadsim/montecarlo/compare.hpp"
@@ -36,6 +37,8 @@ std::string finished_text(const nlohmann::json& rep) {
   return t + " starts finished";
 }
 
+}  // namespace
+
 void print_compare(std::ostream& os, const nlohmann::json& rep, const std::string& path) {
   os << path << ": " << rep["n"] << " sampled starts (seed " << rep["seed"] << ") under " << rep["configurations"].size()
      << " configurations" << (rep["complete"].get<bool>() ? "" : " (INCOMPLETE: " + finished_text(rep) + ")") << "\n";
@@ -64,6 +67,8 @@ void print_compare(std::ostream& os, const nlohmann::json& rep, const std::strin
      << number_cell(c["velocity"]) << " m/s, tilt <= " << number_cell(c["tilt_deg"]) << " deg, |w| <= "
      << number_cell(c["body_rate"]) << " rad/s; t_rec: from then on [s]; alt lost [m]; rotor speeds [rad/s]\n";
 }
+
+namespace {
 
 int cmd_compare(const CompareArgs& a) {
   const std::optional<std::uint64_t> n = a.n_given ? std::optional(numeric_option("--n", a.n, 1, kMaxRuns)) : std::nullopt;

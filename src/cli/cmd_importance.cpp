@@ -21,6 +21,7 @@
 #include <iostream>
 
 #include "common.hpp"
+#include "report_print.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
 #include "quadsim/montecarlo/importance.hpp"
@@ -72,7 +73,9 @@ std::string pct(const nlohmann::json& v) {
   return b;
 }
 
-void print_report(std::ostream& os, const nlohmann::json& rep, const std::string& path) {
+}  // namespace
+
+void print_importance_report(std::ostream& os, const nlohmann::json& rep, const std::string& path) {
   os << "importance sampling (cross-entropy) of each claim's failure probability under the study's distribution\n"
      << "  seed " << rep["seed"].dump() << ", " << rep["search_space"]["dim"].dump() << " coordinates, "
      << rep["flights"].dump() << " flights; report " << path << "\n";
@@ -108,6 +111,8 @@ void print_report(std::ostream& os, const nlohmann::json& rep, const std::string
       os << "  " << name << ": a flight INSIDE Theorem 2's assumptions violated the claim (see worst)\n";
   }
 }
+
+namespace {
 
 }  // namespace
 
@@ -212,7 +217,7 @@ int run_importance(const ImportanceArgs& a, const ImportanceStudy& s) {
   if (s.json) {
     if (!io::writes_to_stdout(s.output)) std::cout << rep.dump(2) << '\n';  // with -o -, once
   } else if (!s.quiet) {
-    print_report(table_stream(s.output), rep, s.output);  // on stderr when the report is on stdout
+    print_importance_report(table_stream(s.output), rep, s.output);  // on stderr when the report is on stdout
   }
   if (!s.quiet)
     std::fprintf(stderr, "%s: %s flights in %.1f s on %u threads\n", s.output.c_str(), rep["flights"].dump().c_str(), wall,

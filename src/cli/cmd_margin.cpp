@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common.hpp"
+#include "report_print.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
 #include "quadsim/montecarlo/margin.hpp"
@@ -245,6 +246,8 @@ std::string statement(const montecarlo::MarginResult& r, const std::string& what
   return b;
 }
 
+}  // namespace
+
 void print_margin(std::ostream& os, const nlohmann::json& rep) {
   TextTable t({rep["key"].get<std::string>(), "runs", "failures", "fraction", "interval (1 - 2 beta)", "side"});
   std::vector<nlohmann::json> pts(rep["points"].begin(), rep["points"].end());
@@ -261,6 +264,8 @@ void print_margin(std::ostream& os, const nlohmann::json& rep) {
        << number_cell(rep["critical"]["hi"]) << "]\n";
   os << rep["statement"].get<std::string>() << "\n" << rep["flights"].get<std::uint64_t>() << " flights.\n";
 }
+
+namespace {
 
 int cmd_margin(const MarginArgs& a) {
   if (a.vary.empty()) throw io::ConfigError("--vary", "give the key and bracket to search, e.g. --vary controller.rate_hz=20:400");

@@ -51,6 +51,7 @@ Command add_falsify(CLI::App& app);
 Command add_sweep(CLI::App& app);
 Command add_margin(CLI::App& app);
 Command add_region(CLI::App& app);
+Command add_show(CLI::App& app);
 
 /// Digits only, read in base 10: no sign, no spaces, no 0x; leading zeros are plain decimal ("010" = 10).
 /// Empty if `text` is not such a number or does not fit in 64 bits.

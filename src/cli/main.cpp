@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
 
   const Command commands[] = {add_run(app),   add_certify(app), add_montecarlo(app),
                               add_merge(app), add_export(app),  add_config(app),
-                              add_compare(app), add_falsify(app), add_sweep(app), add_margin(app), add_region(app)};
+                              add_compare(app), add_falsify(app), add_sweep(app), add_margin(app), add_region(app), add_show(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

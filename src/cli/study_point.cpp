@@ -19,7 +19,13 @@ nlohmann::json search_base_document(const std::string& config, const std::string
 
 nlohmann::json point_document(const nlohmann::json& base, const std::vector<std::string>& assignments) {
   nlohmann::json doc = base;
-  for (const std::string& a : assignments) apply_assignment(doc, a);
+  for (const std::string& a : assignments) {
+    try {
+      apply_assignment(doc, a);
+    } catch (const io::ConfigError& e) {  // a point's value, not a --set of the command line
+      throw io::ConfigError("--vary", "the point " + a + " cannot be set: " + e.rule());
+    }
+  }
   fit_output_rate(doc);
   return doc;
 }

@@ -23,7 +23,8 @@ struct StudyPoint {
 /// The study document of a search: the config (or the embedded default), --set, then -n and -s when given.
 nlohmann::json search_base_document(const std::string& config, const std::string* n, const std::string* seed);
 
-/// `base` with "key=value" assignments applied (as --set applies them) and the output rate fitted.
+/// `base` with "key=value" assignments applied (as --set applies them) and the output rate fitted; an
+/// assignment that cannot be applied is a ConfigError naming --vary and the point.
 nlohmann::json point_document(const nlohmann::json& base, const std::vector<std::string>& assignments);
 
 /// The study of a point document; a ConfigError naming `option` and the point ("the point KEY=V is not a
