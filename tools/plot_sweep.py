@@ -97,12 +97,20 @@ Z_CHOICES = {
 }
 
 
-def render_2d(rep, z="recovered", marks=()):
+def claim_not_failing(name):
+    """The fraction of a cell's runs in which the claim NAME does not fail."""
+    def get(r):
+        c = r["claims"][name]
+        return 1 - c["fails_all"] / c["total"] if c["total"] else None
+    return f"{name} does not fail [%]", get
+
+
+def render_2d(rep, z="recovered", marks=(), inside_claim=None):
     ax0, ax1 = rep["axes"]
     xs, ys = ax0["values"], ax1["values"]
     nx, ny = len(xs), len(ys)
     numeric = all(isinstance(v, (int, float)) for v in xs + ys)
-    label, get = Z_CHOICES[z]
+    label, get = claim_not_failing(z[6:]) if z.startswith("claim:") else Z_CHOICES[z]
     grid = [[float("nan")] * nx for _ in range(ny)]
     inside = [[float("nan")] * nx for _ in range(ny)]
     gain = [[float("nan")] * nx for _ in range(ny)]
@@ -112,7 +120,10 @@ def render_2d(rep, z="recovered", marks=()):
         v = get(p["report"])
         grid[j][i] = float("nan") if v is None else 100 * v
         st = p["report"].get("starts")
-        if st and st["runs"]:
+        if inside_claim:  # one claim's own assumptions (e.g. Lee's Prop. 1: Psi(0) < 2 and its e_Omega bound)
+            c = p["report"]["claims"][inside_claim]
+            inside[j][i] = 100 * c["inside"] / c["total"] if c["total"] else float("nan")
+        elif st and st["runs"]:
             inside[j][i] = 100 * st["inside"] / st["runs"]
         cert = p["report"].get("certificate")
         if cert is not None and isinstance(cert.get("gain_ratio"), (int, float)) and cert["gain_ratio"] > 0:
@@ -150,7 +161,8 @@ def render_2d(rep, z="recovered", marks=()):
     # assumptions (a start is inside when ||w~(0)|| is within the certified bound and the gains pass).
     elif z != "inside" and nx > 1 and ny > 1 and any(v == v for row in inside for v in row) and \
             any(v < 100 for row in inside for v in row if v == v):
-        draw_level(ax, cx, cy, inside, 50.0, numeric, "w-", "certified: 50 % of the cell inside the assumptions")
+        draw_level(ax, cx, cy, inside, 50.0, numeric, "w-",
+                   f"certified: 50 % of the cell inside {inside_claim + chr(39) + 's' if inside_claim else 'the'} assumptions")
     for m in marks:
         x, y, name = m
         ax.plot([x], [y], marker="*", markersize=14, color="orange", markeredgecolor="black")
@@ -196,19 +208,24 @@ def main():
     ap.add_argument("report", help="a quadsim.sweep/1 report")
     ap.add_argument("--output", "-o", default="sweep.png", help="image file (default sweep.png; - for stdout)")
     ap.add_argument("--dpi", type=pl.positive_int, default=110)
-    ap.add_argument("--z", choices=sorted(Z_CHOICES), default="recovered",
-                    help="2-D: what the colour shows (default recovered; statement and inside need a sweep "
-                         "with per-point starts, e.g. quadsim region)")
+    ap.add_argument("--z", default="recovered",
+                    help="2-D: what the colour shows: " + ", ".join(sorted(Z_CHOICES)) + " or claim:NAME (the runs "
+                         "not failing that claim); statement and inside need per-point starts (quadsim region)")
+    ap.add_argument("--inside-claim", metavar="NAME",
+                    help="2-D: draw the certified contour of this claim's own assumptions instead of the statement's "
+                         "(e.g. attitude_error_bounded: Lee's Prop. 1)")
     ap.add_argument("--mark", type=parse_mark, action="append", default=[],
                     help="2-D: mark X,Y[,LABEL] (repeatable), e.g. the paper's gains")
     a = ap.parse_args()
+    if a.z not in Z_CHOICES and not a.z.startswith("claim:"):
+        ap.error(f"--z: {a.z!r} is none of {', '.join(sorted(Z_CHOICES))}, claim:NAME")
     _common.check_output_path("plot_sweep", a.output)
     try:
         rep = pl.load_report(a.report, "quadsim.sweep/1")
     except pl.InputError as e:
         _common.fail("plot_sweep", str(e), error=False)
     try:
-        fig = render_1d(rep) if len(rep["axes"]) == 1 else render_2d(rep, a.z, a.mark)
+        fig = render_1d(rep) if len(rep["axes"]) == 1 else render_2d(rep, a.z, a.mark, a.inside_claim)
     except (KeyError, IndexError, TypeError, ValueError, ZeroDivisionError) as e:
         _common.fail("plot_sweep", f"{a.report}: malformed quadsim.sweep/1 report ({type(e).__name__}: {e})", error=False)
     try:

@@ -157,7 +157,7 @@ std::map<std::size_t, nlohmann::json> finished_points(const std::string& path, c
 
 /// What the region pictures need of a point's runs: how many hold every claim of the statement and how many
 /// fail one (a claim may also be not judged, e.g. no decay to fit from a start at rest), how many
-/// are inside the assumptions (certified) and of those how many hold, and the median certified bound on
+/// are inside the assumptions of every claim of the statement (certified) and of those how many hold, and the median certified bound on
 /// ‖ω̃(0)‖ against the median ‖ω̃(0)‖ (Kang; zero elsewhere).
 nlohmann::json starts_summary(const std::vector<montecarlo::RunRecord>& records) {
   std::size_t n = 0, hold = 0, fails = 0, inside = 0, inside_hold = 0, recovered = 0;
@@ -165,10 +165,15 @@ nlohmann::json starts_summary(const std::vector<montecarlo::RunRecord>& records)
   for (const auto& r : records) {
     if (!r.done) continue;
     ++n;
+    // Inside: every claim of the statement inside its own assumptions (Kang: the run's, for every claim;
+    // Lee: each proposition's, e.g. Psi(0) < psi_bar).
+    bool in = r.theorem_mask != 0;
+    for (int c = 0; c < r.claim_count; ++c)
+      if (r.theorem_mask >> c & 1u) in = in && r.claim_assumptions[c] == verify::Tristate::True;
     hold += r.theorem2_claims();
     fails += r.theorem2_fails();
-    inside += r.inside();
-    inside_hold += r.inside() && r.theorem2_claims();
+    inside += in;
+    inside_hold += in && r.theorem2_claims();
     recovered += r.generic[0] == verify::Outcome::Holds;
     if (std::isfinite(r.omega_tilde0_bound)) bound.push_back(r.omega_tilde0_bound);
     if (std::isfinite(r.omega_tilde0)) omega.push_back(r.omega_tilde0);
