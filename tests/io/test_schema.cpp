@@ -107,9 +107,10 @@ std::vector<json> every_key_docs() {
                     {"converged_body_rate", 0.02}, {"omega_bound_min_ud_norm", 0.1}, {"omega_bound_min_qtilde0", 0.05},
                     {"tracking", {{"settling_time", 4}, {"position", 0.3}, {"velocity", 0.4}}}};
   full["montecarlo"] = {{"n", 10}, {"seed", 3}, {"worst_runs", 2},
-                        {"attitude", {{"distribution", "tilt_limited"}, {"max_tilt_deg", 90}}},
+                        {"attitude", {{"distribution", "tilt_limited"}, {"min_tilt_deg", 10}, {"max_tilt_deg", 90}}},
                         {"position_min", {-1, -1, -1}}, {"position_max", {1, 1, 1}},
-                        {"velocity_radius", 0.5}, {"body_rate_radius", 0.2}};
+                        {"velocity_radius", 0.5}, {"body_rate_radius", 0.2},
+                        {"velocity_min_radius", 0.1}, {"body_rate_min_radius", 0.05}};
   std::vector<json> docs;
   docs.push_back(with(full, "/checks/lyapunov_Q", json::array({1, 1, 1, 1, 1, 1, 1, 1, 1})));
   docs.push_back(with(full, "/montecarlo/attitude", {{"distribution", "fixed"}, {"quaternion", {1, 0, 0, 0}}}));
