@@ -27,6 +27,7 @@
 
 namespace quadsim::montecarlo {
 
+/// Values in, quantiles within relative accuracy α out (file comment); a value type, copied and merged freely.
 class QuantileSketch {
  public:
   /// Precondition (std::invalid_argument otherwise): 0 < relative_accuracy < 1.
