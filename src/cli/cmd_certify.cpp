@@ -36,6 +36,16 @@ int cmd_certify(const std::string& config_path, const std::string& out) {
                "(ratio %.3f, lambda_u_min %.4f); gamma = %.4g 1/s\n",
                config_path.c_str(), c.dyn.position_mode ? "position" : "velocity", c.residual, c.c, c.four_c_sq,
                c.gain_lhs, c.gain_condition ? "HOLDS" : "FAILS", c.gain_ratio, c.lambda_u_min, c.gamma);
+  // What depends on the vehicle (its inertia and rotors), so that two vehicles' summaries differ where they do.
+  char tw[32] = "-", bounds[160] = "none (the gain condition fails)";
+  if (v.max_rotor_speed > 0) std::snprintf(tw, sizeof tw, "%.3g", model::thrust_to_weight(v));
+  if (c.gain_condition)
+    std::snprintf(bounds, sizeof bounds, "%.4g rad/s to keep q~0 >= 0, %.4g rad/s to keep |u_d| > 0 at u = g",
+                  c.omega_tilde_bound_qtilde0, c.omega_tilde_bound_ud_at_g);
+  std::fprintf(stderr,
+               "  vehicle: hover %.0f rad/s, thrust/weight %s; attitude rate 2 lmin(K_w)/lmax(I_f) = %.4g 1/s; "
+               "certified |w~(0)| (DT start): %s\n",
+               v.hover_rotor_speed(), tw, c.attitude_rate, bounds);
   return c.gain_condition ? kExitOk : kExitNotOk;
 }
 

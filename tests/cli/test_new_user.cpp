@@ -431,3 +431,27 @@ TEST_CASE("certify blames the gains, not checks.lyapunov_Q, when huge gains brea
   CHECK(q.code == 2);
   CHECK(contains(q.err, "checks.lyapunov_Q: must be 6x6"));
 }
+
+SCENARIO("certify's summary names the vehicle-dependent numbers: hover speed, thrust/weight, the certified bounds",
+         "[cli][certify]") {
+  const Sandbox box;
+  const Result r = box.quadsim("certify small.json -o c.json");
+  REQUIRE(r.code == 0);
+  const json c = box.load("c.json");
+  char q0[32], ud[32], hover[32];
+  std::snprintf(q0, sizeof q0, "%.4g rad/s to keep q~0 >= 0", c["omega_tilde_bound_qtilde0"].get<double>());
+  std::snprintf(ud, sizeof ud, "%.4g rad/s to keep |u_d| > 0", c["omega_tilde_bound_ud_at_g"].get<double>());
+  std::snprintf(hover, sizeof hover, "hover %.0f rad/s", c["hover_rotor_speed"].get<double>());
+  for (const char* part : {q0, ud, hover}) {
+    INFO(part);
+    CHECK(r.err.find(part) != std::string::npos);
+  }
+  AND_THEN("a heavier vehicle's summary differs, and failing gains certify nothing") {
+    const Result heavy = box.quadsim("certify small.json --set vehicle.mass=2.5 --set 'vehicle.inertia=[0.03,0.03,0.055]' "
+                                     "--set vehicle.max_rotor_speed=2000 -o h.json");
+    CHECK(heavy.err.substr(heavy.err.find("vehicle:")) != r.err.substr(r.err.find("vehicle:")));
+    const Result weak = box.quadsim("certify small.json --set controller.lambda_u=0.01 -o w.json");
+    CHECK(weak.code == 3);
+    CHECK(weak.err.find("certified |w~(0)| (DT start): none (the gain condition fails)") != std::string::npos);
+  }
+}
