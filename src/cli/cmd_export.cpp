@@ -1,5 +1,6 @@
 // `quadsim export`: a study report's per-run table as CSV, with each run's initial state.
 #include <cstdio>
+#include <filesystem>
 
 #include "common.hpp"
 #include "quadsim/io/output.hpp"
@@ -19,6 +20,44 @@ std::string csv_field(const nlohmann::json& v) {
   std::string q = "\"";
   for (char c : t) q += c == '"' ? std::string("\"\"") : std::string(1, c);
   return q + "\"";
+}
+
+/// The unit of a per-run column, by name ("1" dimensionless, "bool" true/false/empty, "text", "count"); ""
+/// for a column this table does not know (a new one: its unit is in docs/outputs.md).
+std::string column_unit(const std::string& c) {
+  static const std::pair<const char*, const char*> exact[] = {
+      {"index", "count"}, {"x0", "m"}, {"y0", "m"}, {"z0", "m"}, {"vx0", "m/s"}, {"vy0", "m/s"}, {"vz0", "m/s"},
+      {"qw0", "1"}, {"qx0", "1"}, {"qy0", "1"}, {"qz0", "1"}, {"wx0", "rad/s"}, {"wy0", "rad/s"}, {"wz0", "rad/s"},
+      {"tilt0_deg", "deg"}, {"body_rate0", "rad/s"}, {"speed0", "m/s"}, {"min_ud_norm", "m/s^2"}, {"min_qtilde0", "1"},
+      {"decay_rate", "1/s"}, {"decay_rate_uncertainty", "1/s"}, {"r_squared", "1"}, {"max_relative_increase", "1"},
+      {"convergence_time", "s"}, {"position_error", "m"}, {"velocity_error", "m/s"}, {"attitude_error_deg", "deg"},
+      {"body_rate_error", "rad/s"}, {"omega_tilde0", "rad/s"}, {"omega_tilde0_bound", "rad/s"}, {"t_end", "s"},
+      {"converged_ratio", "1"}, {"recovery_ratio", "1"}, {"max_position_error", "m"}, {"max_velocity_error", "m/s"},
+      {"rms_position_error", "m"}, {"rms_velocity_error", "m/s"}, {"peak_rotor_speed", "rad/s"},
+      {"time_at_rotor_limit", "s"}, {"altitude_lost", "m"}, {"steps", "count"}, {"rhs_evals", "count"},
+      {"status", "text"}, {"message", "text"}, {"assumptions", "text"}, {"failed_assumptions", "text"},
+      {"unknown_assumptions", "text"}, {"failed_claims", "text"}, {"not_judged", "text"}, {"converged_quantity", "text"},
+      {"inside_assumptions", "bool"}, {"all_claims_hold", "bool"}, {"theorem2_claims_hold", "bool"},
+      {"generic_claims_hold", "bool"}};
+  for (const auto& [name, unit] : exact)
+    if (c == name) return unit;
+  if (c.rfind("claim_value_", 0) == 0) return "the claim's value (docs/verdicts.md)";
+  if (c.rfind("claim_", 0) == 0 || c.rfind("generic_", 0) == 0) return "bool";
+  if (c.rfind("assumptions_", 0) == 0) return "text";
+  return "";
+}
+
+/// FILE.units.json beside FILE.csv (runs.csv: runs.units.json), as `run` writes trajectory.units.json; none
+/// for standard output, a device or a FIFO.
+void write_units_sidecar(const std::string& csv_path, const std::vector<std::string>& columns) {
+  std::error_code ec;
+  if (io::is_stdout_path(csv_path) || (std::filesystem::exists(csv_path, ec) && !std::filesystem::is_regular_file(csv_path, ec)))
+    return;
+  std::filesystem::path p(csv_path);
+  const std::filesystem::path sidecar = p.parent_path() / (p.stem().string() + ".units.json");
+  nlohmann::json units = nlohmann::json::object();
+  for (const auto& c : columns) units[c] = column_unit(c);
+  io::write_json_atomic(sidecar.string(), {{"file", p.filename().string()}, {"units", units}});
 }
 
 /// `quadsim export REPORT --csv FILE`: the report's per-run table, one row per run, with the run's
@@ -58,6 +97,10 @@ int cmd_export(const std::string& report_path, const std::string& csv_path) {
       os << '\n';
     }
   });
+  std::vector<std::string> all = {"index"};
+  for (const char* c : x0_cols) all.push_back(c);
+  all.insert(all.end(), cols.begin(), cols.end());
+  write_units_sidecar(csv_path, all);
   std::fprintf(stderr, "wrote %s (%zu runs, %zu columns)\n", io::is_stdout_path(csv_path) ? "standard output" : csv_path.c_str(),
                rows, cols.size() + 14);
   return 0;

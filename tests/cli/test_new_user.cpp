@@ -455,3 +455,28 @@ SCENARIO("certify's summary names the vehicle-dependent numbers: hover speed, th
     CHECK(weak.err.find("certified |w~(0)| (DT start): none (the gain condition fails)") != std::string::npos);
   }
 }
+
+SCENARIO("export writes a units sidecar beside the CSV naming every column's unit, none for stdout", "[cli][export]") {
+  const Sandbox box;
+  REQUIRE(box.quadsim("montecarlo -c small.json -q -o mc.json").code == 0);
+  REQUIRE(box.quadsim("export mc.json --csv runs.csv").code == 0);
+  const json u = box.load("runs.units.json");
+  CHECK(u["file"] == "runs.csv");
+  std::ifstream in(box.path("runs.csv"));
+  std::string header;
+  std::getline(in, header);
+  std::stringstream ss(header);
+  for (std::string col; std::getline(ss, col, ',');) {
+    INFO(col);
+    REQUIRE(u["units"].contains(col));
+    CHECK(u["units"][col] != "");
+  }
+  CHECK(u["units"]["x0"] == "m");
+  CHECK(u["units"]["wz0"] == "rad/s");
+  CHECK(u["units"]["min_ud_norm"] == "m/s^2");
+  CHECK(u["units"]["tilt0_deg"] == "deg");
+  fs::remove(box.path("runs.units.json"));
+  REQUIRE(box.quadsim("export mc.json --csv -").code == 0);
+  CHECK_FALSE(fs::exists(box.path("runs.units.json")));
+  CHECK_FALSE(fs::exists(box.path("-.units.json")));
+}
