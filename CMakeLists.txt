@@ -47,7 +47,7 @@ find_package(NLopt REQUIRED)
 
 # The simulator core: every module under src/ except the CLI.
 file(GLOB_RECURSE QUADSIM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
-list(FILTER QUADSIM_CORE_SOURCES EXCLUDE REGEX "/src/cli/")
+list(FILTER QUADSIM_CORE_SOURCES EXCLUDE REGEX "/src/(cli|python)/")
 add_library(quadsim_core STATIC ${QUADSIM_CORE_SOURCES})
 target_include_directories(quadsim_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_options(quadsim_core PRIVATE -Wall -Wextra -Wpedantic)
@@ -57,6 +57,26 @@ target_link_libraries(quadsim_core PUBLIC
   SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
   SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared)
+
+# quadsim from Python (docs/python.md): the _quadsim extension (pybind11-dev, python3-dev) and the quadsim
+# package, importable from the build tree (PYTHONPATH=build/python). The core is then position-independent;
+# -fno-semantic-interposition keeps its calls as direct (and inlinable) as in an executable.
+option(QUADSIM_BUILD_PYTHON "Build the quadsim Python module when pybind11 is installed" ON)
+if(QUADSIM_BUILD_PYTHON)
+  set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for (Debian's)")
+  find_package(pybind11 CONFIG QUIET)
+  if(pybind11_FOUND)
+    set_target_properties(quadsim_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    target_compile_options(quadsim_core PRIVATE -fno-semantic-interposition)
+    pybind11_add_module(_quadsim ${PROJECT_SOURCE_DIR}/src/python/module.cpp)
+    target_link_libraries(_quadsim PRIVATE quadsim_core)
+    set_target_properties(_quadsim PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/quadsim)
+    configure_file(${PROJECT_SOURCE_DIR}/src/python/quadsim/__init__.py ${PROJECT_BINARY_DIR}/python/quadsim/__init__.py COPYONLY)
+    configure_file(${PROJECT_SOURCE_DIR}/src/python/quadsim/_paths.py.in ${PROJECT_BINARY_DIR}/python/quadsim/_paths.py @ONLY)
+  else()
+    message(STATUS "quadsim: pybind11 not found (apt-get install pybind11-dev): the Python module is not built")
+  endif()
+endif()
 
 file(GLOB QUADSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(quadsim ${QUADSIM_CLI_SOURCES})

@@ -131,3 +131,13 @@ add_test(NAME "tools: setup.sh installs and builds per mode only what it needs, 
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_setup_script.py ${PROJECT_SOURCE_DIR})
 set_tests_properties("tools: setup.sh installs and builds per mode only what it needs, usage errors exit 2"
   PROPERTIES LABELS tools TIMEOUT 300)
+
+# The Python module (docs/python.md), by pytest (Debian's python3-pytest) from the build tree, against the
+# command line built beside it.
+if(TARGET _quadsim)
+  add_test(NAME "python: the quadsim module flies, studies and certifies as the command line does (pytest)"
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties("python: the quadsim module flies, studies and certifies as the command line does (pytest)"
+    PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;QUADSIM_BINARY=$<TARGET_FILE:quadsim>"
+               LABELS python TIMEOUT 600)
+endif()

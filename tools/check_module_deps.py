@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Module dependencies of quadsim from its #include lines, against the intended one-way order
-(../shared/LAYOUT.md, with util, the JSON and error helpers every module shares, below math): util <- math <- model <- control <- sim <- verify <- montecarlo <- io <- cli.
+(../shared/LAYOUT.md, with util, the JSON and error helpers every module shares, below math): util <- math <- model <- control <- sim <- verify <- montecarlo <- io <- cli <- python (the Python module, src/python, uses no cli).
 
     tools/check_module_deps.py            print every edge "A -> B (n includes)" and every cycle
     tools/check_module_deps.py --strict   exit 1 if there is a cycle or an edge against the order
@@ -13,7 +13,7 @@ import pathlib
 import re
 import sys
 
-ORDER = ["util", "math", "model", "control", "sim", "verify", "montecarlo", "io", "cli"]
+ORDER = ["util", "math", "model", "control", "sim", "verify", "montecarlo", "io", "cli", "python"]
 INCLUDE = re.compile(r'^\s*#\s*include\s+"quadsim/([a-z_]+)/([^"]+)"', re.M)
 
 

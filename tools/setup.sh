@@ -8,7 +8,7 @@
 # Each mode installs only what it needs, with apt-get --no-install-recommends, each adding to the one before:
 #   run:   g++ gcc make cmake xz-utils libeigen3-dev libcli11-dev nlohmann-json3-dev libboost-math-dev libnlopt-cxx-dev
 #   build: + catch2
-#   test:  + parallel python3 python3-numpy python3-matplotlib git
+#   test:  + parallel python3 python3-numpy python3-matplotlib git python3-dev pybind11-dev python3-pytest
 # (run's: the binary's build dependencies and what tools/build_sundials.sh needs; build's: Catch2 for the
 # test suite; test's: what the tests run: GNU parallel, /usr/bin/python3 with numpy and matplotlib, git.)
 # SUNDIALS is built from Debian's source package (tools/build_sundials.sh; `apt-get source` needs a
@@ -26,7 +26,7 @@ usage() { echo "usage: tools/setup.sh [build|run|test] | --print-packages build|
 sundials_source_packages=(gcc make cmake xz-utils)   # tools/build_sundials.sh: C compiler, cmake, .tar.xz
 binary_packages=(g++ make cmake libeigen3-dev libcli11-dev nlohmann-json3-dev libboost-math-dev libnlopt-cxx-dev)
 test_build_packages=(catch2)
-test_run_packages=(parallel python3 python3-numpy python3-matplotlib git)
+test_run_packages=(parallel python3 python3-numpy python3-matplotlib git python3-dev pybind11-dev python3-pytest)
 sundials_fallback_packages=(libsundials-dev)
 
 # mode_packages MODE: the packages MODE installs, one a line, without repeats.

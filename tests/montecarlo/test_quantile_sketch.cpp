@@ -101,7 +101,7 @@ SCENARIO("quantile sketch: the bound holds on adversarial inputs", "[sketch]") {
   }
 }
 
-SCENARIO("quantile sketch: merges are exact, commutative and associative; memory does not grow with n", "[sketch]") {
+SCENARIO("quantile sketch: merges are exact, commutative and associative, and memory does not grow with n", "[sketch]") {
   const std::vector<double> v = draw(30000, 7, [](RunRng& r) { return std::exp(3.0 * r.normal()) - 5.0; });
   QuantileSketch whole(0.01);
   for (double x : v) whole.add(x);

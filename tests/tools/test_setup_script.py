@@ -29,7 +29,8 @@ SRC = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path
 RUN = {"g++", "gcc", "make", "cmake", "xz-utils", "libeigen3-dev", "libcli11-dev", "nlohmann-json3-dev",
        "libboost-math-dev", "libnlopt-cxx-dev"}
 BUILD = RUN | {"catch2"}
-TEST = BUILD | {"parallel", "python3", "python3-numpy", "python3-matplotlib", "git"}
+TEST = BUILD | {"parallel", "python3", "python3-numpy", "python3-matplotlib", "git", "python3-dev", "pybind11-dev",
+                "python3-pytest"}
 EXPECTED = {"run": RUN, "build": BUILD, "test": TEST}
 
 # CMake package -> the Debian package and the first mode that needs it (None: nothing to install).
@@ -39,9 +40,10 @@ CMAKE_PACKAGES = {
     "NLopt": ("libnlopt-cxx-dev", "run"), "Threads": (None, None),
     "SUNDIALS": ("cmake", "run"),  # built from source by tools/build_sundials.sh (gcc make cmake xz-utils)
     "Catch2": ("catch2", "build"),
+    "pybind11": ("pybind11-dev", "test"),  # the Python module, built when found (docs/python.md)
 }
 # Python module -> Debian package (needed by the tests, so in `test`).
-PYTHON_PACKAGES = {"numpy": "python3-numpy", "matplotlib": "python3-matplotlib"}
+PYTHON_PACKAGES = {"numpy": "python3-numpy", "matplotlib": "python3-matplotlib", "pytest": "python3-pytest"}
 
 failures = []
 
@@ -147,6 +149,7 @@ def imported_modules(path):
 
 def python_coverage(printed):
     local = {os.path.splitext(f)[0] for f in os.listdir(os.path.join(SRC, "tools"))}
+    local.add("quadsim")  # this project's own Python module (src/python), built by cmake
     files = []
     for top in ("tools", "tests"):
         for d, _, names in os.walk(os.path.join(SRC, top)):

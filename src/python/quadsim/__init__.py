@@ -1,0 +1,95 @@
+"""quadsim from Python: the same library as the command line (docs/python.md).
+
+    import quadsim
+    s = quadsim.run("configs/tilt30_recovery.json")      # summary dict + trajectory arrays
+    cfg = quadsim.default_config(); cfg["montecarlo"]["n"] = 200
+    r = quadsim.montecarlo(cfg, threads=2)
+    r["runs"]["min_ud_norm"]                              # a NumPy array per per-run column
+    quadsim.certify("tilt30_recovery")                    # a shipped config by name
+
+A config is a path, a shipped config's NAME, or a dict holding a config document as a file would (start
+from default_config(), the default study). Every config is validated by the command line's reader; a bad one raises
+quadsim.ConfigError (a ValueError) naming the field. Flying releases the GIL; Ctrl-C stops a study
+between flights and raises KeyboardInterrupt.
+"""
+import json
+import os
+
+import numpy as np
+
+from . import _quadsim
+from ._quadsim import ConfigError
+
+__all__ = ["run", "montecarlo", "certify", "default_config", "ConfigError", "config_dir"]
+
+
+def default_config():
+    """The default study's config document as a dict (= configs/montecarlo_default.json), to edit and pass."""
+    return json.loads(_quadsim.default_config_text())
+
+
+def config_dir():
+    """The shipped configs: $QUADSIM_CONFIG_DIR, else the configs/ of the source tree this was built from."""
+    from ._paths import SOURCE_DIR
+    return os.environ.get("QUADSIM_CONFIG_DIR") or os.path.join(SOURCE_DIR, "configs")
+
+
+def _config(config):
+    """(text, is_path, source) of a config given as a dict, a path or a shipped NAME."""
+    if isinstance(config, dict):
+        return json.dumps(config), False, "<dict>"
+    if not isinstance(config, (str, os.PathLike)):
+        raise TypeError(f"config must be a dict, a path or a shipped config's name (got {type(config).__name__})")
+    path = os.fspath(config)
+    if not os.path.exists(path):
+        for candidate in (os.path.join(config_dir(), path), os.path.join(config_dir(), path + ".json")):
+            if os.path.isfile(candidate):
+                path = candidate
+                break
+    return path, True, path
+
+
+def run(config):
+    """Fly one configuration: {"summary": dict, "trajectory": {column: array}, "units": {column: unit}}."""
+    text, is_path, source = _config(config)
+    summary, names, units, data, rows = _quadsim.run(text, is_path, source)
+    table = np.frombuffer(data, dtype=np.float64).reshape(rows, len(names)) if rows else np.zeros((0, len(names)))
+    return {"summary": json.loads(summary),
+            "trajectory": {n: table[:, i].copy() for i, n in enumerate(names)},
+            "units": dict(zip(names, units))}
+
+
+def _columns(runs):
+    """The report's per-run table (columns of JSON values) as NumPy arrays; a DataFrame when pandas is there."""
+    out = {}
+    for name, values in runs.items():
+        if all(isinstance(v, (int, float)) or v is None for v in values) and not all(isinstance(v, bool) for v in values):
+            out[name] = np.array([np.nan if v is None else v for v in values], dtype=float)
+        else:
+            out[name] = np.array(values, dtype=object)
+    try:
+        import pandas
+        return pandas.DataFrame(out)
+    except ImportError:
+        return out
+
+
+def montecarlo(config=None, n=None, seed=None, threads=0):
+    """A Monte-Carlo study: the report dict (as `quadsim montecarlo` writes it, without provenance), its
+    "runs" table as NumPy arrays (a pandas DataFrame when pandas is installed). config None: the default
+    study. threads 0: every core; the report does not depend on it."""
+    text, is_path, source = _config(default_config() if config is None else config)
+    if n is not None and (not isinstance(n, int) or n < 1):
+        raise ValueError(f"n must be a positive integer (got {n!r})")
+    if seed is not None and (not isinstance(seed, int) or seed < 0):
+        raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
+    report, _complete = _quadsim.montecarlo(text, is_path, source, -1 if n is None else n,
+                                            -1 if seed is None else seed, int(threads))
+    rep = json.loads(report)
+    rep["runs"] = _columns(rep.get("runs", {}))
+    return rep
+
+
+def certify(config):
+    """The Lyapunov certificate of a Kang configuration (as `quadsim certify` writes it)."""
+    return json.loads(_quadsim.certify(*_config(config)))

@@ -1,0 +1,111 @@
+"""The quadsim Python module against the command line it shares its library with: the same flight, the same
+study, the same certificate; errors naming the field; the GIL released while flying; Ctrl-C.
+
+Run by ctest ("python: ..."), with PYTHONPATH=build/python and QUADSIM_BINARY the command line."""
+import _thread
+import json
+import os
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import quadsim
+
+BINARY = os.environ["QUADSIM_BINARY"]
+
+
+def cli(tmp_path, *args):
+    """Runs the command line in tmp_path; its exit code."""
+    return subprocess.run([BINARY, *args], cwd=tmp_path, capture_output=True, text=True).returncode
+
+
+def test_run_is_the_command_lines_flight(tmp_path):
+    r = quadsim.run("tilt30_recovery")
+    assert cli(tmp_path, "run", "tilt30_recovery", "-o", "out") == 0
+    summary = json.load(open(tmp_path / "out" / "summary.json"))
+    for key in ("status", "claims", "final_errors"):
+        if key in summary:
+            assert r["summary"][key] == summary[key], key
+    header = open(tmp_path / "out" / "trajectory.csv").readline().strip().split(",")
+    assert list(r["trajectory"]) == header
+    last = open(tmp_path / "out" / "trajectory.csv").read().strip().split("\n")[-1].split(",")
+    for name, text in zip(header, last):
+        col = r["trajectory"][name]
+        assert isinstance(col, np.ndarray) and col.dtype == np.float64
+        if text != "nan":  # the CSV keeps 10 significant digits
+            assert col[-1] == pytest.approx(float(text), rel=1e-9, abs=1e-300), name
+    assert r["units"]["t"] == "s"
+
+
+def study(n, **changes):
+    """The default study with n runs and some sections changed."""
+    cfg = quadsim.default_config()
+    cfg["montecarlo"]["n"] = n
+    for section, values in changes.items():
+        cfg[section].update(values)
+    return cfg
+
+
+def test_montecarlo_is_the_command_lines_study(tmp_path):
+    rep = quadsim.montecarlo(study(30), threads=2)
+    assert cli(tmp_path, "montecarlo", "-n", "30", "-q", "-o", "mc.json") == 0
+    mc = json.load(open(tmp_path / "mc.json"))
+    for key in ("config_hash", "claims", "verdict", "failures", "inside_assumptions", "generic_claims", "n", "seed"):
+        assert rep[key] == mc[key], key
+    runs = rep["runs"]
+    for name, values in mc["runs"].items():
+        ours = np.asarray(runs[name])
+        theirs = np.array([np.nan if v is None else v for v in values], dtype=ours.dtype)
+        if ours.dtype == float:
+            np.testing.assert_array_equal(ours, theirs, err_msg=name)
+        else:
+            assert list(ours) == list(theirs), name
+    again = quadsim.montecarlo(study(30), threads=1)
+    assert again["claims"] == rep["claims"] and np.array_equal(np.asarray(again["runs"]["min_ud_norm"]),
+                                                              np.asarray(runs["min_ud_norm"]))
+
+
+def test_certify_is_the_command_lines_certificate(tmp_path):
+    c = quadsim.certify("tilt30_recovery")
+    assert cli(tmp_path, "certify", "tilt30_recovery", "-o", "c.json") == 0
+    theirs = json.load(open(tmp_path / "c.json"))
+    for key in ("c", "eta", "gain_condition", "gamma", "omega_tilde_bound_qtilde0", "P"):
+        assert c[key] == theirs[key], key
+
+
+def test_a_bad_config_raises_config_error_naming_the_field():
+    with pytest.raises(quadsim.ConfigError, match="controller.rate_hz"):
+        quadsim.montecarlo(study(2, controller={"rate_hz": -1}))
+    with pytest.raises(quadsim.ConfigError, match="montecarlo.velocity_radius"):
+        quadsim.montecarlo(study(2, montecarlo={"velocity_radius": -1}))
+    bad = quadsim.default_config()
+    bad["controler"] = bad.pop("controller")
+    with pytest.raises(quadsim.ConfigError, match="did you mean"):
+        quadsim.run(bad)
+    assert issubclass(quadsim.ConfigError, ValueError)
+    with pytest.raises(ValueError, match="n must be"):
+        quadsim.montecarlo(n=0)
+
+
+def test_the_gil_is_released_while_flying():
+    ticks = []
+    result = {}
+    t = threading.Thread(target=lambda: result.update(quadsim.montecarlo(study(400), threads=1)))
+    t.start()
+    while t.is_alive():
+        ticks.append(time.monotonic())
+        time.sleep(0.005)
+    t.join()
+    assert result["n"] == 400
+    assert len(ticks) > 20  # the main thread ran while the study flew
+
+
+def test_ctrl_c_interrupts_a_study():
+    threading.Timer(0.3, _thread.interrupt_main).start()
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        quadsim.montecarlo(study(1000000), threads=2)
+    assert time.monotonic() - t0 < 10
