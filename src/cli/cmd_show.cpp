@@ -49,6 +49,21 @@ void print_falsify(std::ostream& os, const nlohmann::json& rep) {
   if (b.is_object() && b.contains("replay")) os << "replay: " << b["replay"].get<std::string>() << "\n";
 }
 
+/// Each point's worst run per failing claim, with the two commands that replay it.
+void print_sweep_worst(std::ostream& os, const nlohmann::json& rep) {
+  bool header = false;
+  for (const auto& p : rep["points"]) {
+    const auto& w = p["report"].value("worst_runs", nlohmann::json::object());
+    if (w.empty() || !p.contains("replay")) continue;
+    if (!header) os << "worst runs per point (fly the point, then replay the run):\n";
+    header = true;
+    std::string runs;
+    for (const auto& [claim, index] : w.items()) runs += (runs.empty() ? "" : ", ") + claim + " run " + index.dump();
+    os << "  " << p["values"].dump() << ": " << runs << "\n    " << p["replay"].get<std::string>()
+       << " && quadsim run --replay sweep_point.json --index I\n";
+  }
+}
+
 /// The report without what only a machine reading every run needs.
 nlohmann::json slim(nlohmann::json rep) {
   for (const char* k : {"runs", "config", "provenance", "history"}) rep.erase(k);
@@ -77,6 +92,7 @@ int cmd_show(const std::string& path, bool json) {
     print_distributions(os, rep);
   } else if (schema == "quadsim.sweep/1") {
     print_sweep(os, rep);
+    print_sweep_worst(os, rep);
   } else if (schema == "quadsim.margin/1") {
     print_margin(os, rep);
   } else if (schema == "quadsim.compare/1") {

@@ -119,7 +119,9 @@ nlohmann::json point_summary(const nlohmann::json& rep) {
   nlohmann::json worst = nlohmann::json::object();
   if (rep.contains("worst_runs"))
     for (const auto& [claim, list] : rep["worst_runs"].items())
-      if (list.is_array() && !list.empty() && list[0].contains("index")) worst[claim] = list[0]["index"];
+      if (list.is_array() && !list.empty() && list[0].contains("index") && list[0].contains("holds") &&
+          list[0]["holds"] == false)
+        worst[claim] = list[0]["index"];
   p["worst_runs"] = worst;
   if (rep.contains("starts")) p["starts"] = rep["starts"];
   if (rep.contains("certificate") && rep["certificate"].is_object() && rep["certificate"].contains("gain_condition")) {

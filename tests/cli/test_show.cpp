@@ -25,7 +25,11 @@ SCENARIO("show: each report kind is printed, and --json leaves out the per-run t
   CHECK(slim["verdict"] == box.load("mc.json")["verdict"]);
 
   REQUIRE(box.quadsim("sweep small.json --vary 'controller.rate_hz=[25,400]' -n 4 -q -o sw.json").code == 0);
-  CHECK(box.quadsim("show sw.json").out.find("controller.rate_hz") != std::string::npos);
+  const Result sw = box.quadsim("show sw.json");
+  CHECK(sw.out.find("controller.rate_hz") != std::string::npos);
+  // 25 Hz fails claims in this sweep: its worst runs are named, with the point's replay command.
+  CHECK(sw.out.find("worst runs per point") != std::string::npos);
+  CHECK(sw.out.find("--set controller.rate_hz=25 -n 4") != std::string::npos);
   REQUIRE(box.quadsim("margin small.json --vary controller.rate_hz=5:400 --log --grid 1 --claim status --first-batch 10 "
                       "--max-runs 20 --level 0.5 -q -o m.json").code == 0);
   CHECK(box.quadsim("show m.json").out.find("critical controller.rate_hz in [") != std::string::npos);
