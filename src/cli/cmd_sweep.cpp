@@ -76,10 +76,6 @@ Axis parse_axis(const std::string& text) {
 ///   start.tilt_deg = θ   the tilt exactly θ (montecarlo.attitude tilt_limited, min = max = θ), heading uniform
 ///   start.body_rate = w  ‖ω(0)‖ exactly w (the shell body_rate_min_radius = body_rate_radius = w)
 ///   start.speed = v      ‖v(0)‖ exactly v (velocity_min_radius = velocity_radius = v)
-bool is_start_key(const std::string& key) {
-  return key == "start.tilt_deg" || key == "start.body_rate" || key == "start.speed";
-}
-
 void add_assignments(const std::string& key, const nlohmann::json& v, std::vector<std::string>& out) {
   const std::string x = v.dump();
   if (key == "start.tilt_deg") {
