@@ -72,7 +72,7 @@ Axis parse_axis(const std::string& text) {
 }
 
 /// The start keys, which are not config keys: each sets the sampler so that one quantity of the start is
-/// fixed and the rest stays random (docs/sweep.md "Regions of attraction").
+/// fixed and the rest stays random (docs/region.md).
 ///   start.tilt_deg = θ   the tilt exactly θ (montecarlo.attitude tilt_limited, min = max = θ), heading uniform
 ///   start.body_rate = w  ‖ω(0)‖ exactly w (the shell body_rate_min_radius = body_rate_radius = w)
 ///   start.speed = v      ‖v(0)‖ exactly v (velocity_min_radius = velocity_radius = v)
