@@ -68,7 +68,11 @@ Criterion parse_criterion(const std::string& text, bool inside, const verify::Ch
     }
     for (int i = 0; i < verify::kGenericClaimCount; ++i) {
       names += std::string(", ") + verify::kGenericClaimNames[i];
-      if (claim == verify::kGenericClaimNames[i]) return Criterion{Criterion::Generic, i, claim, "", inside};
+      if (claim == verify::kGenericClaimNames[i]) {
+        // The generic claims are judged against the reference for every run: they have no assumptions.
+        if (inside) throw io::ConfigError("--inside", "applies to a claim of the claim set or to theorem, not to " + text);
+        return Criterion{Criterion::Generic, i, claim, "", inside};
+      }
     }
     throw io::ConfigError("--claim", "unknown claim \"" + text + "\" for this config (one of " + names + "; " +
                                          claim_alias_help() + ")");

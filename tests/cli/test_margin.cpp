@@ -94,6 +94,7 @@ SCENARIO("margin: refusals are reports with exit 3, bad options exit 2 naming th
            {"--vary controller.rate_hz=100:400 --claim tracking", "--claim"},
            {"--vary controller.rate_hz=100:400 --claim assumption:gains", "--claim"},
            {"--vary controller.rate_hz=100:400 --claim status --inside", "--inside"},
+           {"--vary controller.rate_hz=100:400 --claim recovered --inside", "--inside"},
            {"--vary controller.k_q=-1:2 --claim status --log", "--log"},
            {"--vary controller.k_q=-1:2 --claim status", "--abs-tol"},
            {"--vary controller.rate_hz=100:400 --claim status --level 1.5", "--level"},
