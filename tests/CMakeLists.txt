@@ -135,9 +135,14 @@ set_tests_properties("tools: setup.sh installs and builds per mode only what it 
 # The Python module (docs/python.md), by pytest (Debian's python3-pytest) from the build tree, against the
 # command line built beside it.
 if(TARGET _quadsim)
-  add_test(NAME "python: the quadsim module flies, studies and certifies as the command line does (pytest)"
-    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
-  set_tests_properties("python: the quadsim module flies, studies and certifies as the command line does (pytest)"
+  set(quadsim_py_module_test "python: the quadsim module flies, studies and certifies as the command line does (pytest)")
+  set(quadsim_py_cluster_test "python: a study on a Dask LocalCluster merges to the command line's report, a killed worker losing nothing (pytest)")
+  add_test(NAME "${quadsim_py_module_test}"
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_quadsim.py)
+  # The Dask driver needs Debian's python3-distributed (tools/setup.sh test installs it).
+  add_test(NAME "${quadsim_py_cluster_test}"
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python/test_cluster.py)
+  set_tests_properties("${quadsim_py_module_test}" "${quadsim_py_cluster_test}"
     PROPERTIES ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;QUADSIM_BINARY=$<TARGET_FILE:quadsim>"
                LABELS python TIMEOUT 600)
 endif()

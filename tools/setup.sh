@@ -8,9 +8,10 @@
 # Each mode installs only what it needs, with apt-get --no-install-recommends, each adding to the one before:
 #   run:   g++ gcc make cmake xz-utils libeigen3-dev libcli11-dev nlohmann-json3-dev libboost-math-dev libnlopt-cxx-dev
 #   build: + catch2
-#   test:  + parallel python3 python3-numpy python3-matplotlib git python3-dev pybind11-dev python3-pytest
+#   test:  + parallel python3 python3-numpy python3-matplotlib git python3-dev pybind11-dev python3-pytest python3-distributed
 # (run's: the binary's build dependencies and what tools/build_sundials.sh needs; build's: Catch2 for the
-# test suite; test's: what the tests run: GNU parallel, /usr/bin/python3 with numpy and matplotlib, git.)
+# test suite; test's: what the tests run: GNU parallel, /usr/bin/python3 with numpy and matplotlib, git, the
+# Python module's build (python3-dev, pybind11-dev), pytest, and Dask (python3-distributed) for its driver.)
 # SUNDIALS is built from Debian's source package (tools/build_sundials.sh; `apt-get source` needs a
 # deb-src entry, which that script adds, and apt only, not dpkg-dev). Debian's libsundials-dev, which
 # pulls PETSc, Trilinos and MPI (about 320 MB), is installed only when that build fails or is switched off.
@@ -26,7 +27,8 @@ usage() { echo "usage: tools/setup.sh [build|run|test] | --print-packages build|
 sundials_source_packages=(gcc make cmake xz-utils)   # tools/build_sundials.sh: C compiler, cmake, .tar.xz
 binary_packages=(g++ make cmake libeigen3-dev libcli11-dev nlohmann-json3-dev libboost-math-dev libnlopt-cxx-dev)
 test_build_packages=(catch2)
-test_run_packages=(parallel python3 python3-numpy python3-matplotlib git python3-dev pybind11-dev python3-pytest)
+test_run_packages=(parallel python3 python3-numpy python3-matplotlib git python3-dev pybind11-dev python3-pytest
+                   python3-distributed)
 sundials_fallback_packages=(libsundials-dev)
 
 # mode_packages MODE: the packages MODE installs, one a line, without repeats.

@@ -13,31 +13,6 @@
 namespace quadsim::cli {
 namespace {
 
-/// The shards' rate refinements as the unsharded study's: the union of their refined runs, the first
-/// max_runs by index (montecarlo/study_refinement.hpp says why that is the unsharded list).
-void merge_rate_refinement(nlohmann::json& merged, const std::vector<nlohmann::json>& shards) {
-  nlohmann::json runs = nlohmann::json::array();
-  const nlohmann::json* first = nullptr;
-  bool complete = merged.value("complete", false);
-  for (const auto& s : shards) {
-    if (!s.contains("rate_refinement")) continue;
-    const nlohmann::json& r = s["rate_refinement"];
-    if (r.contains("skipped")) {
-      merged["rate_refinement"] = r;
-      return;
-    }
-    if (!first) first = &r;
-    complete = complete && r.value("complete", false);
-    for (const auto& run : r["runs"]) runs.push_back(run);
-  }
-  if (!first) return;
-  const std::uint64_t violations = merged["verdict"].value("runs_inside_with_a_failed_claim", std::uint64_t{0});
-  merged["rate_refinement"] = montecarlo::refinement_section(runs, violations, (*first)["levels"].get<int>(),
-                                                             (*first)["max_runs"].get<std::size_t>(),
-                                                             (*first)["rates_hz"][0].get<double>(), complete);
-  merged["verdict"]["rate_refinement"] = merged["rate_refinement"]["text"];
-}
-
 /// Shards of a sweep (`sweep --shard K/M`) into the unsharded sweep report.
 int merge_sweeps(const std::vector<nlohmann::json>& shards, const std::string& out, bool out_given, bool json) {
   nlohmann::json merged;
@@ -77,7 +52,7 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bo
   } catch (const std::runtime_error& e) {
     throw io::ConfigError("", e.what());
   }
-  merge_rate_refinement(merged, shards);
+  montecarlo::merge_rate_refinements(merged, shards);
   check_report_path(out);
   std::error_code ec;
   if (!out_given && std::filesystem::exists(out, ec))

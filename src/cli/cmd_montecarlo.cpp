@@ -61,29 +61,17 @@ Study new_study(const McArgs& a) {
     if (seed) doc["montecarlo"]["seed"] = *seed;  // stored as an unsigned 64-bit integer
   }
   s.source = a.config.empty() ? "<embedded default>" : a.config;
-  if (const std::string fit = fit_output_rate(doc); !fit.empty()) {
-    s.notes.push_back(fit);
-    if (!a.quiet) std::fprintf(stderr, "note: %s: %s\n", s.source.c_str(), fit.c_str());
-  }
-  try {
-    s.config = io::parse_config(doc, s.source);
-    s.mc = io::parse_montecarlo(doc, s.config.simulation.divergence);
-    take_exact_seed(doc, s.mc);
-  } catch (const io::ConfigError& e) {
-    throw e.with_source(s.source);
-  }
-  // A study samples its own initial states: the config's initial_state is not used, so it is not
-  // recorded either (the resolved reference carries its start position explicitly).
-  s.resolved = io::to_json(s.config);
-  s.resolved.erase("initial_state");
-  s.resolved["montecarlo"] = montecarlo::to_json(s.mc);
-  if (doc.is_object() && doc.contains("initial_state")) {
-    s.notes.push_back("initial_state of the config is ignored and not recorded: a study samples its own initial "
-                      "states (montecarlo.*)");
-    if (!a.quiet)
-      std::fprintf(stderr, "note: %s: initial_state is ignored: a study samples its own initial states (montecarlo.*)\n",
-                   s.source.c_str());
-  }
+  io::StudyDocument d = io::parse_study(doc, s.source);
+  s.config = std::move(d.config);
+  s.mc = d.mc;
+  s.resolved = std::move(d.resolved);
+  s.notes = std::move(d.notes);
+  if (!a.quiet)
+    for (const std::string& note : s.notes)
+      std::fprintf(stderr, "note: %s: %s\n", s.source.c_str(),
+                   note.rfind("initial_state", 0) == 0
+                       ? "initial_state is ignored: a study samples its own initial states (montecarlo.*)"
+                       : note.c_str());
   for (const auto& o : overrides()) s.overrides.push_back(o);
   return s;
 }
@@ -154,36 +142,6 @@ void check_resume_target(const std::string& target, const McArgs& a) {
   throw io::ConfigError("--resume", target + " exists and is not a report of the study " + a.resume +
                                         " resumes (config_hash, seed, n or shard differ): give -o FILE for the "
                                         "finished report, or remove " + target);
-}
-
-/// Rate refinement of the runs inside that fail a claim (montecarlo/study_refinement.hpp): flown once the
-/// study is complete, added as `rate_refinement` and as one sentence in the verdict. Nothing is added
-/// when no run inside fails (so such a report is unchanged) or with --refine-rate 0.
-void add_rate_refinement(nlohmann::json& rep, const Study& s, const verify::CheckedModel& model,
-                         const std::vector<montecarlo::RunRecord>& records, int levels, std::size_t max_runs,
-                         unsigned threads, bool quiet) {
-  const std::uint64_t violations = rep["verdict"].value("runs_inside_with_a_failed_claim", std::uint64_t{0});
-  if (levels == 0 || violations == 0) return;
-  const double base = s.config.controller.rate_hz;
-  if (std::string(model.claim_set_name()) != "kang") {
-    rep["rate_refinement"] = {{"skipped", "rate refinement flies the kang claim set only"}};
-    return;
-  }
-  while (levels > 0 && std::ldexp(base, levels) > sim::kMaxControllerRateHz) --levels;
-  if (levels == 0) {
-    rep["rate_refinement"] = {{"skipped", "controller.rate_hz x 2 is above the highest controller rate"}};
-    return;
-  }
-  if (!quiet)
-    std::fprintf(stderr, "[montecarlo] rate refinement: up to %zu of %llu violation(s) inside at %d higher rates\n",
-                 max_runs, static_cast<unsigned long long>(violations), levels);
-  bool complete = true;
-  const auto refined = montecarlo::refine_violations(model, s.config, s.config.checks, s.mc, records, levels, max_runs,
-                                                     threads, &stop_flag(), complete);
-  nlohmann::json runs = nlohmann::json::array();
-  for (const auto& r : refined) runs.push_back(montecarlo::refined_run_json(r));
-  rep["rate_refinement"] = montecarlo::refinement_section(runs, violations, levels, max_runs, base, complete);
-  rep["verdict"]["rate_refinement"] = rep["rate_refinement"]["text"];
 }
 
 int cmd_montecarlo(const McArgs& a) {
@@ -260,7 +218,16 @@ int cmd_montecarlo(const McArgs& a) {
                                  {"flights_per_s", b.wall_s > 0 ? flown / b.wall_s : 0.0}};
   nlohmann::json rep =
       montecarlo::build_report(*model, s.resolved, s.mc, b.records, b.complete, s.shard_index, s.shard_count, timing);
-  if (b.complete) add_rate_refinement(rep, s, *model, b.records, refine_levels, refine_max, threads, a.quiet);
+  // Rate refinement of the runs inside that fail a claim, once the study is complete (nothing is added
+  // when no run inside fails, so such a report is unchanged, or with --refine-rate 0).
+  if (b.complete)
+    montecarlo::add_rate_refinement(rep, *model, s.config, s.config.checks, s.mc, b.records, refine_levels, refine_max,
+                                    threads, &stop_flag(), [&](std::size_t max_runs, std::uint64_t violations, int levels) {
+                                      if (!a.quiet)
+                                        std::fprintf(stderr, "[montecarlo] rate refinement: up to %zu of %llu "
+                                                     "violation(s) inside at %d higher rates\n", max_runs,
+                                                     static_cast<unsigned long long>(violations), levels);
+                                    });
   if (a.resume_given) rep["timing"]["resumed_from"] = {{"report", a.resume}, {"runs_taken", s.prior.size()}};
   if (bound) add_until_bound(rep, until, bound->confidence);
   // An interrupted study never replaces an existing file (it may be a complete report), unless that

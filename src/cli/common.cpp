@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "quadsim/io/output.hpp"
+#include "quadsim/io/replay.hpp"
 
 namespace quadsim::cli {
 
@@ -37,52 +38,6 @@ std::uint64_t numeric_option(const std::string& option, const std::string& text,
     throw io::ConfigError(option, "must be a decimal integer in [" + std::to_string(lo) + ", " +
                                                std::to_string(hi) + "] (got \"" + text + "\")");
   return *v;
-}
-
-void take_exact_seed(const nlohmann::json& doc, montecarlo::MonteCarloConfig& mc) {
-  if (!doc.is_object() || !doc.contains("montecarlo") || !doc["montecarlo"].is_object()) return;
-  const nlohmann::json& m = doc["montecarlo"];
-  if (!m.contains("seed")) return;
-  const nlohmann::json& s = m["seed"];
-  if (s.is_number_unsigned() || (s.is_number_integer() && s.get<std::int64_t>() >= 0)) {
-    const std::uint64_t seed = s.get<std::uint64_t>();
-    if (seed > kMaxSeed)
-      throw io::ConfigError("montecarlo.seed", "must be in [0, " + std::to_string(kMaxSeed) + "] (got " +
-                                                            std::to_string(seed) + ")");
-    mc.seed = seed;
-  }
-}
-
-std::string shell_word(const std::string& w) {
-  bool safe = !w.empty();
-  for (char ch : w)
-    safe = safe && (std::isalnum(static_cast<unsigned char>(ch)) || std::string("_./-+=:,@%").find(ch) != std::string::npos);
-  if (safe) return w;
-  std::string q = "'";
-  for (char ch : w) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
-void fill_replay_commands(nlohmann::json& rep, const std::string& report_path) {
-  if (!rep.contains("worst_runs") || !rep["worst_runs"].is_object()) return;
-  for (auto& [claim, list] : rep["worst_runs"].items()) {
-    (void)claim;
-    if (!list.is_array()) continue;
-    for (auto& item : list) {
-      if (!item.is_object() || !item.contains("replay") || !item["replay"].is_string()) continue;
-      const std::string dir = item.contains("index") && item["index"].is_number_integer()
-                                  ? "out/run_" + std::to_string(item["index"].get<std::uint64_t>())
-                                  : "out/replay";
-      std::string cmd, word;
-      std::istringstream in(item["replay"].get<std::string>());
-      while (in >> word) {
-        if (word == "REPORT") word = shell_word(report_path);
-        else if (word == "DIR") word = shell_word(dir);
-        cmd += (cmd.empty() ? "" : " ") + word;
-      }
-      item["replay"] = cmd;
-    }
-  }
 }
 
 void check_report_path(const std::string& path, const std::string& option) {
@@ -293,27 +248,6 @@ nlohmann::json read_config_document(const std::string& given) {
   } catch (const io::ConfigError& e) {
     throw e.with_source(path);
   }
-}
-
-std::string fit_output_rate(nlohmann::json& doc) {
-  if (!doc.is_object()) return "";
-  const io::Config defaults;
-  auto number = [](const nlohmann::json& d, const char* section, const char* key, double fallback) {
-    if (!d.contains(section) || !d[section].is_object() || !d[section].contains(key)) return fallback;
-    const nlohmann::json& v = d[section][key];
-    return v.is_number() ? v.get<double>() : std::nan("");
-  };
-  const double rate = number(doc, "controller", "rate_hz", defaults.controller.rate_hz);
-  const double out = number(doc, "simulation", "output_rate_hz", defaults.simulation.output_rate_hz);
-  if (!(rate > 0) || !(out > 0) || !std::isfinite(rate) || !std::isfinite(out)) return "";  // refused, naming the key
-  const double per = rate / out;
-  if (per >= 1.0 - 1e-9 && std::abs(per - std::round(per)) <= 1e-9 * std::max(1.0, per)) return "";
-  if (doc.contains("simulation") && !doc["simulation"].is_object()) return "";
-  doc["simulation"]["output_rate_hz"] = rate;
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "simulation.output_rate_hz %g Hz does not divide controller.rate_hz %g Hz; no trajectory "
-                "is written here, so it is set to %g Hz (recorded in the resolved config)", out, rate, rate);
-  return buf;
 }
 
 io::Config load(const std::string& given) {

@@ -18,6 +18,7 @@
 
 #include "quadsim/io/config.hpp"
 #include "quadsim/io/montecarlo_config.hpp"
+#include "quadsim/io/replay.hpp"
 #include "quadsim/montecarlo/batch.hpp"
 #include "quadsim/sim/simulation.hpp"
 
@@ -31,7 +32,7 @@ inline constexpr int kExitNotOk = 3;        ///< a flight not ok / gain conditio
 inline constexpr int kExitInterrupted = 130;
 
 inline constexpr std::uint64_t kMaxRuns = 100'000'000;             ///< montecarlo.n's range, as in parse_montecarlo
-inline constexpr std::uint64_t kMaxSeed = std::uint64_t{1} << 62;  ///< montecarlo.seed's range
+using io::kMaxSeed;  // montecarlo.seed's range
 inline constexpr std::uint64_t kMaxThreads = 1024;
 
 /// A registered subcommand: its CLI11 app and what runs it once the command line is parsed.
@@ -69,16 +70,10 @@ double real_option(const std::string& option, const std::string& text, double lo
 /// naming --shard otherwise.
 std::pair<std::uint64_t, std::uint64_t> parse_shard(const std::string& text);
 
-/// The seed exactly as the document states it. parse_montecarlo reads numbers through a double, which
-/// cannot hold every integer above 2^53; the report must record (and the sampler use) the seed given.
-void take_exact_seed(const nlohmann::json& doc, montecarlo::MonteCarloConfig& mc);
+using io::take_exact_seed;  // quadsim/io/montecarlo_config.hpp
 
-/// A word for a shell command line: as it is when it is safe, else in single quotes.
-std::string shell_word(const std::string& w);
-
-/// build_report writes each worst run's replay command with the placeholders REPORT and DIR; put in the
-/// report's real path and a directory of its own per run (out/run_<index>), so the command can be pasted.
-void fill_replay_commands(nlohmann::json& rep, const std::string& report_path);
+using io::fill_replay_commands;  // quadsim/io/replay.hpp
+using io::shell_word;
 
 /// A report file to be written: refused (usage error naming `option`) before any work when it cannot be a
 /// file (empty, a directory or a link to one, a symlink loop). "-" is standard output (docs/outputs_paths.md).
@@ -131,10 +126,7 @@ std::filesystem::path shipped_config_dir();
 /// (so that reading it fails naming what was given).
 std::string shipped_config_path(const std::string& what);
 
-/// For montecarlo and compare, which write no trajectory: when simulation.output_rate_hz (given or the
-/// default 100 Hz) does not divide controller.rate_hz by an integer, sets it to controller.rate_hz in `doc`
-/// and returns a note saying so; else changes nothing and returns "".
-std::string fit_output_rate(nlohmann::json& doc);
+using io::fit_output_rate;  // quadsim/io/montecarlo_config.hpp
 
 /// A config file's document with its `"vehicle": "FILE"` include resolved; errors name the file. A
 /// shipped config's NAME is accepted (shipped_config_path).

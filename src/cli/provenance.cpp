@@ -7,6 +7,7 @@
 #include <ctime>
 #include <sstream>
 
+#include "quadsim/io/replay.hpp"
 #include "quadsim_git.h"  // generated at every build (tools/cmake/provenance.cmake)
 
 namespace quadsim::cli {
@@ -14,19 +15,11 @@ namespace quadsim::cli {
 namespace {
 std::string g_command_line;
 
-std::string shell_word(const std::string& w) {
-  if (!w.empty() && w.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-./=:,+@%") ==
-                        std::string::npos)
-    return w;
-  std::string q = "'";
-  for (char c : w) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
 }  // namespace
 
 void set_command_line(int argc, char** argv) {
   g_command_line.clear();
-  for (int i = 0; i < argc; ++i) g_command_line += (i ? " " : "") + shell_word(argv[i]);
+  for (int i = 0; i < argc; ++i) g_command_line += (i ? " " : "") + io::shell_word(argv[i]);
 }
 
 nlohmann::json provenance() {

@@ -1,6 +1,8 @@
 #include "quadsim/io/montecarlo_config.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -96,6 +98,60 @@ json merge_reports(const std::vector<json>& shards) {
   const montecarlo::MonteCarloConfig mc = parse_montecarlo(resolved, cfg.simulation.divergence);
   const verify::CheckedModel model(cfg, cfg.checks);
   return montecarlo::merge_checked_reports(shards, model, mc);
+}
+
+void take_exact_seed(const nlohmann::json& doc, montecarlo::MonteCarloConfig& mc) {
+  if (!doc.is_object() || !doc.contains("montecarlo") || !doc["montecarlo"].is_object()) return;
+  const nlohmann::json& m = doc["montecarlo"];
+  if (!m.contains("seed")) return;
+  const nlohmann::json& s = m["seed"];
+  if (s.is_number_unsigned() || (s.is_number_integer() && s.get<std::int64_t>() >= 0)) {
+    const std::uint64_t seed = s.get<std::uint64_t>();
+    if (seed > kMaxSeed)
+      throw ConfigError("montecarlo.seed", "must be in [0, " + std::to_string(kMaxSeed) + "] (got " +
+                                                            std::to_string(seed) + ")");
+    mc.seed = seed;
+  }
+}
+
+std::string fit_output_rate(nlohmann::json& doc) {
+  if (!doc.is_object()) return "";
+  const Config defaults;
+  auto number = [](const nlohmann::json& d, const char* section, const char* key, double fallback) {
+    if (!d.contains(section) || !d[section].is_object() || !d[section].contains(key)) return fallback;
+    const nlohmann::json& v = d[section][key];
+    return v.is_number() ? v.get<double>() : std::nan("");
+  };
+  const double rate = number(doc, "controller", "rate_hz", defaults.controller.rate_hz);
+  const double out = number(doc, "simulation", "output_rate_hz", defaults.simulation.output_rate_hz);
+  if (!(rate > 0) || !(out > 0) || !std::isfinite(rate) || !std::isfinite(out)) return "";  // refused, naming the key
+  const double per = rate / out;
+  if (per >= 1.0 - 1e-9 && std::abs(per - std::round(per)) <= 1e-9 * std::max(1.0, per)) return "";
+  if (doc.contains("simulation") && !doc["simulation"].is_object()) return "";
+  doc["simulation"]["output_rate_hz"] = rate;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "simulation.output_rate_hz %g Hz does not divide controller.rate_hz %g Hz; no trajectory "
+                "is written here, so it is set to %g Hz (recorded in the resolved config)", out, rate, rate);
+  return buf;
+}
+
+StudyDocument parse_study(json doc, const std::string& source) {
+  StudyDocument s;
+  if (const std::string fit = fit_output_rate(doc); !fit.empty()) s.notes.push_back(fit);
+  try {
+    s.config = parse_config(doc, source);
+    s.mc = parse_montecarlo(doc, s.config.simulation.divergence);
+    take_exact_seed(doc, s.mc);
+  } catch (const ConfigError& e) {
+    throw e.with_source(source);
+  }
+  s.resolved = to_json(s.config);
+  s.resolved.erase("initial_state");
+  s.resolved["montecarlo"] = montecarlo::to_json(s.mc);
+  if (doc.is_object() && doc.contains("initial_state"))
+    s.notes.push_back("initial_state of the config is ignored and not recorded: a study samples its own initial "
+                      "states (montecarlo.*)");
+  return s;
 }
 
 }  // namespace quadsim::io

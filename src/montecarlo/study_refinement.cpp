@@ -116,4 +116,53 @@ nlohmann::json refinement_section(nlohmann::json runs, std::uint64_t violations,
            "= anything else (docs/verdicts.md)"}};
 }
 
+void add_rate_refinement(nlohmann::json& rep, const verify::CheckedModel& model, const sim::FlightSettings& flight,
+                         const verify::ChecksConfig& checks, const MonteCarloConfig& mc,
+                         const std::vector<RunRecord>& records, int levels, std::size_t max_runs, unsigned threads,
+                         const std::atomic<bool>* stop,
+                         const std::function<void(std::size_t, std::uint64_t, int)>& on_start) {
+  const std::uint64_t violations = rep["verdict"].value("runs_inside_with_a_failed_claim", std::uint64_t{0});
+  if (levels == 0 || violations == 0) return;
+  const double base = flight.controller.rate_hz;
+  if (std::string(model.claim_set_name()) != "kang") {
+    rep["rate_refinement"] = {{"skipped", "rate refinement flies the kang claim set only"}};
+    return;
+  }
+  while (levels > 0 && std::ldexp(base, levels) > sim::kMaxControllerRateHz) --levels;
+  if (levels == 0) {
+    rep["rate_refinement"] = {{"skipped", "controller.rate_hz x 2 is above the highest controller rate"}};
+    return;
+  }
+  if (on_start) on_start(max_runs, violations, levels);
+  bool complete = true;
+  const auto refined = refine_violations(model, flight, checks, mc, records, levels, max_runs, threads, stop, complete);
+  nlohmann::json runs = nlohmann::json::array();
+  for (const auto& r : refined) runs.push_back(refined_run_json(r));
+  rep["rate_refinement"] = refinement_section(runs, violations, levels, max_runs, base, complete);
+  rep["verdict"]["rate_refinement"] = rep["rate_refinement"]["text"];
+}
+
+void merge_rate_refinements(nlohmann::json& merged, const std::vector<nlohmann::json>& shards) {
+  nlohmann::json runs = nlohmann::json::array();
+  const nlohmann::json* first = nullptr;
+  bool complete = merged.value("complete", false);
+  for (const auto& s : shards) {
+    if (!s.contains("rate_refinement")) continue;
+    const nlohmann::json& r = s["rate_refinement"];
+    if (r.contains("skipped")) {
+      merged["rate_refinement"] = r;
+      return;
+    }
+    if (!first) first = &r;
+    complete = complete && r.value("complete", false);
+    for (const auto& run : r["runs"]) runs.push_back(run);
+  }
+  if (!first) return;
+  const std::uint64_t violations = merged["verdict"].value("runs_inside_with_a_failed_claim", std::uint64_t{0});
+  merged["rate_refinement"] = refinement_section(runs, violations, (*first)["levels"].get<int>(),
+                                                 (*first)["max_runs"].get<std::size_t>(),
+                                                 (*first)["rates_hz"][0].get<double>(), complete);
+  merged["verdict"]["rate_refinement"] = merged["rate_refinement"]["text"];
+}
+
 }  // namespace quadsim::montecarlo

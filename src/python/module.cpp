@@ -20,7 +20,10 @@
 #include "quadsim/io/json_reader.hpp"
 #include "quadsim/io/montecarlo_config.hpp"
 #include "quadsim/io/run_summary.hpp"
+#include "quadsim/io/output.hpp"
+#include "quadsim/io/replay.hpp"
 #include "quadsim/montecarlo/batch.hpp"
+#include "quadsim/montecarlo/study_refinement.hpp"
 #include "quadsim/sim/trajectory_log.hpp"
 #include "quadsim/verify/certificate.hpp"
 #include "quadsim/verify/checked_flight.hpp"
@@ -90,33 +93,83 @@ py::tuple run(const std::string& text, bool is_path, const std::string& source) 
   return py::make_tuple(summary.dump(), names, units, py::bytes(bytes), log.rows().size());
 }
 
-/// montecarlo(config, n, seed, threads) -> (report JSON, complete); n or seed < 0: the config's.
+/// montecarlo(config, n, seed, threads, shard K of M, refinement) -> (report JSON, complete), the report
+/// `quadsim montecarlo [--shard K+1/M]` writes (its notes, rate refinement and replay placeholders;
+/// without provenance, timing aside); n or seed < 0: the config's.
 py::tuple montecarlo(const std::string& text, bool is_path, const std::string& source, long long n, long long seed,
-                     unsigned threads) {
+                     unsigned threads, std::uint64_t shard_index, std::uint64_t shard_count, int refine_levels,
+                     std::size_t refine_max) {
+  if (shard_count < 1 || shard_index >= shard_count) throw py::value_error("shard must be (k, m) with 0 <= k < m");
   json doc = document(text, is_path);
-  if (n >= 0) doc["montecarlo"]["n"] = n;
-  if (seed >= 0) doc["montecarlo"]["seed"] = seed;
-  const quadsim::io::Config config = quadsim::io::parse_config(doc, source);
-  quadsim::montecarlo::MonteCarloConfig mc = quadsim::io::parse_montecarlo(doc, config.simulation.divergence);
-  if (seed >= 0) mc.seed = static_cast<std::uint64_t>(seed);
-  json resolved = quadsim::io::to_json(config);
-  resolved.erase("initial_state");
-  resolved["montecarlo"] = quadsim::montecarlo::to_json(mc);
-  const auto model = model_of(config);
+  if (doc.is_object() && (!doc.contains("montecarlo") || doc["montecarlo"].is_object())) {
+    if (n >= 0) doc["montecarlo"]["n"] = n;
+    if (seed >= 0) doc["montecarlo"]["seed"] = static_cast<std::uint64_t>(seed);
+  }
+  quadsim::io::StudyDocument s = quadsim::io::parse_study(doc, source);
+  const auto model = model_of(s.config);
   quadsim::montecarlo::BatchResult b;
+  json rep;
   const bool interrupted = fly_interruptibly([&](const std::atomic<bool>& stop) {
     quadsim::montecarlo::BatchOptions opt;
     opt.threads = threads;
     opt.stop = &stop;
-    b = quadsim::montecarlo::run_batch(model, mc, opt);
+    opt.shard_index = shard_index;
+    opt.shard_count = shard_count;
+    b = quadsim::montecarlo::run_batch(model, s.mc, opt);
+    rep = quadsim::montecarlo::build_report(*model, s.resolved, s.mc, b.records, b.complete, shard_index, shard_count,
+                                            {{"wall_s", b.wall_s}, {"cpu_s", b.cpu_s}, {"threads", b.threads}});
+    if (b.complete && !stop)
+      quadsim::montecarlo::add_rate_refinement(rep, *model, s.config, s.config.checks, s.mc, b.records, refine_levels,
+                                               refine_max, threads, &stop);
   });
   if (interrupted) {  // the GIL is held again here
     PyErr_SetNone(PyExc_KeyboardInterrupt);
     throw py::error_already_set();
   }
-  const json rep = quadsim::montecarlo::build_report(*model, resolved, mc, b.records, b.complete, 0, 1,
-                                                     {{"wall_s", b.wall_s}, {"cpu_s", b.cpu_s}, {"threads", b.threads}});
+  if (!s.notes.empty()) rep["notes"] = s.notes;
   return py::make_tuple(rep.dump(), b.complete);
+}
+
+/// study_identity(config JSON, source, n, seed) -> {"config_hash", "n", "seed"} as the study's reports
+/// will state them (nothing flown): how a driver recognises a kept shard of the same study.
+std::string study_identity(const std::string& text, const std::string& source, long long n, long long seed) {
+  json doc = quadsim::io::parse_json_text(text);
+  if (doc.is_object() && (!doc.contains("montecarlo") || doc["montecarlo"].is_object())) {
+    if (n >= 0) doc["montecarlo"]["n"] = n;
+    if (seed >= 0) doc["montecarlo"]["seed"] = static_cast<std::uint64_t>(seed);
+  }
+  const quadsim::io::StudyDocument s = quadsim::io::parse_study(doc, source);
+  return json{{"config_hash", quadsim::montecarlo::config_hash(s.resolved)}, {"n", s.mc.n}, {"seed", s.mc.seed}}.dump();
+}
+
+/// merge(report JSON texts) -> the merged report JSON, as `quadsim merge` writes it (without provenance):
+/// the unsharded study's counts, table and rate refinement, replay placeholders left for finish_report.
+std::string merge(const std::vector<std::string>& texts) {
+  std::vector<json> shards;
+  for (const std::string& t : texts) shards.push_back(quadsim::io::parse_json_text(t));
+  json merged;
+  {
+    py::gil_scoped_release release;
+    try {
+      merged = quadsim::io::merge_reports(shards);
+    } catch (const quadsim::io::ConfigError&) {
+      throw;
+    } catch (const std::runtime_error& e) {
+      throw quadsim::io::ConfigError("", e.what());
+    }
+    quadsim::montecarlo::merge_rate_refinements(merged, shards);
+  }
+  return merged.dump();
+}
+
+/// write_report(report JSON, path, provenance JSON): the replay commands filled in for `path`, the
+/// provenance added, written as the command line writes a report (io::write_json_atomic: never replacing
+/// what is not a regular file, nothing half-written).
+void write_report(const std::string& text, const std::string& path, const std::string& provenance) {
+  json rep = quadsim::io::parse_json_text(text);
+  quadsim::io::fill_replay_commands(rep, path);
+  if (!provenance.empty()) rep["provenance"] = quadsim::io::parse_json_text(provenance);
+  quadsim::io::write_json_atomic(path, rep);
 }
 
 /// certify(config) -> the certificate JSON (Kang only, as the command line).
@@ -140,11 +193,20 @@ PYBIND11_MODULE(_quadsim, m) {
       if (p) std::rethrow_exception(p);
     } catch (const quadsim::io::ConfigError& e) {
       config_error(e.what());
+    } catch (const quadsim::io::OutputError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
     }
   });
   m.def("run", &run, py::arg("text"), py::arg("is_path"), py::arg("source"));
   m.def("montecarlo", &montecarlo, py::arg("text"), py::arg("is_path"), py::arg("source"), py::arg("n"),
-        py::arg("seed"), py::arg("threads"));
+        py::arg("seed"), py::arg("threads"), py::arg("shard_index") = 0, py::arg("shard_count") = 1,
+        py::arg("refine_levels") = quadsim::montecarlo::kStudyRefinementLevels,
+        py::arg("refine_max") = quadsim::montecarlo::kStudyRefinementMaxRuns);
+  m.def("merge", &merge, py::arg("texts"));
+  m.def("study_identity", &study_identity, py::arg("text"), py::arg("source"), py::arg("n"), py::arg("seed"));
+  m.def("write_report", &write_report, py::arg("text"), py::arg("path"), py::arg("provenance") = "");
+  m.def("document_text", [](const std::string& text, bool is_path) { return document(text, is_path).dump(); },
+        py::arg("text"), py::arg("is_path"));
   m.def("certify", &certify, py::arg("text"), py::arg("is_path"), py::arg("source"));
   m.def("default_config_text", [] { return std::string(quadsim::io::default_config_text()); });
 }

@@ -38,10 +38,10 @@ docs/ runs").
        run the suite (this test included) again or reconfigure/rebuild the shared build directory.
    SKIP below names any further command, command by command, that cannot be run here, with why.
 
-3. Reduced run counts. `quadsim montecarlo` with -n/--n N > MAX_RUNS, or without -n (the default
-   study is 1000 runs, a config's montecarlo.n can be more), runs with the count rewritten to
-   REDUCED_RUNS (or to one more than the largest `--index I` of the block, if larger, so that a
-   replay still finds its run); MC_N of an emulated sbatch likewise. Each rewrite is printed.
+3. Reduced run counts. `quadsim montecarlo` (or tools/dask_montecarlo.py) with -n/--n N > MAX_RUNS, or
+   without -n (the default study is 1000 runs, a config's montecarlo.n can be more), runs with the count
+   rewritten to REDUCED_RUNS (or to one more than the largest `--index I` of the block, if larger, so
+   that a replay still finds its run); MC_N of an emulated sbatch likewise. Each rewrite is printed.
 
 4. Exit codes. Each command must exit 0 unless EXPECTED_EXIT below names it with the code the README
    documents for it and the README's reason. A command that exits 0 must also have written what its
@@ -71,6 +71,10 @@ SKIP = {
     '--set \'simulation.integrator={"type":"rk4","substeps":1}\' --is-budget 11000 -o out/is_cv10.json':
         "docs/performance.md's CV-10 % estimate (67 s wall, its budget is its own and not reduced); "
         "docs/falsify.md runs the same estimate at the default budget",
+    'PYTHONPATH=build/python tools/dask_montecarlo.py --scheduler tcp://HOST:8786 -n 10000000 --shards 1000 '
+    '--shard-dir shards -o all.json':
+        "docs/scale_out.md's many-machine Dask recipe needs a scheduler at HOST; its --local form above runs "
+        "here, and tests/python/test_cluster.py runs a real LocalCluster",
 }
 
 # Commands whose README text documents an exit code other than 0 -> (code, the README's reason).
@@ -89,7 +93,9 @@ TIMEOUT_S = 180            # per command
 FENCE = re.compile(r"^\s*(```+|~~~+)\s*([\w+-]*)")
 SHELL_LANGS = {"", "sh", "bash", "shell", "console"}
 QUADSIM_CALL = re.compile(r"(?:^|(?<=[\s;&|(`]))(?:\./)?(?:build/)?quadsim(?=\s|$|;)")
-MONTECARLO_CALL = re.compile(r"(?:^|(?<=[\s;&|(`]))(?:\./)?(?:build/)?quadsim\s+montecarlo(?=\s|$|;)")
+# (tools/dask_montecarlo.py flies a montecarlo study too, with the same -n.)
+MONTECARLO_CALL = re.compile(r"(?:^|(?<=[\s;&|(`]))(?:(?:\./)?(?:build/)?quadsim\s+montecarlo|(?:\./)?tools/dask_montecarlo\.py)"
+                             r"(?=\s|$|;)")
 # Where a montecarlo invocation's arguments end on its line.
 SEGMENT_END = re.compile(r";|&&|\|\||\||:::|\)|`|\n")
 RUN_COUNT = re.compile(r"(?<!\S)(-n|--n)(=|\s+)(\S+)")

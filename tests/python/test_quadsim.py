@@ -68,6 +68,37 @@ def test_montecarlo_is_the_command_lines_study(tmp_path):
                                                               np.asarray(runs["min_ud_norm"]))
 
 
+def comparable(report):
+    """A report (dict or JSON text) without timing and provenance, its replay commands' file name dropped."""
+    r = json.loads(report) if isinstance(report, str) else dict(report)
+    r.pop("timing", None)
+    r.pop("provenance", None)
+    r.pop("worst_runs", None)  # its replay commands name the report file (the Python report has none yet)
+    return r
+
+
+def test_shards_merge_to_the_command_lines_study_with_its_rate_refinement(tmp_path):
+    # At 26 Hz the default study fails inside its assumptions: the study refines those runs in rate.
+    cfg = study(120, controller={"rate_hz": 26})
+    shards = [quadsim.montecarlo(cfg, shard=(k, 3), threads=1) for k in range(3)]
+    assert [s["shard"]["index"] for s in shards] == [1, 2, 3]
+    merged = quadsim.merge(reversed(shards))  # any order
+    json.dump(cfg, open(tmp_path / "cfg.json", "w"))
+    assert cli(tmp_path, "montecarlo", "-c", "cfg.json", "-q", "-o", "mc.json") == 3
+    mc = json.load(open(tmp_path / "mc.json"))
+    assert mc["rate_refinement"]["refined"] > 0
+    assert comparable(merged.text) == comparable(mc)
+    assert comparable(quadsim.montecarlo(cfg, threads=2).text) == comparable(mc)
+    cli(tmp_path, "montecarlo", "-c", "cfg.json", "-q", "--shard", "2/3", "-o", "s2.json")
+    assert comparable(quadsim.merge([shards[0], tmp_path / "s2.json", shards[2]]).text) == comparable(mc)
+    part = quadsim.merge(shards[:2])
+    assert part["complete"] is False and part["missing_shards"]["indices"] == [3]
+    with pytest.raises(quadsim.ConfigError, match="different"):
+        quadsim.merge([shards[0], quadsim.montecarlo(study(120), shard=(1, 3))])
+    with pytest.raises(ValueError, match="shard must be"):
+        quadsim.montecarlo(cfg, shard=(3, 3))
+
+
 def test_certify_is_the_command_lines_certificate(tmp_path):
     c = quadsim.certify("tilt30_recovery")
     assert cli(tmp_path, "certify", "tilt30_recovery", "-o", "c.json") == 0

@@ -30,7 +30,7 @@ RUN = {"g++", "gcc", "make", "cmake", "xz-utils", "libeigen3-dev", "libcli11-dev
        "libboost-math-dev", "libnlopt-cxx-dev"}
 BUILD = RUN | {"catch2"}
 TEST = BUILD | {"parallel", "python3", "python3-numpy", "python3-matplotlib", "git", "python3-dev", "pybind11-dev",
-                "python3-pytest"}
+                "python3-pytest", "python3-distributed"}
 EXPECTED = {"run": RUN, "build": BUILD, "test": TEST}
 
 # CMake package -> the Debian package and the first mode that needs it (None: nothing to install).
@@ -43,7 +43,8 @@ CMAKE_PACKAGES = {
     "pybind11": ("pybind11-dev", "test"),  # the Python module, built when found (docs/python.md)
 }
 # Python module -> Debian package (needed by the tests, so in `test`).
-PYTHON_PACKAGES = {"numpy": "python3-numpy", "matplotlib": "python3-matplotlib", "pytest": "python3-pytest"}
+PYTHON_PACKAGES = {"numpy": "python3-numpy", "matplotlib": "python3-matplotlib", "pytest": "python3-pytest",
+                   "distributed": "python3-distributed"}
 
 failures = []
 

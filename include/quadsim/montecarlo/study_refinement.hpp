@@ -15,6 +15,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -58,5 +59,21 @@ nlohmann::json refined_run_json(const RefinedRun& r);
 /// sampled_data; "fails": some persists; else "inconclusive") and its sentence.
 nlohmann::json refinement_section(nlohmann::json runs, std::uint64_t violations, int levels, std::size_t max_runs,
                                   double base_rate_hz, bool complete);
+
+/// A finished study's rate refinement into its report `rep` (build_report's): nothing when `levels` is 0
+/// or no run inside the assumptions failed a claim; `rate_refinement.skipped` (with the reason) for a
+/// claim set other than Kang's or when twice the rate is above sim::kMaxControllerRateHz; else the
+/// section (refinement_section) and `verdict.rate_refinement`. Levels that would pass the highest rate
+/// are dropped. `on_start(max_runs, violations, levels)`, when given, is told before flying.
+void add_rate_refinement(nlohmann::json& rep, const verify::CheckedModel& model, const sim::FlightSettings& flight,
+                         const verify::ChecksConfig& checks, const MonteCarloConfig& mc,
+                         const std::vector<RunRecord>& records, int levels, std::size_t max_runs, unsigned threads,
+                         const std::atomic<bool>* stop,
+                         const std::function<void(std::size_t, std::uint64_t, int)>& on_start = {});
+
+/// The shards' rate refinements as the unsharded study's, into `merged` (merge_checked_reports' report
+/// of `shards`): the union of their refined runs, the first max_runs by index (file comment: why that is
+/// the unsharded list); a shard's `skipped` is the merged report's.
+void merge_rate_refinements(nlohmann::json& merged, const std::vector<nlohmann::json>& shards);
 
 }  // namespace quadsim::montecarlo

@@ -20,7 +20,7 @@ import numpy as np
 from . import _quadsim
 from ._quadsim import ConfigError
 
-__all__ = ["run", "montecarlo", "certify", "default_config", "ConfigError", "config_dir"]
+__all__ = ["run", "montecarlo", "merge", "certify", "default_config", "ConfigError", "config_dir"]
 
 
 def default_config():
@@ -74,20 +74,67 @@ def _columns(runs):
         return out
 
 
-def montecarlo(config=None, n=None, seed=None, threads=0):
-    """A Monte-Carlo study: the report dict (as `quadsim montecarlo` writes it, without provenance), its
-    "runs" table as NumPy arrays (a pandas DataFrame when pandas is installed). config None: the default
-    study. threads 0: every core; the report does not depend on it."""
-    text, is_path, source = _config(default_config() if config is None else config)
-    if n is not None and (not isinstance(n, int) or n < 1):
+def _check_study_options(n, seed, shard, refine_rate, refine_max):
+    """ValueError naming the first bad option."""
+    if n is not None and (not isinstance(n, int) or isinstance(n, bool) or n < 1):
         raise ValueError(f"n must be a positive integer (got {n!r})")
-    if seed is not None and (not isinstance(seed, int) or seed < 0):
-        raise ValueError(f"seed must be a non-negative integer (got {seed!r})")
-    report, _complete = _quadsim.montecarlo(text, is_path, source, -1 if n is None else n,
-                                            -1 if seed is None else seed, int(threads))
-    rep = json.loads(report)
+    if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= 1 << 62):
+        raise ValueError(f"seed must be an integer in [0, 2^62] (got {seed!r})")
+    if shard is not None and (not isinstance(shard, tuple) or len(shard) != 2
+                              or not all(isinstance(v, int) for v in shard) or not 0 <= shard[0] < shard[1]):
+        raise ValueError(f"shard must be (k, m) with 0 <= k < m, k 0-based (got {shard!r})")
+    if not isinstance(refine_rate, int) or not 0 <= refine_rate <= 6:
+        raise ValueError(f"refine_rate must be an integer in [0, 6] (got {refine_rate!r})")
+    if not isinstance(refine_max, int) or not 1 <= refine_max <= 100000:
+        raise ValueError(f"refine_max must be an integer in [1, 100000] (got {refine_max!r})")
+
+
+def _study_text(config, n=None, seed=None, threads=0, shard=None, refine_rate=3, refine_max=20):
+    """(report JSON text, complete) of a study or of shard (k, m) of it, as the command line's."""
+    _check_study_options(n, seed, shard, refine_rate, refine_max)
+    text, is_path, source = _config(default_config() if config is None else config)
+    k, m = shard if shard is not None else (0, 1)
+    return _quadsim.montecarlo(text, is_path, source, -1 if n is None else n, -1 if seed is None else seed,
+                               int(threads), k, m, refine_rate, refine_max)
+
+
+class Report(dict):
+    """A report dict with its "runs" as arrays; `text` keeps the report's JSON exactly (merge() reads it)."""
+    text = None
+
+
+def _report(text):
+    rep = Report(json.loads(text))
+    rep.text = text
     rep["runs"] = _columns(rep.get("runs", {}))
     return rep
+
+
+def montecarlo(config=None, n=None, seed=None, threads=0, shard=None, refine_rate=3, refine_max=20):
+    """A Monte-Carlo study: the report dict (as `quadsim montecarlo` writes it, without provenance), its
+    "runs" table as NumPy arrays (a pandas DataFrame when pandas is installed). config None: the default
+    study. threads 0: every core; the report does not depend on it. shard (k, m): only slice k (0-based)
+    of m, as `--shard k+1/m`, for merge(). refine_rate, refine_max: `--refine-rate`, `--refine-max`."""
+    text, _complete = _study_text(config, n, seed, threads, shard, refine_rate, refine_max)
+    return _report(text)
+
+
+def merge(reports):
+    """Shard reports of one study (as montecarlo(shard=...) returns them, or report files' paths) into the
+    report one study would give, as `quadsim merge`; raises ConfigError when they do not belong together.
+    A missing shard leaves the report marked complete=False with "missing_shards"."""
+    texts = []
+    for r in reports:
+        if isinstance(r, Report) and r.text is not None:
+            texts.append(r.text)  # exact: the arrays of "runs" are a view of it
+        elif isinstance(r, dict):
+            texts.append(json.dumps(r))  # a report as json.load read it
+        elif isinstance(r, (str, os.PathLike)):
+            with open(os.fspath(r)) as f:
+                texts.append(f.read())
+        else:
+            raise TypeError(f"merge takes reports (dicts) or report files' paths (got {type(r).__name__})")
+    return _report(_quadsim.merge(texts))
 
 
 def certify(config):
