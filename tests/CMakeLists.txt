@@ -46,6 +46,17 @@ set_tests_properties("cli: GNU parallel shards merge to the single run"
   "cli: Slurm job-array script passes --shard K/M and its shards merge to the single run"
   PROPERTIES LABELS cli TIMEOUT 300)
 
+# The same Slurm script under a real single-node Slurm (tests/cli/slurm_real.sh): its own munged, slurmctld
+# and slurmd (ports 16817-16818, state in a temporary directory), the array merged, an afterany merge job,
+# a lost task re-run alone and a killed task requeued, each merge compared with a single run. Opt-in: it
+# skips (exit 77) unless QUADSIM_SLURM_TEST=1 is set when ctest runs, it runs as root and Debian's
+# slurm-wlm and munge are installed (tools/setup.sh does not install them):
+#   QUADSIM_SLURM_TEST=1 ctest -L slurm
+add_test(NAME "cli: Slurm job-array script under a real single-node Slurm: shards, afterany merge and re-run tasks merge to the single run"
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/slurm_real.sh $<TARGET_FILE:quadsim> ${PROJECT_SOURCE_DIR})
+set_tests_properties("cli: Slurm job-array script under a real single-node Slurm: shards, afterany merge and re-run tasks merge to the single run"
+  PROPERTIES LABELS "cli;slurm" SKIP_RETURN_CODE 77 TIMEOUT 180)
+
 # Every command shown in the fenced code blocks of README.md and docs/*.md (tests/cli/readme_commands.py):
 # extracted from the pages themselves, so commands added there are picked up; each block runs in its own
 # temporary copy of the repository layout, in page order, with large Monte-Carlo counts reduced to 20. setup.sh and

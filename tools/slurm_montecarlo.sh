@@ -13,10 +13,14 @@
 #   MC_CONFIG   configuration file (default: the embedded study, configs/montecarlo_default.json)
 #   MC_SEED     seed (default: montecarlo.seed of the config)
 #   MC_OUT      directory of the shard reports (default .)
+#   MC_SHARDS   M, for an array that is not 1-M: re-running lost tasks only, e.g. task 17 of 64,
+#                 MC_SHARDS=64 sbatch --array=17 tools/slurm_montecarlo.sh
+#               (default SLURM_ARRAY_TASK_COUNT; with MC_SHARDS any task ids in 1..MC_SHARDS are taken)
 # Further arguments go to `quadsim montecarlo` as they are, e.g. --set controller.k_q=2.
 # Threads: -j SLURM_CPUS_PER_TASK (1 outside Slurm); the report does not depend on it.
 #
-# Merge step, once every task has finished (exit 1 and complete: false if a shard is missing):
+# Merge step, once every task has finished (exit 1 and complete: false if a shard is missing; the
+# partial shard of a task killed while it ran gives complete: false with exit 0):
 #   build/quadsim merge shard_*.json -o all.json
 # or let Slurm run it after the array (afterany, not afterok: a shard whose runs fail a claim exits 3
 # after writing its report; merge itself names any shard that is missing):
@@ -32,11 +36,17 @@ die() {
 [ -n "${SLURM_ARRAY_TASK_ID:-}" ] && [ -n "${SLURM_ARRAY_TASK_COUNT:-}" ] ||
   die "not a task of a Slurm job array (submit with: sbatch --array=1-M tools/slurm_montecarlo.sh)"
 task="$SLURM_ARRAY_TASK_ID"
-count="$SLURM_ARRAY_TASK_COUNT"
-# --shard K/M needs 1 <= K <= M, and an array that starts at 0 or has gaps (0-63, 1-127:2) would lose
-# shards: the array must be exactly 1..M.
-[ "${SLURM_ARRAY_TASK_MIN:-1}" = "1" ] && [ "${SLURM_ARRAY_TASK_MAX:-$count}" = "$count" ] ||
-  die "the array must be --array=1-$count (got ${SLURM_ARRAY_TASK_MIN:-?}-${SLURM_ARRAY_TASK_MAX:-?} with $count tasks)"
+if [ -n "${MC_SHARDS:-}" ]; then
+  # Some tasks of an M-shard study (a re-run of lost ones): Slurm's task count is not M.
+  [[ "$MC_SHARDS" =~ ^[1-9][0-9]*$ ]] || die "MC_SHARDS must be a positive integer (got $MC_SHARDS)"
+  count="$MC_SHARDS"
+else
+  count="$SLURM_ARRAY_TASK_COUNT"
+  # --shard K/M needs 1 <= K <= M, and an array that starts at 0 or has gaps (0-63, 1-127:2) would lose
+  # shards: the array must be exactly 1..M (or MC_SHARDS must say M).
+  [ "${SLURM_ARRAY_TASK_MIN:-1}" = "1" ] && [ "${SLURM_ARRAY_TASK_MAX:-$count}" = "$count" ] ||
+    die "the array must be --array=1-$count (got ${SLURM_ARRAY_TASK_MIN:-?}-${SLURM_ARRAY_TASK_MAX:-?} with $count tasks; to re-run some tasks of an M-shard study, set MC_SHARDS=M)"
+fi
 [[ "$task" =~ ^[1-9][0-9]*$ && "$count" =~ ^[1-9][0-9]*$ ]] && [ "$task" -le "$count" ] ||
   die "array task $task of $count is not in 1..$count"
 

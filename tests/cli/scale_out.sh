@@ -4,7 +4,8 @@
 #                                              page's merge command, equals a single run's report
 #   scale_out.sh slurm QUADSIM SOURCE_DIR      tools/slurm_montecarlo.sh: bash -n, #SBATCH placement,
 #                                              the exact arguments it passes (recorded by a stub) and its
-#                                              refusals; its 4 array tasks with the real binary, merged,
+#                                              refusals (MC_SHARDS for a re-run of some tasks too); its
+#                                              4 array tasks with the real binary, merged,
 #                                              equal a single run's report
 # The reports are compared as tests/montecarlo/test_batch.cpp does: everything but `timing`,
 # `provenance` and the replay commands (which name the report's own file) must be equal.
@@ -177,14 +178,22 @@ EOF
   expect_argv montecarlo -q -n 40 -j 1 --config cfg.json --seed 7 --shard 4/4 -o ./shard_4.json \
     --set controller.k_q=2
 
+  what="a lost task re-run alone: --array=3 (Slurm: task 3 of 1, 3-3) with MC_SHARDS=4"
+  task 3 1 SLURM_ARRAY_TASK_MIN=3 SLURM_ARRAY_TASK_MAX=3 MC_SHARDS=4 MC_N=40 || fail "$what: exited $?"
+  expect_argv montecarlo -q -n 40 -j 1 --shard 3/4 -o ./shard_3.json
+
   # Refusals: exit 2 without calling quadsim.
   local refused
   # --array=0-3 (0-based), 0-2,4 (starts at 0, ends at M), 1-7:2 (gaps), and a task id 0 without the
-  # MIN/MAX variables.
+  # MIN/MAX variables; --array=3 without MC_SHARDS, task 5 of MC_SHARDS=4, and an MC_SHARDS that is not
+  # a positive integer.
   for refused in "0 4 SLURM_ARRAY_TASK_MIN=0 SLURM_ARRAY_TASK_MAX=3" \
                  "1 4 SLURM_ARRAY_TASK_MIN=0 SLURM_ARRAY_TASK_MAX=4" \
                  "3 4 SLURM_ARRAY_TASK_MIN=1 SLURM_ARRAY_TASK_MAX=7" \
-                 "0 4" "5 4" "x 4"; do
+                 "0 4" "5 4" "x 4" \
+                 "3 1 SLURM_ARRAY_TASK_MIN=3 SLURM_ARRAY_TASK_MAX=3" \
+                 "5 1 SLURM_ARRAY_TASK_MIN=5 SLURM_ARRAY_TASK_MAX=5 MC_SHARDS=4" \
+                 "3 1 MC_SHARDS=four" "3 1 MC_SHARDS=0"; do
     what="refuses an array that is not 1-M: $refused"
     rc=0
     # shellcheck disable=SC2086
