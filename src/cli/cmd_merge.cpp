@@ -76,6 +76,15 @@ int cmd_merge(const std::vector<std::string>& inputs, const std::string& out, bo
                  out.c_str());
     return kExitRuntime;
   }
+  if (!merged["complete"].get<bool>()) {
+    // A shard that was interrupted (its report complete: false) is there but partial: not a success either.
+    nlohmann::json partial = nlohmann::json::array();
+    for (const auto& s : shards)
+      if (!s.value("complete", true)) partial.push_back(s.contains("shard") ? s["shard"].value("index", 0) : 1);
+    std::fprintf(stderr, "error: merge: shard(s) %s partial (interrupted; continue each with montecarlo --resume): %s "
+                 "is marked complete=false\n", partial.dump().c_str(), out.c_str());
+    return kExitRuntime;
+  }
   return merged["verdict"]["status"] == "fails" ? kExitNotOk : kExitOk;
 }
 
@@ -87,8 +96,8 @@ Command add_merge(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   CLI::App* merge = app.add_subcommand("merge", "Combine shard reports of one study into the report a single run would give.\n"
                                                 "Exit 0 when merged and the verdict is not \"fails\", 3 when it is (as montecarlo),\n"
-                                                "2 when the reports do not belong together, 1 when a shard is missing (the\n"
-                                                "report is still written, marked complete: false).\n"
+                                                "2 when the reports do not belong together, 1 when a shard is missing or partial\n"
+                                                "(the report is still written, marked complete: false).\n"
                                                 "Example: quadsim merge shard*.json -o all.json");
   merge->add_option("reports", *in, "Shard reports")->required();
   CLI::Option* out_opt =

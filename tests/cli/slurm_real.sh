@@ -11,7 +11,7 @@
 #      missing; `sbatch --array=3` alone is refused by the script (Slurm says 1 task, 3-3), and
 #      `MC_SHARDS=4 sbatch --array=3` re-runs it: merged, equal to the single run;
 #   4. a task killed while it runs (scancel of task 3 of a 4000-run study): the merged report is
-#      complete: false; the task requeued (scontrol requeue) runs again, merged: equal to a single run.
+#      complete: false (merge exits 1 when the task left a partial shard); the task requeued (scontrol requeue) runs again, merged: equal to a single run.
 # Reports are compared as tests/cli/scale_out.sh does: all but `timing`, `provenance` and the replay
 # commands. Each step's wall time is printed. Exit 0 when all pass, 1 with a FAIL line otherwise.
 set -euo pipefail
@@ -313,6 +313,7 @@ else
   kind="none written"
 fi
 merge_here
+[ "$kind" = "none written" ] || [ "$merge_rc" -eq 1 ] || fail "merge of a partial shard_3.json exited $merge_rc, expected 1"
 check incomplete all.json "$big"
 echo "killed task 3: $state, shard_3.json: $kind; merge exited $merge_rc, report complete: false" >&2
 timed "array of $big runs with task 3 killed while running + merge"

@@ -339,6 +339,26 @@ SCENARIO("merge names what is missing or different", "[cli]") {
       CHECK(m["missing_shards"]["indices"] == json({2}));
     }
   }
+  WHEN("a shard is there but partial (its study was interrupted)") {
+    // Shard 2/3 of the small study with 10 s flights and 3000 runs (about 2.5 s on one thread), so that an
+    // interrupt after 0.3 s lands inside it; its report is complete: false.
+    json doc = box.load("small.json");
+    doc["simulation"]["duration"] = 10.0;
+    doc["montecarlo"]["n"] = 3000;
+    std::ofstream(box.path("long.json")) << doc.dump(2);
+    REQUIRE(box.quadsim("montecarlo -q -c long.json --shard 1/3 -o l1.json").code == 0);
+    REQUIRE(box.quadsim("montecarlo -q -c long.json --shard 3/3 -o l3.json").code == 0);
+    box.shell("(" + quote(kBin) + " montecarlo -q -c long.json --shard 2/3 -j 1 -o l2.json & pid=$!; sleep 0.3; "
+              "kill -INT $pid; wait $pid)");
+    REQUIRE(box.load("l2.json")["complete"] == false);
+    const Result r = box.quadsim("merge l1.json l2.json l3.json -o m.json");
+    THEN("the report is written, marked incomplete, the partial shard named, and the exit code is 1") {
+      CHECK(r.code == 1);
+      CHECK(contains(r.err, "shard(s) [2] partial"));
+      CHECK(box.load("m.json")["complete"] == false);
+      CHECK_FALSE(box.load("m.json").contains("missing_shards"));
+    }
+  }
   WHEN("a shard comes from another seed") {
     REQUIRE(box.quadsim("montecarlo -q -c small.json -s 9 --shard 2/3 -o x2.json").code == 0);
     const Result r = box.quadsim("merge s1.json x2.json s3.json -o m.json");
