@@ -58,6 +58,40 @@ target_link_libraries(quadsim_core PUBLIC
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
   SUNDIALS::sunnonlinsolfixedpoint_shared SUNDIALS::sunnonlinsolnewton_shared)
 
+# The command line: its subcommands as a library (quadsim_cli, also run in-process by the Python module's
+# quadsim.command), and main.cpp.
+file(GLOB QUADSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
+list(FILTER QUADSIM_CLI_SOURCES EXCLUDE REGEX "/src/cli/main\\.cpp$")
+add_library(quadsim_cli STATIC ${QUADSIM_CLI_SOURCES})
+target_link_libraries(quadsim_cli PUBLIC quadsim_core CLI11::CLI11)
+target_include_directories(quadsim_cli PUBLIC ${PROJECT_SOURCE_DIR}/src)  # cli/command_line.hpp
+add_executable(quadsim ${PROJECT_SOURCE_DIR}/src/cli/main.cpp)
+target_link_libraries(quadsim PRIVATE quadsim_cli)
+
+# Provenance of every summary and report (issue 15): the git commit, refreshed at every build, and the
+# build's configuration, fixed at configure time.
+add_custom_target(quadsim_git_provenance
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PROJECT_BINARY_DIR}/generated/quadsim_git.h
+          -P ${PROJECT_SOURCE_DIR}/tools/cmake/provenance.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/quadsim_git.h
+  COMMENT "quadsim: git provenance")
+add_dependencies(quadsim_cli quadsim_git_provenance)
+target_include_directories(quadsim_cli PRIVATE ${PROJECT_BINARY_DIR}/generated)
+if(SUNDIALS_DIR MATCHES "_deps/sundials-install")
+  set(quadsim_sundials_build "optimised source build (tools/build_sundials.sh)")
+else()
+  set(quadsim_sundials_build "system package")
+endif()
+string(TOUPPER "${CMAKE_BUILD_TYPE}" quadsim_bt)
+target_compile_definitions(quadsim_cli PRIVATE
+  QUADSIM_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+  QUADSIM_CXX_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${quadsim_bt}}"
+  QUADSIM_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  QUADSIM_SUNDIALS_BUILD="${quadsim_sundials_build}")
+target_compile_options(quadsim_cli PRIVATE -Wall -Wextra)
+target_compile_options(quadsim PRIVATE -Wall -Wextra)
+target_compile_definitions(quadsim_cli PRIVATE QUADSIM_SOURCE_CONFIGS="${PROJECT_SOURCE_DIR}/configs")
+
 # quadsim from Python (docs/python.md): the _quadsim extension (pybind11-dev, python3-dev) and the quadsim
 # package, importable from the build tree (PYTHONPATH=build/python). The core is then position-independent;
 # -fno-semantic-interposition keeps its calls as direct (and inlinable) as in an executable.
@@ -66,10 +100,10 @@ if(QUADSIM_BUILD_PYTHON)
   set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the module is built for (Debian's)")
   find_package(pybind11 CONFIG QUIET)
   if(pybind11_FOUND)
-    set_target_properties(quadsim_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    set_target_properties(quadsim_core quadsim_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)
     target_compile_options(quadsim_core PRIVATE -fno-semantic-interposition)
     pybind11_add_module(_quadsim ${PROJECT_SOURCE_DIR}/src/python/module.cpp)
-    target_link_libraries(_quadsim PRIVATE quadsim_core)
+    target_link_libraries(_quadsim PRIVATE quadsim_cli)
     set_target_properties(_quadsim PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python/quadsim)
     file(GLOB quadsim_python_sources CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/python/quadsim/*.py)
     foreach(f IN LISTS quadsim_python_sources)
@@ -82,32 +116,6 @@ if(QUADSIM_BUILD_PYTHON)
   endif()
 endif()
 
-file(GLOB QUADSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
-add_executable(quadsim ${QUADSIM_CLI_SOURCES})
-target_link_libraries(quadsim PRIVATE quadsim_core CLI11::CLI11)
-
-# Provenance of every summary and report (issue 15): the git commit, refreshed at every build, and the
-# build's configuration, fixed at configure time.
-add_custom_target(quadsim_git_provenance
-  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PROJECT_BINARY_DIR}/generated/quadsim_git.h
-          -P ${PROJECT_SOURCE_DIR}/tools/cmake/provenance.cmake
-  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/quadsim_git.h
-  COMMENT "quadsim: git provenance")
-add_dependencies(quadsim quadsim_git_provenance)
-target_include_directories(quadsim PRIVATE ${PROJECT_BINARY_DIR}/generated)
-if(SUNDIALS_DIR MATCHES "_deps/sundials-install")
-  set(quadsim_sundials_build "optimised source build (tools/build_sundials.sh)")
-else()
-  set(quadsim_sundials_build "system package")
-endif()
-string(TOUPPER "${CMAKE_BUILD_TYPE}" quadsim_bt)
-target_compile_definitions(quadsim PRIVATE
-  QUADSIM_COMPILER="${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
-  QUADSIM_CXX_FLAGS="${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${quadsim_bt}}"
-  QUADSIM_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
-  QUADSIM_SUNDIALS_BUILD="${quadsim_sundials_build}")
-target_compile_options(quadsim PRIVATE -Wall -Wextra)
-target_compile_definitions(quadsim PRIVATE QUADSIM_SOURCE_CONFIGS="${PROJECT_SOURCE_DIR}/configs")
 
 if(QUADSIM_BUILD_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)

@@ -333,7 +333,14 @@ extern "C" void on_signal(int) {
 }
 }  // namespace
 
+namespace {
+bool g_embedded = false;
+}  // namespace
+
+void set_embedded(bool embedded) { g_embedded = embedded; }
+
 void install_interrupt_handlers() {
+  if (g_embedded) return;  // the embedding process keeps its own handlers and sets stop_flag()
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 }

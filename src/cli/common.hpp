@@ -153,5 +153,7 @@ ReportStudy study_of_report(const nlohmann::json& rep, const std::string& report
 /// exits at once with 130 (no report).
 std::atomic<bool>& stop_flag();
 void install_interrupt_handlers();
+/// Embedded in another process (the Python module): install_interrupt_handlers() then does nothing.
+void set_embedded(bool embedded);
 
 }  // namespace quadsim::cli

@@ -16,6 +16,8 @@
 #include <optional>
 #include <thread>
 
+#include "cli/command_line.hpp"
+#include "cli/common.hpp"
 #include "quadsim/io/config.hpp"
 #include "quadsim/io/json_reader.hpp"
 #include "quadsim/io/montecarlo_config.hpp"
@@ -33,8 +35,9 @@ using nlohmann::json;
 
 namespace {
 
-/// Runs `work` on its own thread with the GIL released, polling for Ctrl-C; true if interrupted.
-bool fly_interruptibly(const std::function<void(const std::atomic<bool>&)>& work) {
+/// Runs `work` on its own thread with the GIL released, polling for Ctrl-C, which sets the flag `work` is
+/// given (and `also`, when given); true if interrupted.
+bool fly_interruptibly(const std::function<void(const std::atomic<bool>&)>& work, std::atomic<bool>* also = nullptr) {
   std::atomic<bool> stop{false}, done{false};
   std::exception_ptr error;
   bool interrupted = false;
@@ -54,6 +57,7 @@ bool fly_interruptibly(const std::function<void(const std::atomic<bool>&)>& work
       if (PyErr_CheckSignals() != 0) {
         interrupted = true;
         stop = true;
+        if (also) *also = true;
         PyErr_Clear();
       }
     }
@@ -183,6 +187,29 @@ std::string certify(const std::string& text, bool is_path, const std::string& so
   return j.dump();
 }
 
+/// command(args) -> exit code: `quadsim ARGS...` run in this process (the command line's own code), the
+/// GIL released; Ctrl-C sets its stop flag (a study writes its partial report) and raises
+/// KeyboardInterrupt once the command returned; a ConfigError escapes as quadsim.ConfigError naming the
+/// option or field.
+int command(const std::vector<std::string>& args) {
+  std::vector<std::string> words{"quadsim"};
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  int code = 0;
+  const bool interrupted = fly_interruptibly(
+      [&](const std::atomic<bool>&) {
+        code = quadsim::cli::run_command_line(static_cast<int>(words.size()), argv.data(), true);
+      },
+      &quadsim::cli::stop_flag());
+  if (interrupted) {  // after the command wrote its partial report
+    PyErr_SetNone(PyExc_KeyboardInterrupt);
+    throw py::error_already_set();
+  }
+  return code;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_quadsim, m) {
@@ -203,6 +230,7 @@ PYBIND11_MODULE(_quadsim, m) {
         py::arg("refine_levels") = quadsim::montecarlo::kStudyRefinementLevels,
         py::arg("refine_max") = quadsim::montecarlo::kStudyRefinementMaxRuns);
   m.def("merge", &merge, py::arg("texts"));
+  m.def("command", &command, py::arg("args"));
   m.def("study_identity", &study_identity, py::arg("text"), py::arg("source"), py::arg("n"), py::arg("seed"));
   m.def("write_report", &write_report, py::arg("text"), py::arg("path"), py::arg("provenance") = "");
   m.def("document_text", [](const std::string& text, bool is_path) { return document(text, is_path).dump(); },

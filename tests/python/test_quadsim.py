@@ -99,6 +99,63 @@ def test_shards_merge_to_the_command_lines_study_with_its_rate_refinement(tmp_pa
         quadsim.montecarlo(cfg, shard=(3, 3))
 
 
+def without_replay(value):
+    """A report without timing and provenance, and without its replay commands (they name the report file)."""
+    if isinstance(value, dict):
+        return {k: without_replay(v) for k, v in value.items() if k not in ("timing", "provenance", "replay")}
+    if isinstance(value, list):
+        return [without_replay(v) for v in value]
+    return value
+
+
+def same_report(ours, path):
+    """A report returned by the module equals the command line's file (without_replay)."""
+    return without_replay(ours) == without_replay(json.load(open(path)))
+
+
+def test_sweep_falsify_and_margin_are_the_command_lines(tmp_path):
+    sw = quadsim.sweep(None, vary="controller.rate_hz=[50,400]", n=20, threads=2)
+    assert sw["schema"] == "quadsim.sweep/1" and len(sw["points"]) == 2
+    assert cli(tmp_path, "sweep", "--vary", "controller.rate_hz=[50,400]", "-n", "20", "-q", "-o", "s.json") == 0
+    assert same_report(sw, tmp_path / "s.json")
+    fa = quadsim.falsify(None, claim="ud", budget=20)
+    assert cli(tmp_path, "falsify", "--claim", "ud", "--budget", "20", "-q", "-o", "f.json") in (0, 3)
+    assert same_report(fa, tmp_path / "f.json")
+    assert fa["flights_flown"] == 20 or fa["violation_found"]
+    cfg = study(40)
+    json.dump(cfg, open(tmp_path / "cfg.json", "w"))
+    cfg_path = str(tmp_path / "cfg.json")
+    ma = quadsim.margin(cfg_path, vary="controller.rate_hz=20:400", claim="status", log=True, max_runs=200)
+    cli(tmp_path, "margin", "-c", cfg_path, "--vary", "controller.rate_hz=20:400", "--claim", "status", "--log",
+        "--max-runs", "200", "-q", "-o", "m.json")
+    assert same_report(ma, tmp_path / "m.json")
+    # A dict config with output=: the report stays, its config beside it, and its replay commands work.
+    kept = quadsim.margin(cfg, vary="controller.rate_hz=20:400", claim="status", log=True, max_runs=200,
+                          output=str(tmp_path / "kept.json"))
+    assert os.path.isfile(tmp_path / "kept.json") and os.path.isfile(tmp_path / "kept.json.config.json")
+    assert same_report({**kept, "source": ma["source"]}, tmp_path / "m.json")
+    replay = kept["points"][0]["replay"].split()
+    assert replay[:3] == ["quadsim", "montecarlo", "-c"] and os.path.isfile(replay[3])
+    # Errors name the option or field, as the command line's do.
+    with pytest.raises(quadsim.ConfigError, match="controler: unknown key; did you mean"):
+        quadsim.sweep(None, vary="controler.rate_hz=[1,400]", n=5)
+    with pytest.raises(quadsim.ConfigError, match="bad option"):
+        quadsim.sweep(None, vary="controller.rate_hz=[50,400]", no_such_option=3)
+    # --set given once does not leak into the next command (the command line's state is per call).
+    a = quadsim.sweep(None, vary="controller.k_q=[2]", n=5, set=["controller.rate_hz=200"])
+    b = quadsim.sweep(None, vary="controller.k_q=[2]", n=5)
+    assert a["points"][0]["config_hash"] != b["points"][0]["config_hash"]
+
+
+def test_ctrl_c_interrupts_a_command():
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        quadsim.sweep(None, vary="controller.rate_hz=[100,200,400]", n=4000, threads=1)
+    assert time.monotonic() - t0 < 10
+
+
 def test_certify_is_the_command_lines_certificate(tmp_path):
     c = quadsim.certify("tilt30_recovery")
     assert cli(tmp_path, "certify", "tilt30_recovery", "-o", "c.json") == 0

@@ -14,13 +14,15 @@ between flights and raises KeyboardInterrupt.
 """
 import json
 import os
+import tempfile
 
 import numpy as np
 
 from . import _quadsim
 from ._quadsim import ConfigError
 
-__all__ = ["run", "montecarlo", "merge", "certify", "default_config", "ConfigError", "config_dir"]
+__all__ = ["run", "montecarlo", "merge", "certify", "sweep", "falsify", "margin", "command", "default_config",
+           "ConfigError", "CommandError", "config_dir"]
 
 
 def default_config():
@@ -140,3 +142,98 @@ def merge(reports):
 def certify(config):
     """The Lyapunov certificate of a Kang configuration (as `quadsim certify` writes it)."""
     return json.loads(_quadsim.certify(*_config(config)))
+
+
+class CommandError(RuntimeError):
+    """A command line run in-process (command, sweep, falsify, margin) exited with an error (exit 1):
+    `code` its exit code."""
+
+    def __init__(self, message, code):
+        super().__init__(message)
+        self.code = code
+
+
+def command(*args):
+    """`quadsim ARGS...` run in this process, by the command line's own code (the GIL released, Ctrl-C
+    stops it as in a shell: its partial report is written, then KeyboardInterrupt): its exit code.
+    A bad option or config raises ConfigError naming it; what the command prints goes to this process's
+    stdout and stderr (file descriptors 1 and 2)."""
+    words = [os.fspath(a) if isinstance(a, os.PathLike) else a for a in args]
+    if not all(isinstance(w, str) for w in words):
+        raise TypeError("command takes strings (the words of a quadsim command line)")
+    return _quadsim.command(words)
+
+
+def _options(options):
+    """keyword options as command-line words: inside_only=True -> --inside-only; vary=[a, b] -> --vary a
+    --vary b; a value None is left out."""
+    words = []
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        if value is None or value is False:
+            continue
+        if value is True:
+            words.append(flag)
+        elif isinstance(value, (list, tuple)):
+            for v in value:
+                words += [flag, str(v)]
+        else:
+            words += [flag, str(value)]
+    return words
+
+
+def _config_words(config, config_file):
+    """The config as command-line words: a path or shipped name as it is, a dict written to config_file."""
+    if config is None:
+        return []
+    if isinstance(config, dict):
+        with open(config_file, "w") as f:
+            json.dump(config, f)
+        return ["-c", config_file]
+    text, _is_path, _source = _config(config)
+    return ["-c", text]
+
+
+def _report_command(name, config, options, ok_codes):
+    """Runs `quadsim NAME -c CONFIG OPTIONS -q -o OUTPUT` in-process and returns the report it wrote. With
+    output=FILE in options the report stays there (its replay commands name it) and a dict config is kept
+    beside it as FILE.config.json; else both live in a temporary folder, removed on return."""
+    output = options.pop("output", None)
+    with tempfile.TemporaryDirectory(prefix="quadsim_") as folder:
+        out = os.fspath(output) if output is not None else os.path.join(folder, "report.json")
+        config_file = out + ".config.json" if output is not None else os.path.join(folder, "config.json")
+        code = command(name, *_config_words(config, config_file), *_options(options), "-q", "-o", out)
+        if code == 2:  # a usage error CLI11 found (the reader's errors raise ConfigError themselves)
+            raise ConfigError(f"quadsim {name}: a bad option (its message is on stderr)")
+        if code not in ok_codes or not os.path.isfile(out):
+            raise CommandError(f"quadsim {name} exited {code} (its message is on stderr)", code)
+        with open(out) as f:
+            return json.load(f)
+
+
+def sweep(config=None, vary=(), **options):
+    """`quadsim sweep`: the same study at every point of a grid over one or two keys (docs/sweep.md), the
+    report dict. vary: "KEY=SPEC" strings (or a dict {KEY: SPEC}); options as the command line's, by
+    name: n=200, seed=3, threads=2, shard="1/4", set=["controller.k_q=2"], output="sweep.json" (keep the
+    report, and a dict config beside it, so that its replay commands work; else they name a removed
+    temporary file)."""
+    if isinstance(vary, dict):
+        vary = [f"{k}={v}" for k, v in vary.items()]
+    elif isinstance(vary, str):
+        vary = [vary]
+    return _report_command("sweep", config, {"vary": list(vary), **options}, (0,))
+
+
+def falsify(config=None, claim="ud_bounded_away_from_zero", **options):
+    """`quadsim falsify`: the search for the flight that minimises a claim's margin (docs/falsify.md), the
+    report dict (exit 0 no violation, 3 one found: both return). Options by name: budget=500, seed=1,
+    method="default", inside_only=True, threads=2."""
+    return _report_command("falsify", config, {"claim": claim, **options}, (0, 3))
+
+
+def margin(config=None, vary=None, claim="status", **options):
+    """`quadsim margin`: the critical value of one key for a claim, with confidence (docs/margin.md), the
+    report dict (a refusal such as no_crossing is a report too). vary: "KEY=a:b"; options by name."""
+    if vary is None:
+        raise ValueError('margin needs vary="KEY=a:b"')
+    return _report_command("margin", config, {"vary": vary, "claim": claim, **options}, (0, 3))
