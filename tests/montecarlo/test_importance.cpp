@@ -22,6 +22,7 @@
 #include "quadsim/montecarlo/fly_state.hpp"
 #include "quadsim/montecarlo/importance.hpp"
 #include "quadsim/montecarlo/search_space.hpp"
+#include "quadsim/verify/statistics.hpp"
 
 using namespace quadsim;
 using namespace quadsim::montecarlo;
@@ -51,7 +52,8 @@ double diagonal_margin(const double* u) { return 1.98 - u[0] - u[1]; }
 // mean, the standard error from the spread of the estimates (an unbiased estimator fails this with
 // probability ~6e-5). The normal intervals' coverage is printed, not asserted: the estimator claims no
 // exact coverage (the report's exact bound is upper_95_exact). The diagonal event's mean comes out 3-5 %
-// low (z ≈ −2.2 to −2.5 at 16-24 seeds) and its intervals cover about 75-80 %: not a bias but heavy
+// low (z ≈ −2.2 to −2.5 at 16-24 seeds) and its intervals covered 75-80 % of those (93.5 % of 400,
+// the coverage test below): not a bias but heavy
 // tails (docs/importance.md "Accuracy on the analytic diagonal event"): a fit that narrows a Beta leaves
 // the triangle's tip to the defensive uniform (w ≈ 1/δ, hit in ~1e-3 of the replicates), e.g. seed 101's
 // exact sd of p̂ is 9.5× its reported se. The forgotten-weights control is off by orders of magnitude.
@@ -340,4 +342,51 @@ TEST_CASE("Importance study on flights: thread-count independent - the default s
   REQUIRE(e["pareto_k_weights"].is_number());
   CHECK(std::isfinite(e["pareto_k_weights"].get<double>()));
   CHECK(c["failure_probability_inside"]["pareto_k_weights"] == e["pareto_k_weights"]);
+}
+
+// Coverage of the normal 95 % interval by replicate seeds on the two analytic events (each replicate a
+// whole cross-entropy run, levels and final stage; seeds 200..399). Measured once over other seeds
+// (100..499 for the diagonal, 100..299 for the corner): the diagonal event's intervals covered 374 of
+// 400 (93.5 %), the corner's 188 of 200 (94 %), most misses on the low side (the share of F the fitted
+// Betas leave to the defensive uniform). The 75-80 % once reported came from 16-24 replicates. The test:
+// the coverage is not shown to be below 90 % (the one-sided 99.9 % Clopper–Pearson upper bound of the
+// covered fraction reaches 0.90, i.e. at least 166 of 200 covered). For an interval covering 90 % it
+// fails with probability 7.8e-4 over the choice of seeds (9e-8 at the measured 93.5 %); it catches an
+// interval covering 80 % with probability 0.83, 75 % with 0.996. The Pareto k̂ does not tell the misses:
+// over those 600 replicates k̂ ≥ 0.7 in 12, of which 11 covered, so the interval is not widened on it.
+// Negative control: the same test rejects the interval of half the width (nominal 68 %).
+TEST_CASE("CE analytic events: the normal interval covers at least 90 % by replicate seeds",
+          "[montecarlo][importance][analytic]") {
+  struct Case {
+    const char* name;
+    int dim;
+    double (*margin)(const double*);
+    double p;
+  };
+  for (const Case& c : {Case{"corner 1e-5", 4, corner_margin, kE0 * kE1}, Case{"diagonal 2e-4", 3, diagonal_margin, 2e-4}}) {
+    SECTION(c.name) {
+      const std::uint64_t reps = 200;
+      std::uint64_t covered = 0, low = 0, high = 0, covered_68 = 0;
+      for (std::uint64_t s = 0; s < reps; ++s) {
+        CeOptions o;
+        o.level_size = 400;
+        o.final_size = 800;
+        o.seed = 200 + s;
+        const CeResult r = cross_entropy(c.dim, analytic(c.dim, c.margin), o);
+        REQUIRE(r.reached_failure_level);  // the estimate is the failure level's (the branch judged)
+        covered += r.failure.lo95 <= c.p && c.p <= r.failure.hi95;
+        low += r.failure.hi95 < c.p;
+        high += r.failure.lo95 > c.p;
+        covered_68 += std::abs(r.failure.p - c.p) <= 0.98 * r.failure.se;  // the half-width interval (68 %)
+      }
+      const double upper = verify::clopper_pearson_upper(covered, reps, 0.999);
+      INFO(c.name << ": covered " << covered << " of " << reps << " (missed low " << low << ", high " << high
+                  << "), 99.9 % upper bound " << upper);
+      CHECK(upper >= 0.90);
+      CHECK(covered + low + high == reps);
+      // Negative control: the interval of half the width (nominal 68 %) is shown to cover less than 90 %.
+      INFO("half-width interval: covered " << covered_68);
+      CHECK(verify::clopper_pearson_upper(covered_68, reps, 0.999) < 0.90);
+    }
+  }
 }
