@@ -149,3 +149,25 @@ def test_the_command_line_recipe(single, tmp_path):
     p = subprocess.run(["/usr/bin/python3", tool, "--local", "2", "-n", "10", "--shards", "11"], cwd=tmp_path,
                        capture_output=True, text=True)
     assert p.returncode == 2 and "shards must be an integer in [1, n = 10]" in p.stderr
+
+
+def test_a_sweep_on_the_cluster_is_the_command_lines(client, tmp_path):
+    vary = ["controller.rate_hz=[50,100,200,400]", "controller.k_q=lin:1:3:2"]
+    args = [a for v in vary for a in ("--vary", v)]
+    subprocess.run([BINARY, "sweep", *args, "-n", "15", "-q", "-o", "one.json"], cwd=tmp_path, check=True)
+    rep = quadsim.cluster.sweep(client, None, vary=vary, n=15, shards=3, shard_dir=str(tmp_path / "shards"),
+                                output=str(tmp_path / "sweep.json"))
+    assert len(rep["points"]) == 8 and rep["complete"]
+    assert len(os.listdir(tmp_path / "shards")) == 3
+    one, ours = comparable(tmp_path / "one.json"), comparable(tmp_path / "sweep.json")
+    for r in (one, ours):
+        for p in r["points"]:
+            p.pop("replay", None)  # names the report file
+    assert ours == one
+    # A dict config goes to shard_dir/config.json, which the workers read.
+    cfg = quadsim.default_config()
+    cfg["montecarlo"]["n"] = 15
+    rep2 = quadsim.cluster.sweep(client, cfg, vary=vary, shards=2, shard_dir=str(tmp_path / "s2"))
+    assert [p["report"]["claims"] for p in rep2["points"]] == [p["report"]["claims"] for p in one["points"]]
+    with pytest.raises(ValueError, match="--vary"):
+        quadsim.cluster.sweep(client, None, vary=["controller.rate_hz"])

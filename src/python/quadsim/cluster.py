@@ -24,7 +24,9 @@ import os
 import sys
 import time
 
-from . import _check_study_options, _config, _quadsim, _report, default_config
+import tempfile
+
+from . import _check_study_options, _config, _options, _quadsim, _report, command, default_config
 
 
 class QuadsimClusterError(RuntimeError):
@@ -151,3 +153,85 @@ def _provenance(client, shards, flown):
     return json.dumps({"driver": "quadsim.cluster (Dask)", "distributed_version": distributed.__version__,
                        "scheduler": client.scheduler.address, "workers": len(client.nthreads()),
                        "shards": shards, "shards_flown": flown})
+
+
+def fly_sweep_shard(words, k, m):
+    """A Dask task: `quadsim sweep WORDS... --shard k+1/m` run in the worker's process, the shard report's
+    JSON text. Runs on a worker; imports quadsim there. The config named in WORDS must be readable there."""
+    import quadsim as q
+    with tempfile.TemporaryDirectory(prefix="quadsim_sweep_") as folder:
+        out = os.path.join(folder, "shard.json")
+        code = q.command("sweep", *words, "--shard", f"{k + 1}/{m}", "-q", "-o", out)
+        if code != 0:
+            raise RuntimeError(f"sweep shard {k + 1}/{m} exited {code}")
+        with open(out) as f:
+            return f.read()
+
+
+def sweep(client, config=None, vary=(), shards=None, shard_dir=None, output=None, retries=1, progress=None,
+          **options):
+    """Fly `quadsim sweep` on the Dask cluster of `client` as shard tasks over the grid's points (`--shard`)
+    and merge them (`quadsim merge`): the sweep report dict, equal to one `quadsim sweep`'s.
+
+    config: a path readable by every worker (on many machines, a shared filesystem), a shipped name, or a
+    dict, which is written to shard_dir/config.json (so shard_dir must then be shared too). vary and the
+    options as quadsim.sweep (n=, seed=, set=[...]). shards: default four per worker thread, at most the
+    number of points (a shard with no point is not submitted). Shards are kept in shard_dir (default: a
+    temporary folder) and merged from there; they are not taken again by a later call (a sweep resumes
+    with `quadsim sweep --resume`)."""
+    if isinstance(vary, dict):
+        vary = [f"{k}={v}" for k, v in vary.items()]
+    elif isinstance(vary, str):
+        vary = [vary]
+    progress = sys.stderr.isatty() if progress is None else progress
+    with tempfile.TemporaryDirectory(prefix="quadsim_sweep_") as scratch:
+        folder = shard_dir if shard_dir is not None else scratch
+        os.makedirs(folder, exist_ok=True)
+        if isinstance(config, dict):
+            path = os.path.abspath(os.path.join(folder, "config.json"))
+            with open(path, "w") as f:
+                json.dump(config, f)
+            words = ["-c", path]
+        elif config is not None:
+            words = ["-c", os.path.abspath(_config(config)[0])]
+        else:
+            words = []
+        words += _options({"vary": list(vary), **options})
+        points = _sweep_points(vary)
+        m = min(points, _default_shards(client, points)) if shards is None else shards
+        if not isinstance(m, int) or isinstance(m, bool) or not 1 <= m <= points:
+            raise ValueError(f"shards must be an integer in [1, the sweep's {points} points] (got {m!r})")
+        futures = {client.submit(fly_sweep_shard, words, k, m, key=f"quadsim-sweep-shard-{os.getpid()}-{id(words)}-{k + 1}-of-{m}",
+                                 retries=retries, pure=False): k for k in range(m)}
+        texts = {}
+        failures = _collect(futures, texts, folder, m, progress)
+        files = [shard_path(folder, k, m) for k in sorted(texts)]
+        merged = output if output is not None else os.path.join(scratch, "sweep.json")
+        code = command("merge", *files, "-o", os.fspath(merged)) if files else 1
+        if failures or code != 0:
+            raise QuadsimClusterError(f"{len(failures)} of {m} sweep shard task(s) failed"
+                                      f"{' (' + failures[0] + ')' if failures else ''}; merge exited {code}")
+        with open(merged) as f:
+            return json.load(f)
+
+
+def _sweep_points(vary):
+    """The number of points of the grid the --vary specs span (KEY=lin:a:b:k, KEY=log:a:b:k or KEY=[...];
+    the command line checks each spec fully); ValueError naming --vary for one it cannot count."""
+    points = 1
+    for v in vary:
+        key, sep, spec = v.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            if spec.startswith(("lin:", "log:")):
+                k = int(spec.split(":")[3])
+            else:
+                values = json.loads(spec)
+                if not isinstance(values, list):
+                    raise ValueError
+                k = len(values)
+        except (ValueError, IndexError):
+            raise ValueError(f"--vary: must be KEY=SPEC, SPEC lin:a:b:k, log:a:b:k or a JSON list (got {v!r})") from None
+        points *= max(k, 1)
+    return points
