@@ -279,17 +279,22 @@ int cmd_falsify(FalsifyArgs a) {
     if (violation) {
       // Inside the assumptions the sampled flight contradicts the theorem; whether the continuous-time
       // claim does is the rate refinement's answer (below), so this line does not prejudge it.
-      const char* inside = "";
+      std::string inside;
       if (a.inside_only) {
+        // Theorem 2 (Kang) or the claim's proposition (Lee): whose assumptions the start is inside.
+        const std::string stmt = model->statement_name();
         const auto kind = refinement ? std::optional(refinement->result.kind) : std::nullopt;
-        inside = kind == montecarlo::RefinementKind::SampledData
-                     ? ": inside Theorem 2's assumptions at the sampled rate (a sampled-data effect: see the rate refinement)"
-                 : kind == montecarlo::RefinementKind::Persists
-                     ? ": inside Theorem 2's assumptions, a candidate counterexample to the continuous-time theorem"
-                     : ": inside Theorem 2's assumptions, a counterexample to the theorem as sampled";
+        inside = ": inside " + stmt + "'s assumptions" +
+                 (kind == montecarlo::RefinementKind::SampledData
+                      ? " at the sampled rate (a sampled-data effect: see the rate refinement)"
+                  : kind == montecarlo::RefinementKind::Persists
+                      ? ", a candidate counterexample to the continuous-time " +
+                            std::string(stmt == "Theorem 2" ? "theorem" : "claim")
+                      : ", a counterexample to " + std::string(stmt == "Theorem 2" ? "the theorem" : "it") +
+                            " as sampled");
       }
       std::fprintf(tout, "violation (%s) at flight %llu%s\n", a.claim.c_str(), static_cast<unsigned long long>(*r.first_violation),
-                  inside);
+                  inside.c_str());
     }
     else
       std::fprintf(tout, "no violation in %llu flights\n", static_cast<unsigned long long>(r.evaluations));

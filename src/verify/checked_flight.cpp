@@ -87,6 +87,10 @@ const char* CheckedModel::claim_set_name() const {
   return std::visit([](const auto& set) { return std::decay_t<decltype(set)>::kName; }, claims_);
 }
 
+const char* CheckedModel::statement_name() const {
+  return std::visit([](const auto& set) { return std::decay_t<decltype(set)>::kStatement; }, claims_);
+}
+
 int CheckedModel::own_claim_count() const {
   return std::visit([](const auto& set) { return std::decay_t<decltype(set)>::count(); }, claims_);
 }

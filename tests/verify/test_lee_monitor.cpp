@@ -262,3 +262,22 @@ SCENARIO("Lee monitor: k_R = 0 bounds nothing, so the attitude claim is judged a
   CHECK(r.assumptions[verify::kLeeAttitudeBounded] == Tristate::False);  // Prop. 1's rate bound is 0, not > 0 = |e_Omega|^2
   CHECK(r.claims[verify::kLeeAttitudeBounded].judged());
 }
+
+TEST_CASE("Each claim set names what its assumptions belong to (the words of falsify's and the reports' lines)",
+          "[verify][claim_sets]") {
+  const std::string dir = std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/";
+  const struct {
+    const char* file;
+    const char* set;
+    const char* statement;
+  } cases[] = {{"lee.json", "lee", "the claim's proposition"},
+               {"kang_impl.json", "kang", "Theorem 2"},
+               {"px4.json", "generic", "the generic claims"}};
+  for (const auto& c : cases) {
+    const io::Config config = io::load_config(dir + c.file);
+    const verify::CheckedModel model(config, config.checks);
+    INFO(c.file);
+    CHECK(std::string(model.claim_set_name()) == c.set);
+    CHECK(std::string(model.statement_name()) == c.statement);
+  }
+}

@@ -46,6 +46,8 @@ class CheckedModel {
   const ClaimSetVariant& claim_set() const { return claims_; }
   /// The claim set's name ("kang", "lee", "generic").
   const char* claim_set_name() const;
+  /// What its claims' assumptions belong to, in words: "Theorem 2" (Kang), "the claim's proposition" (Lee).
+  const char* statement_name() const;
   /// The number of the claim set's own claims, and the name of claim i (0 ≤ i < count), in report order.
   int own_claim_count() const;
   const char* own_claim_name(int i) const;

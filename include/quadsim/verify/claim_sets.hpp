@@ -63,6 +63,8 @@ class KangClaims {
  public:
   static constexpr bool kHasOwnClaims = true;
   static constexpr const char* kName = "kang";
+  /// What the set's assumptions belong to, in words ("inside Theorem 2's assumptions").
+  static constexpr const char* kStatement = "Theorem 2";
   using Observer = KangClaimsObserver;
   using Detail = KangClaimsResult;
   /// Throws as make_monitor_setup.
@@ -88,6 +90,7 @@ class LeeClaims {
  public:
   static constexpr bool kHasOwnClaims = true;
   static constexpr const char* kName = "lee";
+  static constexpr const char* kStatement = "the claim's proposition";
   using Observer = LeeClaimsObserver;
   using Detail = LeeClaimsResult;
   LeeClaims(const sim::FlightSettings& flight, const ChecksConfig& checks);
@@ -111,6 +114,7 @@ class GenericClaimSet {
  public:
   static constexpr bool kHasOwnClaims = false;
   static constexpr const char* kName = "generic";
+  static constexpr const char* kStatement = "the generic claims";
   GenericClaimSet(const sim::FlightSettings&, const ChecksConfig&) {}
   static constexpr int count() { return 0; }
   static constexpr const char* const* names() { return nullptr; }
