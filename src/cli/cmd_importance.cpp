@@ -24,6 +24,7 @@
 #include "report_print.hpp"
 #include "provenance.hpp"
 #include "quadsim/io/output.hpp"
+#include "quadsim/montecarlo/falsify_flights.hpp"
 #include "quadsim/montecarlo/importance.hpp"
 #include "quadsim/montecarlo/pareto_k.hpp"
 #include "quadsim/montecarlo/search_space.hpp"
@@ -35,31 +36,30 @@ namespace {
 
 namespace imp = montecarlo::importance;
 
-std::string claim_list() {
+/// The claims --importance can estimate on `model`: every claim of its set and the generic ones.
+std::string claim_list(const verify::CheckedModel& model) {
   std::string s;
-  for (int c = 0; c < verify::kClaimCount; ++c)
-    if (imp::has_margin(c)) s += (s.empty() ? "" : ", ") + std::string(verify::kClaimNames[c]);
+  for (const std::string& n : model.claim_names()) s += (s.empty() ? "" : ", ") + n;
   return s;
 }
 
-/// The claims of --claim in report order (default: every claim with a margin).
-std::vector<int> parse_claims(const std::vector<std::string>& names) {
+/// The claims of --claim as indices into model.claim_names(), in that order. Default: Kang's ‖u_d‖ and
+/// q̃0 claims (the rare events of Theorem 2) on the kang controller, `recovered` on any other.
+std::vector<int> parse_claims(const std::vector<std::string>& names, const verify::CheckedModel& model) {
   std::vector<int> out;
   if (names.empty()) {
-    for (int c = 0; c < verify::kClaimCount; ++c)
-      if (imp::has_margin(c)) out.push_back(c);
+    if (model.monitor_setup())
+      for (int c = 0; c < verify::kClaimCount; ++c)
+        if (imp::has_margin(c)) out.push_back(c);
+    if (out.empty()) out.push_back(montecarlo::claim_index(model, "recovered"));
     return out;
   }
   for (const std::string& given : names) {
     const std::string n = canonical_claim(given);
-    const auto* it = std::find_if(std::begin(verify::kClaimNames), std::end(verify::kClaimNames),
-                                  [&](const char* k) { return n == k; });
-    if (it == std::end(verify::kClaimNames))
-      throw io::ConfigError("--claim", "unknown claim \"" + n + "\"; one of " + claim_list());
-    const int c = static_cast<int>(it - std::begin(verify::kClaimNames));
-    if (!imp::has_margin(c))
-      throw io::ConfigError("--claim", "\"" + n + "\" has no margin to steer the sampling by (its verdict is not one "
-                                       "threshold comparison); --importance ce estimates " + claim_list());
+    const int c = montecarlo::claim_index(model, n);
+    if (c < 0)
+      throw io::ConfigError("--claim", "unknown claim \"" + n + "\" for the " + model.claim_set_name() +
+                                       " claim set; one of " + claim_list(model));
     if (std::find(out.begin(), out.end(), c) == out.end()) out.push_back(c);
   }
   std::sort(out.begin(), out.end());
@@ -107,8 +107,12 @@ void print_importance_report(std::ostream& os, const nlohmann::json& rep, const 
       os << "  note: " << name << ": Pareto k-hat of the weighted hits is " << number_cell(k) << " (in ["
          << montecarlo::kParetoKGood << ", " << montecarlo::kParetoKReliable << ")): the weights' variance may be "
             "infinite or barely finite and the standard error too small; compare another seed or upper 95 % (exact)\n";
-    if (c["violations_seen"]["final_inside"].get<int>() + c["violations_seen"]["adaptive_inside"].get<int>() > 0)
-      os << "  " << name << ": a flight INSIDE Theorem 2's assumptions violated the claim (see worst)\n";
+    // (A generic claim is no part of a theorem: its violations are no counterexample.)
+    if (c["violations_seen"]["final_inside"].get<int>() + c["violations_seen"]["adaptive_inside"].get<int>() > 0 &&
+        c.value("part_of_statement", true))
+      os << "  " << name << ": a flight INSIDE "
+         << (c.contains("inside_means") ? c["inside_means"].get<std::string>().substr(7) : "Theorem 2's assumptions")
+         << " violated the claim (see worst)\n";
   }
 }
 
@@ -145,13 +149,14 @@ void add_importance_options(CLI::App& mcc, ImportanceArgs& a) {
                               "standard error, CV, a 95 % interval and an exact upper bound. Report schema\n"
                               "quadsim.importance/1 (default -o importance.json); not with -n, --shard,\n"
                               "--resume or --until-bound. -s seeds it. Exit 3 when a flight inside the\n"
-                              "assumptions violated a claim. See docs/importance.md")
+                              "assumptions violated a claim of the theorem's (or proposition's) statement\n"
+                              "(a generic claim is no part of one). See docs/importance.md")
                    ->type_name("none|ce");
   a.claim_opt = mcc.add_option("--claim", a.claims,
-                               "With --importance ce: a claim to estimate, repeatable (default both):\n"
-                               "ud_bounded_away_from_zero, qtilde0_bounded_away_from_zero (the claims whose\n"
-                               "verdict is one threshold comparison, so a margin can steer the sampling;\n"
-                               "short names ud, q0)")
+                               "With --importance ce: a claim to estimate, repeatable: any claim of the\n"
+                               "controller's claim set or a generic one (as falsify's --claim; its margin\n"
+                               "steers the sampling). Default: ud_bounded_away_from_zero and\n"
+                               "qtilde0_bounded_away_from_zero (short ud, q0) on kang, recovered on the others")
                     ->type_name("NAME");
   a.level_opt = mcc.add_option("--is-level-size", a.level_size, "Flights per adaptive level, in [10, 10000000] (default 1000)")
                     ->type_name("N");
@@ -171,7 +176,8 @@ void add_importance_options(CLI::App& mcc, ImportanceArgs& a) {
 
 int run_importance(const ImportanceArgs& a, const ImportanceStudy& s) {
   imp::CeOptions o;
-  const std::vector<int> claims = parse_claims(a.claims);
+  auto model = make_model(s.config, s.source);
+  const std::vector<int> claims = parse_claims(a.claims, *model);
   if (a.level_opt->count()) o.level_size = numeric_option("--is-level-size", a.level_size, 10, 10'000'000);
   if (a.budget_opt->count()) o.final_size = numeric_option("--is-budget", a.budget, 2, kMaxRuns);
   if (a.rho_opt->count()) o.rho = real_option("--is-rho", a.rho, 0.0, 0.5, "(0, 0.5]");
@@ -179,14 +185,10 @@ int run_importance(const ImportanceArgs& a, const ImportanceStudy& s) {
   if (a.max_levels_opt->count()) o.max_levels = static_cast<int>(numeric_option("--is-max-levels", a.max_levels, 0, 62));
   o.seed = s.mc.seed;
   check_report_path(s.output);
-  if (s.config.controller.type != io::ControllerConfig::Type::Kang)
-    throw io::ConfigError("controller.type", std::string("montecarlo needs the \"kang\" controller (got \"") +
-                                                 io::to_string(s.config.controller.type) + "\")").with_source(s.source);
   if (montecarlo::SearchSpace(s.mc.sampler).dim() < 1)
     throw io::ConfigError("--importance", "the study samples nothing (montecarlo.* fixes every quantity): there is "
                                           "no distribution to estimate a probability under").with_source(s.source);
   probe_writable(s.output);
-  auto model = make_model(s.config, s.source);
 
   install_interrupt_handlers();
   o.stop = &stop_flag();

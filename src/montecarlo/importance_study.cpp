@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "importance_internal.hpp"
+#include "quadsim/montecarlo/falsify_flights.hpp"
 #include "quadsim/montecarlo/fly_state.hpp"
 #include "quadsim/montecarlo/importance.hpp"
 #include "quadsim/montecarlo/thread_pool.hpp"
@@ -90,6 +91,45 @@ json initial_state_json(const sim::InitialStateConfig& s) {
           {"attitude", {{"quaternion", {s.attitude_WB.w(), s.attitude_WB.x(), s.attitude_WB.y(), s.attitude_WB.z()}}}}};
 }
 
+/// Kang's ‖u_d‖ and q̃0 claims are estimated from flight records (record_margin); every other claim of
+/// any controller's set, and the generic claims, from the falsify flight's margin (fly_falsify).
+bool by_record(const verify::CheckedModel& model, int claim) { return model.monitor_setup() && has_margin(claim); }
+
+/// The falsify flights of one study for any claim: one simulator per worker, as FlightPool.
+struct ClaimFlightPool {
+  std::shared_ptr<const verify::CheckedModel> model;
+  SearchSpace space;
+  int claim;
+  unsigned threads;
+  const std::atomic<bool>* stop;
+  std::vector<std::unique_ptr<verify::CheckedSimulator>> sims;
+  ClaimFlightPool(const FlightStudy& s, int c)
+      : model(s.model), space(s.sampler), claim(c), threads(s.threads ? s.threads : default_thread_count()), stop(s.stop) {}
+
+  std::vector<FalsifyFlight> fly(const std::vector<double>& pts, std::size_t count) {
+    const std::size_t d = static_cast<std::size_t>(space.dim());
+    std::vector<FalsifyFlight> out(count);
+    const unsigned workers = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, count)));
+    if (sims.size() < workers) sims.resize(workers);
+    parallel_for(count, workers, [&](std::size_t j, unsigned worker) {
+      if (!sims[worker]) sims[worker] = std::make_unique<verify::CheckedSimulator>(model);  // slot owned by this worker
+      out[j] = fly_falsify(*sims[worker], to_initial_state(space.at(d ? &pts[j * d] : nullptr)), claim);
+    }, stop);
+    return out;
+  }
+};
+
+/// The evaluator of a claim estimated from falsify flights (by_record false): margin, judged unless +inf,
+/// inside Theorem 2's assumptions (FalsifyFlight::inside).
+Evaluator claim_evaluator(const FlightStudy& study, int claim) {
+  auto pool = std::make_shared<ClaimFlightPool>(study, claim);
+  return [pool](const std::vector<double>& pts, std::size_t count, std::vector<PointOutcome>& out) {
+    const std::vector<FalsifyFlight> flights = pool->fly(pts, count);
+    for (std::size_t j = 0; j < count; ++j)
+      out[j] = {flights[j].margin, flights[j].margin != kInf, flights[j].inside()};
+  };
+}
+
 }  // namespace
 
 Evaluator flight_evaluator(const FlightStudy& study, int claim, std::vector<RunRecord>* last_records) {
@@ -114,14 +154,20 @@ json importance_study(const FlightStudy& study, const json& resolved, const std:
   if (space.dim() < 1)
     throw std::invalid_argument("the study samples nothing (montecarlo.* fixes every quantity): no distribution to estimate under");
   const std::vector<std::string> names = space.coordinate_names();
-  const verify::ChecksConfig checks = study.model->monitor_setup()->checks;
+  const verify::CheckedModel& model = *study.model;
+  const std::vector<std::string> claim_names = model.claim_names();
+  for (int c : claims)
+    if (c < 0 || c >= static_cast<int>(claim_names.size()))
+      throw std::invalid_argument("importance_study: claim index " + std::to_string(c) + " is not one of the model's");
   json out_claims = json::object();
   std::size_t total_flights = 0;
   bool inside_violation = false;
   for (int c : claims) {
     CeOptions o = options;
     o.stream = options.stream + static_cast<std::uint64_t>(c);  // one independent estimate per claim
-    const Evaluator ev = flight_evaluator(study, c);
+    const bool record = by_record(model, c);
+    const std::string claim_name = claim_names[static_cast<std::size_t>(c)];
+    const Evaluator ev = record ? flight_evaluator(study, c) : claim_evaluator(study, c);
     const Evaluator logged = [&, c](const std::vector<double>& pts, std::size_t count, std::vector<PointOutcome>& out) {
       ev(pts, count, out);
       if (progress) {
@@ -131,13 +177,14 @@ json importance_study(const FlightStudy& study, const json& resolved, const std:
           hits += out[j].margin < 0;
           lo = std::min(lo, out[j].margin);
         }
-        progress(std::string(verify::kClaimNames[c]) + ": " + std::to_string(count) + " flights, " + std::to_string(hits) +
+        progress(claim_name + ": " + std::to_string(count) + " flights, " + std::to_string(hits) +
                  " violations, lowest margin " + num(lo));
       }
     };
     const CeResult r = cross_entropy(space.dim(), logged, o);
-    const double thr = c == verify::kUdBounded ? checks.min_ud_norm : checks.min_qtilde0;
-    const char* value_key = c == verify::kUdBounded ? "min_ud_norm" : "min_qtilde0";
+    const verify::ChecksConfig& checks = record ? model.monitor_setup()->checks : model.checks();
+    double thr = record ? (c == verify::kUdBounded ? checks.min_ud_norm : checks.min_qtilde0) : std::nan("");
+    const std::string value_key = record ? (c == verify::kUdBounded ? "min_ud_norm" : "min_qtilde0") : "the claim's verdict value";
     json levels = json::array();
     for (const Level& lv : r.levels)
       levels.push_back({{"level", lv.level},
@@ -170,28 +217,47 @@ json importance_study(const FlightStudy& study, const json& resolved, const std:
     }
     json worst = nullptr;
     if (!r.worst_point.empty()) {
-      // Flown once more to report its details (deterministic: the same record as in the estimate).
-      FlightPool pool(FlightStudy{study.model, study.sampler, 1, nullptr});
+      // Flown once more to report its details (deterministic: the same flight as in the estimate).
       const sim::InitialStateConfig x0 = to_initial_state(space.at(r.worst_point.data()));
-      const RunRecord rec = pool.fly(r.worst_point, 1).front();
+      double value = std::nan("");
+      std::string status, assumptions;
+      if (record) {
+        FlightPool pool(FlightStudy{study.model, study.sampler, 1, nullptr});
+        const RunRecord rec = pool.fly(r.worst_point, 1).front();
+        value = c == verify::kUdBounded ? rec.min_ud_norm : rec.min_qtilde0;
+        status = rec.status;
+        assumptions = verify::assumptions_name(rec.assumptions);
+      } else {
+        ClaimFlightPool pool(FlightStudy{study.model, study.sampler, 1, nullptr}, c);
+        const FalsifyFlight f = pool.fly(r.worst_point, 1).front();
+        value = f.verdict.value;
+        thr = f.verdict.threshold;
+        status = f.status;
+        assumptions = verify::assumptions_name(f.assumptions);
+      }
       worst = {{"margin", util::finite_or_null(r.worst.margin)},
-               {"value", util::finite_or_null(c == verify::kUdBounded ? rec.min_ud_norm : rec.min_qtilde0)},
-               {"threshold", thr},
+               {"value", util::finite_or_null(value)},
+               {"threshold", util::finite_or_null(thr)},
                {"violated", r.worst.margin < 0},
-               {"status", rec.status},
-               {"assumptions", verify::assumptions_name(rec.assumptions)},
+               {"status", status},
+               {"assumptions", assumptions},
                {"stage", r.worst_stage},
                {"level", r.worst_level < 0 ? json(nullptr) : json(r.worst_level)},
                {"index", r.worst_index},
                {"u", r.worst_point},
                {"initial_state", initial_state_json(x0)}};
     }
-    inside_violation = inside_violation || r.adaptive_hits_inside > 0 || r.failure_inside.hits > 0;
-    out_claims[verify::kClaimNames[c]] = {
-        {"threshold", thr},
+    // A counterexample to Theorem 2 only for a claim of its statement (a generic claim is no part of it).
+    const bool statement = c < model.own_claim_count() && model.own_claim_in_statement(c) && model.monitor_setup();
+    inside_violation = inside_violation || (statement && (r.adaptive_hits_inside > 0 || r.failure_inside.hits > 0));
+    out_claims[claim_name] = {
+        {"threshold", util::finite_or_null(thr)},
         {"value", value_key},
-        {"margin", std::string("(") + value_key + " - threshold) / |threshold|; negative exactly when the monitor's verdict is fails; "
-                   "a flight that judged nothing (solver failure) has margin +inf and is never a violation"},
+        {"margin", record ? std::string("(") + value_key + " - threshold) / |threshold|; negative exactly when the monitor's verdict "
+                                                            "is fails; a flight that judged nothing (solver failure) has margin "
+                                                            "+inf and is never a violation"
+                          : std::string("falsify's margin of the claim (docs/falsify.md): negative exactly when its verdict is "
+                                        "fails, +inf when not judged (never a violation)")},
         {"failure_probability", est},
         {"failure_probability_inside", est_in},
         {"flights", {{"adaptive", r.adaptive_points}, {"final", r.final_points}, {"total", flights}, {"not_judged_final", r.final_not_judged}}},
@@ -203,6 +269,13 @@ json importance_study(const FlightStudy& study, const json& resolved, const std:
         {"proposal", r.final_proposal.to_json(names)},
         {"flights_for_cv", for_cv},
         {"worst", worst}};
+    if (!record) {  // (Kang's ‖u_d‖ and q̃0 entries keep their keys as they were)
+      json& e = out_claims[claim_name];
+      e["part_of_statement"] = statement;
+      e["inside_means"] = c < model.own_claim_count()
+                              ? std::string("inside ") + model.statement_name() + "'s assumptions"
+                              : std::string("inside the claim's assumptions: a generic claim has none, so every judged flight");
+    }
   }
   json opts = {{"level_size", options.level_size}, {"final_size", options.final_size}, {"rho", options.rho},
                {"defensive", options.defensive}, {"smoothing", options.smoothing}, {"inflation", options.inflation}, {"max_levels", options.max_levels},

@@ -3,6 +3,8 @@
 // counterexample tool's refusal of a start that violates nothing.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 
 #include "sandbox.hpp"
@@ -84,7 +86,7 @@ SCENARIO("montecarlo --importance: bad options are refused, named, before any fl
   struct Bad {
     std::string args, names;
   };
-  for (const Bad& b : {Bad{"--importance is", "--importance"}, Bad{"--importance ce --claim converged", "--claim"},
+  for (const Bad& b : {Bad{"--importance is", "--importance"}, Bad{"--importance ce --claim attitude_error_bounded", "--claim"},
                        Bad{"--importance ce --claim nope", "--claim"}, Bad{"--is-budget 10", "--is-budget"},
                        Bad{"--importance none --claim ud_bounded_away_from_zero", "--claim"},
                        Bad{"--importance ce --is-budget 1", "--is-budget"}, Bad{"--importance ce --is-rho 0.9", "--is-rho"},
@@ -118,4 +120,47 @@ SCENARIO("tools/add_counterexample.py refuses a start that violates no claim and
   CHECK(contains(r.err, "not a violation"));
   CHECK_FALSE(box.exists("cases/mc_" + rep["config_hash"].get<std::string>().substr(0, 8) + "_seed1_run0.json"));
   CHECK(box.shell(tool + " --montecarlo mc.json --out cases").code == 2);  // --index missing
+}
+
+SCENARIO("montecarlo --importance ce estimates any controller's claims: PX4's recovery against brute force",
+         "[cli][importance][claim_sets]") {
+  const Sandbox box;
+  // The resolved config (its vehicle include read), so that the copy flies from the sandbox.
+  const Result shown = box.quadsim("config show " + std::string(QUADSIM_SOURCE_DIR) + "/configs/compare/px4.json");
+  REQUIRE(shown.code == 0);
+  std::ofstream(box.path("px4.json")) << shown.out;
+  GIVEN("the PX4 comparison study, which has no theorem: the default claim is the generic recovered") {
+    const Result is = box.quadsim("montecarlo -c px4.json --importance ce --is-level-size 200 --is-budget 400 -o is.json");
+    INFO(is.out << is.err);
+    REQUIRE(is.code == 0);  // a generic claim's violations are no counterexample: exit 0 even with some inside
+    const json rep = box.load("is.json");
+    REQUIRE(rep["claims"].contains("recovered"));
+    const json& c = rep["claims"]["recovered"];
+    CHECK(c["part_of_statement"] == false);
+    CHECK(c["violations_seen"]["final_inside"].get<int>() > 0);  // the branch: violations inside, judged no counterexample
+    CHECK_FALSE(contains(is.out, "INSIDE"));
+    CHECK(rep["violation_inside_found"] == false);
+    THEN("its estimate agrees with 1000 plain flights of the same study (|z| < 4: false alarm ~6e-5 if both are normal)") {
+      REQUIRE(box.quadsim("montecarlo -c px4.json -n 1000 -q -o mc.json").code == 0);
+      const json g = box.load("mc.json")["generic_claims"]["claims"]["recovered"];
+      const double n = g["total"].get<double>(), k = g["fails"].get<double>();
+      const double p_mc = k / n, se_mc = std::sqrt(std::max(p_mc * (1 - p_mc), 1.0 / n) / n);
+      const double p_is = c["failure_probability"]["p"].get<double>(), se_is = c["failure_probability"]["se"].get<double>();
+      INFO("IS " << p_is << " +- " << se_is << ", MC " << p_mc << " +- " << se_mc);
+      CHECK(k > 0);
+      CHECK(std::abs(p_is - p_mc) < 4.0 * std::sqrt(se_is * se_is + se_mc * se_mc));
+      // The margin's sign is the verdict's: the worst flight of the estimate is a violation.
+      CHECK(c["worst"]["violated"] == true);
+      CHECK(c["worst"]["margin"].get<double>() < 0);
+    }
+  }
+  GIVEN("a Kang claim asked of PX4") {
+    const Result r = box.quadsim("montecarlo -c px4.json --importance ce --claim ud -o x.json");
+    THEN("it is refused, naming --claim and listing PX4's claims") {
+      CHECK(r.code == 2);
+      CHECK(contains(r.err, "--claim"));
+      CHECK(contains(r.err, "recovered, tracking_error_bounded"));
+      CHECK_FALSE(box.exists("x.json"));
+    }
+  }
 }
