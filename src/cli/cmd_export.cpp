@@ -44,6 +44,7 @@ std::string column_unit(const std::string& c) {
   if (c.rfind("claim_value_", 0) == 0) return "the claim's value (docs/verdicts.md)";
   if (c.rfind("claim_", 0) == 0 || c.rfind("generic_", 0) == 0) return "bool";
   if (c.rfind("assumptions_", 0) == 0) return "text";
+  if (c.rfind("model_error_", 0) == 0) return "1";  // a factor on the nominal parameter
   return "";
 }
 

@@ -5,7 +5,10 @@
 #include <limits>
 #include <stdexcept>
 
+#include "quadsim/math/rng.hpp"
+#include "quadsim/model/model_error.hpp"
 #include "quadsim/montecarlo/batch.hpp"
+#include "quadsim/sim/world.hpp"
 #include "quadsim/util/json.hpp"
 #include "quadsim/verify/statistics.hpp"
 #include "report_columns.hpp"
@@ -133,6 +136,33 @@ json worst_runs_json(const verify::CheckedModel& model, const MonteCarloConfig& 
   return worst;
 }
 
+namespace {
+
+/// The sampled model-error factors of each run as columns model_error_<factor> (only the factors drawn per
+/// run: a fixed factor is in the config). Run i's factors are a pure function of (environment.seed, i)
+/// (sim/world.hpp's kModelErrorStream), the draw the flight made, so they are computed here from the index.
+void add_model_error_columns(const verify::CheckedModel& model, const std::vector<const RunRecord*>& done, json& t) {
+  const sim::WorldSettings& w = model.config().world;
+  const model::ModelErrorParams& p = w.model_error;
+  if (!p.sampled()) return;
+  using F = model::ModelErrorFactors;
+  const std::pair<const char*, std::pair<const model::FactorRange*, double F::*>> factors[] = {
+      {"model_error_mass", {&p.mass, &F::mass}},
+      {"model_error_inertia", {&p.inertia, &F::inertia}},
+      {"model_error_thrust_coefficient", {&p.thrust_coefficient, &F::thrust_coefficient}},
+      {"model_error_torque_coefficient", {&p.torque_coefficient, &F::torque_coefficient}},
+      {"model_error_arm_length", {&p.arm_length, &F::arm_length}}};
+  for (const auto& [name, what] : factors)
+    if (!what.first->fixed()) t[name] = json::array();
+  for (const RunRecord* r : done) {
+    const F f = model::sample_model_error(p, math::RunRng(w.seed, r->index, sim::kModelErrorStream));
+    for (const auto& [name, what] : factors)
+      if (!what.first->fixed()) t[name].push_back(f.*(what.second));
+  }
+}
+
+}  // namespace
+
 json runs_table_json(const verify::CheckedModel& model, const std::vector<const RunRecord*>& done) {
   const bool kang = model.monitor_setup() != nullptr;
   const int n_claims = model.own_claim_count();
@@ -180,6 +210,7 @@ json runs_table_json(const verify::CheckedModel& model, const std::vector<const 
     t["steps"].push_back(r->steps);
     t["rhs_evals"].push_back(r->rhs_evals);
   }
+  add_model_error_columns(model, done, t);
   return t;
 }
 

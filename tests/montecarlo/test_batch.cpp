@@ -14,6 +14,7 @@
 #include "quadsim/io/montecarlo_config.hpp"
 #include "quadsim//io/json_reader.hpp"
 #include "quadsim/montecarlo/batch.hpp"
+#include "quadsim/verify/checked_flight.hpp"
 #include "quadsim/verify/statistics.hpp"
 
 using nlohmann::json;
@@ -458,5 +459,50 @@ SCENARIO("Lee and PX4 studies carry their claim sets and the generic claims, det
         CHECK(header.find("generic_tracking_error_bounded") != std::string::npos);
       }
     }
+  }
+}
+
+SCENARIO("A study with sampled model error lists each run's factors, the ones its flight flew with",
+         "[montecarlo][model_error]") {
+  json doc = json::parse(quadsim::io::default_config_text());
+  doc["simulation"]["duration"] = 0.5;
+  doc["simulation"]["integrator"] = {{"type", "rk4"}, {"substeps", 1}};
+  doc["montecarlo"]["n"] = 12;
+  doc["environment"]["seed"] = 7;  // the world's seed, not montecarlo.seed, draws the factors
+  doc["model_error"] = {{"mass", {0.8, 1.2}}, {"inertia", 1.1}, {"arm_length", {0.9, 1.1}}};
+  const quadsim::io::Config config = quadsim::io::parse_config(doc);
+  const auto mc = quadsim::io::parse_montecarlo(doc, config.simulation.divergence);
+  const auto model = std::make_shared<const quadsim::verify::CheckedModel>(config, config.checks);
+  const auto b = quadsim::montecarlo::run_batch(model, mc, {});
+  const json runs = quadsim::montecarlo::build_report(*model, json::object(), mc, b.records, true, 0, 1, {})["runs"];
+  THEN("only the factors drawn per run are columns (a fixed factor is in the config)") {
+    CHECK(runs.contains("model_error_mass"));
+    CHECK(runs.contains("model_error_arm_length"));
+    CHECK_FALSE(runs.contains("model_error_inertia"));
+    CHECK_FALSE(runs.contains("model_error_thrust_coefficient"));
+  }
+  THEN("each run's factors are those its flight flew with (sim::FlightResult::model_error), within the range") {
+    quadsim::verify::CheckedSimulator sim(model);
+    std::size_t distinct = 0;
+    for (std::size_t i = 0; i < 12; ++i) {
+      const auto f = sim.fly(quadsim::montecarlo::initial_state_of(mc, i), nullptr, {}, i);
+      INFO("run " << i);
+      CHECK(runs["model_error_mass"][i].get<double>() == f.model_error.mass);
+      CHECK(runs["model_error_arm_length"][i].get<double>() == f.model_error.arm_length);
+      CHECK(f.model_error.inertia == 1.1);
+      CHECK(f.model_error.mass >= 0.8);
+      CHECK(f.model_error.mass <= 1.2);
+      distinct += i > 0 && runs["model_error_mass"][i] != runs["model_error_mass"][i - 1];
+    }
+    CHECK(distinct == 11);  // drawn per run
+  }
+  THEN("a study without model error has no such column (its report unchanged)") {
+    json plain = doc;
+    plain.erase("model_error");
+    const quadsim::io::Config c2 = quadsim::io::parse_config(plain);
+    const auto m2 = std::make_shared<const quadsim::verify::CheckedModel>(c2, c2.checks);
+    const auto b2 = quadsim::montecarlo::run_batch(m2, mc, {});
+    const json r2 = quadsim::montecarlo::build_report(*m2, json::object(), mc, b2.records, true, 0, 1, {})["runs"];
+    for (const auto& [name, col] : r2.items()) CHECK(name.rfind("model_error_", 0) != 0);
   }
 }
