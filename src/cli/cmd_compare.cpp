@@ -51,7 +51,8 @@ void print_compare(std::ostream& os, const nlohmann::json& rep, const std::strin
   TextTable t(head);
   for (const auto& e : rep["configurations"]) {
     std::vector<std::string> row = {e["name"], e["controller"], percent(e["recovered_fraction"])};
-    for (const auto& b : e["recovered_by_tilt"]) row.push_back(percent(b["fraction"]));
+    for (const auto& b : e["recovered_by_tilt"])  // the fraction and its counts (recovered/runs in the bin)
+      row.push_back(percent(b["fraction"]) + " " + b["recovered"].dump() + "/" + b["runs"].dump());
     const auto& d = e["distributions"];
     row.push_back(number_cell(d["min_ud_norm"].value("min", nlohmann::json())));
     row.push_back(number_cell(d["recovery_time"].value("median", nlohmann::json())));

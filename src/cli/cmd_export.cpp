@@ -1,8 +1,10 @@
 // `quadsim export`: a study report's per-run table as CSV, with each run's initial state.
+#include <array>
 #include <cstdio>
 #include <filesystem>
 
 #include "common.hpp"
+#include "quadsim/io/montecarlo_config.hpp"
 #include "quadsim/io/output.hpp"
 #include "sweep_report.hpp"
 
@@ -61,6 +63,56 @@ void write_units_sidecar(const std::string& csv_path, const std::vector<std::str
   io::write_json_atomic(sidecar.string(), {{"file", p.filename().string()}, {"units", units}});
 }
 
+/// The 13 initial-state values of run `index` (x0..wz0 of kInitialStateColumns).
+std::array<double, 13> initial_state_row(const montecarlo::MonteCarloConfig& mc, std::uint64_t index) {
+  const io::InitialStateConfig x0 = montecarlo::initial_state_of(mc, index);
+  return {x0.position_W.x(), x0.position_W.y(), x0.position_W.z(), x0.velocity_W.x(), x0.velocity_W.y(),
+          x0.velocity_W.z(), x0.attitude_WB.w(), x0.attitude_WB.x(), x0.attitude_WB.y(), x0.attitude_WB.z(),
+          x0.body_rate_B.x(), x0.body_rate_B.y(), x0.body_rate_B.z()};
+}
+
+constexpr const char* kInitialStateColumns[] = {"x0", "y0", "z0", "vx0", "vy0", "vz0", "qw0", "qx0", "qy0", "qz0",
+                                                "wx0", "wy0", "wz0"};
+
+/// A compare report (quadsim.compare/1): one row per configuration and start, its configuration's name and
+/// controller first, then the start's initial state (every configuration flies the same starts, drawn by the
+/// report's `sampling` under the first configuration's limits) and that configuration's per-run columns.
+int export_compare(const nlohmann::json& rep, const std::string& report_path, const std::string& csv_path) {
+  const nlohmann::json& list = rep.at("configurations");
+  if (!list.is_array() || list.empty())
+    throw io::ConfigError("", report_path + ": a compare report without configurations");
+  nlohmann::json doc = list[0].at("config");
+  doc["montecarlo"] = rep.at("sampling");
+  const montecarlo::MonteCarloConfig mc = io::parse_study(doc, report_path).mc;
+  std::vector<std::string> cols;  // the per-run columns, in the first configuration's order
+  for (const auto& [name, col] : list[0].at("runs").items())
+    if (name != "index") cols.push_back(name);
+  std::size_t rows = 0;
+  io::write_file_atomic(csv_path, [&](std::ostream& os) {
+    os << "configuration,controller,index";
+    for (const char* c : kInitialStateColumns) os << ',' << c;
+    for (const auto& c : cols) os << ',' << c;
+    os << '\n';
+    for (const auto& e : list) {
+      const nlohmann::json& t = e.at("runs");
+      for (std::size_t i = 0; i < t.at("index").size(); ++i, ++rows) {
+        const std::uint64_t index = t["index"][i].get<std::uint64_t>();
+        os << csv_field(e.at("name")) << ',' << csv_field(e.at("controller")) << ',' << index;
+        for (double d : initial_state_row(mc, index)) os << ',' << nlohmann::json(d).dump();
+        for (const auto& c : cols) os << ',' << (t.contains(c) && i < t[c].size() ? csv_field(t[c][i]) : std::string());
+        os << '\n';
+      }
+    }
+  });
+  std::vector<std::string> all = {"configuration", "controller", "index"};
+  for (const char* c : kInitialStateColumns) all.push_back(c);
+  all.insert(all.end(), cols.begin(), cols.end());
+  write_units_sidecar(csv_path, all);
+  std::fprintf(stderr, "wrote %s (%zu rows: %zu configurations, %zu columns)\n",
+               io::is_stdout_path(csv_path) ? "standard output" : csv_path.c_str(), rows, list.size(), all.size());
+  return 0;
+}
+
 /// `quadsim export REPORT --csv FILE`: the report's per-run table, one row per run, with the run's
 /// initial state (recomputed from the report's config and seed: the sampler is counter-based).
 int cmd_export(const std::string& report_path, const std::string& csv_path) {
@@ -73,33 +125,28 @@ int cmd_export(const std::string& report_path, const std::string& csv_path) {
                  rep["points"].size());
     return 0;
   }
+  if (rep.value("schema", "") == "quadsim.compare/1") return export_compare(rep, report_path, csv_path);
   const montecarlo::MonteCarloConfig mc = study_of_report(rep, report_path).mc;
   const nlohmann::json& t = rep.at("runs");
   std::vector<std::string> cols;
   for (const auto& [name, col] : t.items())
     if (name != "index") cols.push_back(name);
   const std::size_t rows = t.at("index").size();
-  const char* x0_cols[] = {"x0", "y0", "z0", "vx0", "vy0", "vz0", "qw0", "qx0", "qy0", "qz0", "wx0", "wy0", "wz0"};
   io::write_file_atomic(csv_path, [&](std::ostream& os) {
     os << "index";
-    for (const char* c : x0_cols) os << ',' << c;
+    for (const char* c : kInitialStateColumns) os << ',' << c;
     for (const auto& c : cols) os << ',' << c;
     os << '\n';
     for (std::size_t i = 0; i < rows; ++i) {
       const std::uint64_t index = t["index"][i].get<std::uint64_t>();
-      const io::InitialStateConfig x0 = montecarlo::initial_state_of(mc, index);
-      const double v[13] = {x0.position_W.x(), x0.position_W.y(), x0.position_W.z(), x0.velocity_W.x(),
-                            x0.velocity_W.y(), x0.velocity_W.z(), x0.attitude_WB.w(), x0.attitude_WB.x(),
-                            x0.attitude_WB.y(), x0.attitude_WB.z(), x0.body_rate_B.x(), x0.body_rate_B.y(),
-                            x0.body_rate_B.z()};
       os << index;
-      for (double d : v) os << ',' << nlohmann::json(d).dump();
+      for (double d : initial_state_row(mc, index)) os << ',' << nlohmann::json(d).dump();
       for (const auto& c : cols) os << ',' << csv_field(t[c][i]);
       os << '\n';
     }
   });
   std::vector<std::string> all = {"index"};
-  for (const char* c : x0_cols) all.push_back(c);
+  for (const char* c : kInitialStateColumns) all.push_back(c);
   all.insert(all.end(), cols.begin(), cols.end());
   write_units_sidecar(csv_path, all);
   std::fprintf(stderr, "wrote %s (%zu runs, %zu columns)\n", io::is_stdout_path(csv_path) ? "standard output" : csv_path.c_str(),
@@ -115,9 +162,10 @@ Command add_export(CLI::App& app) {
                                                "initial state; a sweep report (quadsim.sweep/1): one row per point. Per run:\n"
                                                "initial state (x0..wz0: position [m], velocity [m/s], q_WB [w,x,y,z],\n"
                                                "body rate [rad/s]); empty fields are null (NaN), claim_* are true/false/empty\n"
-                                               "(= not judged). For pandas: pd.read_csv(FILE).\n"
+                                               "(= not judged). A compare report (quadsim.compare/1): one row per configuration\n"
+                                               "and start, its name and controller first. For pandas: pd.read_csv(FILE).\n"
                                                "Example: quadsim export out/montecarlo.json --csv out/runs.csv");
-  exp->add_option("report", *in, "A quadsim.montecarlo/2 or quadsim.sweep/1 report")->required()->type_name("REPORT");
+  exp->add_option("report", *in, "A quadsim.montecarlo/2, quadsim.sweep/1 or quadsim.compare/1 report")->required()->type_name("REPORT");
   exp->add_option("--csv", *csv, "CSV file to write (atomically; - = stdout; a device, FIFO\n"
                                 "or symlink target is written, never replaced: docs/outputs_paths.md)")->required()->type_name("FILE");
   return {exp, [in, csv] { return cmd_export(*in, *csv); }};

@@ -225,7 +225,8 @@ json compare_report(const std::vector<CompareEntry>& entries, const CompareSetti
       by_tilt.push_back({{"tilt_deg", {s.tilt_bins_deg[b], s.tilt_bins_deg[b + 1]}},
                          {"runs", in_bin[b]},
                          {"recovered", rec_bin[b]},
-                         {"fraction", in_bin[b] ? json(double(rec_bin[b]) / in_bin[b]) : json(nullptr)}});
+                         {"fraction", in_bin[b] ? json(double(rec_bin[b]) / in_bin[b]) : json(nullptr)},
+                         {"interval_95", recovered_interval_95(rec_bin[b], in_bin[b])}});
     json e;
     e["name"] = entries[c].name;
     e["source"] = entries[c].source;

@@ -3,8 +3,14 @@
 // one exit-code rule for output paths (2, refused before any work). Each case runs the binary in a
 // fresh sandbox on a small study.
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
 #include <csignal>
+#include <sstream>
+#include <string>
+#include <vector>
 
+#include "quadsim/verify/statistics.hpp"
 #include "sandbox.hpp"
 
 using namespace quadsim_test_cli;
@@ -313,6 +319,46 @@ SCENARIO("quadsim compare flies the same starts under each configuration", "[cli
     CHECK(c1["configurations"][0]["controller"] == "kang");
     CHECK(c1["configurations"][1]["controller"] == "lee");
     CHECK(c1["configurations"][2]["controller"] == "px4");
+  }
+  THEN("each tilt bin's recovery fraction has its exact interval, and the table shows the bin's counts") {
+    for (const auto& e : c1["configurations"])
+      for (const auto& b : e["recovered_by_tilt"]) {
+        const std::size_t k = b["recovered"], n = b["runs"];
+        if (n == 0) {
+          CHECK(b["interval_95"].is_null());
+          continue;
+        }
+        const auto ci = quadsim::verify::clopper_pearson(k, n, 0.95);
+        CHECK(b["interval_95"][0].get<double>() == ci.lo);
+        CHECK(b["interval_95"][1].get<double>() == ci.hi);
+      }
+    const Result r = box.quadsim("compare " + cfgs + " -n 12 -j 2 -o c4.json" + fast);
+    const json& b0 = c1["configurations"][0]["recovered_by_tilt"][0];
+    CHECK(contains(r.out, b0["recovered"].dump() + "/" + b0["runs"].dump()));
+  }
+  THEN("export writes one CSV row per configuration and start, whose initial attitude has the run's tilt") {
+    const Result r = box.quadsim("export c1.json --csv c1.csv");
+    REQUIRE(r.code == 0);
+    std::istringstream in(slurp(box.path("c1.csv")));
+    std::string line;
+    std::getline(in, line);
+    CHECK(line.rfind("configuration,controller,index,x0,y0,z0,vx0,vy0,vz0,qw0,qx0,qy0,qz0,wx0,wy0,wz0,", 0) == 0);
+    std::size_t rows = 0;
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::stringstream ss(line);
+      for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+      REQUIRE(f.size() > 16);
+      const std::size_t c = rows / 12, i = std::stoul(f[2]);
+      CHECK(f[0] == c1["configurations"][c]["name"].get<std::string>());
+      // Tilt of q_WB (Hamilton, scalar first): the angle between body z and world z, arccos(1 - 2(qx² + qy²)).
+      const double qx = std::stod(f[10]), qy = std::stod(f[11]);
+      const double tilt = std::acos(std::clamp(1.0 - 2.0 * (qx * qx + qy * qy), -1.0, 1.0)) * 180.0 / M_PI;
+      CHECK(tilt == Approx(c1["configurations"][c]["runs"]["tilt0_deg"][i].get<double>()).margin(1e-6));
+      ++rows;
+    }
+    CHECK(rows == 36);
+    CHECK(box.exists("c1.units.json"));
   }
   THEN("the table names each configuration") {
     const Result r = box.quadsim("compare " + cfgs + " -n 3 -o c3.json" + fast);
