@@ -62,25 +62,36 @@ json estimate_json(const Estimate& e, const char* interval_rule) {
 }
 
 /// The flights of one study: a search space and one simulator per worker, shared by the evaluator's copies.
-struct FlightPool {
+/// fly_each(pts, count, f) flies point j of the batch as f(simulator, initial state, j) on the thread pool.
+struct PointPool {
   std::shared_ptr<const verify::CheckedModel> model;
   SearchSpace space;
   unsigned threads;
   const std::atomic<bool>* stop;
   std::vector<std::unique_ptr<verify::CheckedSimulator>> sims;
-  FlightPool(const FlightStudy& s)
+  explicit PointPool(const FlightStudy& s)
       : model(s.model), space(s.sampler), threads(s.threads ? s.threads : default_thread_count()), stop(s.stop) {}
 
-  std::vector<RunRecord> fly(const std::vector<double>& pts, std::size_t count) {
+  template <class Result, class Fly>
+  std::vector<Result> fly_each(const std::vector<double>& pts, std::size_t count, const Fly& fly) {
     const std::size_t d = static_cast<std::size_t>(space.dim());
-    std::vector<RunRecord> recs(count);
+    std::vector<Result> out(count);
     const unsigned workers = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, count)));
     if (sims.size() < workers) sims.resize(workers);
     parallel_for(count, workers, [&](std::size_t j, unsigned worker) {
       if (!sims[worker]) sims[worker] = std::make_unique<verify::CheckedSimulator>(model);  // slot owned by this worker
-      recs[j] = fly_state(*sims[worker], to_initial_state(space.at(d ? &pts[j * d] : nullptr)), j);
+      out[j] = fly(*sims[worker], to_initial_state(space.at(d ? &pts[j * d] : nullptr)), j);
     }, stop);
-    return recs;
+    return out;
+  }
+};
+
+/// Flight records (fly_state) of a batch of points.
+struct FlightPool : PointPool {
+  using PointPool::PointPool;
+  std::vector<RunRecord> fly(const std::vector<double>& pts, std::size_t count) {
+    return fly_each<RunRecord>(pts, count, [](verify::CheckedSimulator& sim, const sim::InitialStateConfig& x0,
+                                              std::size_t j) { return fly_state(sim, x0, j); });
   }
 };
 
@@ -95,27 +106,13 @@ json initial_state_json(const sim::InitialStateConfig& s) {
 /// any controller's set, and the generic claims, from the falsify flight's margin (fly_falsify).
 bool by_record(const verify::CheckedModel& model, int claim) { return model.monitor_setup() && has_margin(claim); }
 
-/// The falsify flights of one study for any claim: one simulator per worker, as FlightPool.
-struct ClaimFlightPool {
-  std::shared_ptr<const verify::CheckedModel> model;
-  SearchSpace space;
+/// The falsify flights (fly_falsify) of a batch of points, for one claim of any claim set.
+struct ClaimFlightPool : PointPool {
   int claim;
-  unsigned threads;
-  const std::atomic<bool>* stop;
-  std::vector<std::unique_ptr<verify::CheckedSimulator>> sims;
-  ClaimFlightPool(const FlightStudy& s, int c)
-      : model(s.model), space(s.sampler), claim(c), threads(s.threads ? s.threads : default_thread_count()), stop(s.stop) {}
-
+  ClaimFlightPool(const FlightStudy& s, int c) : PointPool(s), claim(c) {}
   std::vector<FalsifyFlight> fly(const std::vector<double>& pts, std::size_t count) {
-    const std::size_t d = static_cast<std::size_t>(space.dim());
-    std::vector<FalsifyFlight> out(count);
-    const unsigned workers = static_cast<unsigned>(std::max<std::size_t>(1, std::min<std::size_t>(threads, count)));
-    if (sims.size() < workers) sims.resize(workers);
-    parallel_for(count, workers, [&](std::size_t j, unsigned worker) {
-      if (!sims[worker]) sims[worker] = std::make_unique<verify::CheckedSimulator>(model);  // slot owned by this worker
-      out[j] = fly_falsify(*sims[worker], to_initial_state(space.at(d ? &pts[j * d] : nullptr)), claim);
-    }, stop);
-    return out;
+    return fly_each<FalsifyFlight>(pts, count, [c = claim](verify::CheckedSimulator& sim, const sim::InitialStateConfig& x0,
+                                                           std::size_t) { return fly_falsify(sim, x0, c); });
   }
 };
 
