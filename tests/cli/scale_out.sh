@@ -30,52 +30,8 @@ fail() {
 work="$(mktemp -d /tmp/quadsim_scale_out_XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 
-# check.py same A B: reports A and B are equal apart from timing, provenance and replay commands.
-# check.py shard FILE K M N: FILE is the complete report of shard K of M of an N-run study.
-# check.py merged FILE N: FILE is a complete merged report of all N runs.
-cat >"$work/check.py" <<'EOF'
-import json, sys
-
-def load(p):
-    with open(p) as f:
-        return json.load(f)
-
-def strip(r):
-    r = dict(r)
-    r.pop("timing", None)
-    r.pop("provenance", None)
-    for runs in r.get("worst_runs", {}).values():
-        for w in runs:
-            w.pop("replay", None)
-    return r
-
-what, args = sys.argv[1], sys.argv[2:]
-if what == "same":
-    a, b = (strip(load(p)) for p in args)
-    diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
-    if diff:
-        sys.exit(f"{args[1]} differs from {args[0]} in: {', '.join(diff)}")
-elif what == "shard":
-    r, k, m, n = load(args[0]), int(args[1]), int(args[2]), int(args[3])
-    s = r["shard"]
-    problems = []
-    if (s["index"], s["count"]) != (k, m):
-        problems.append(f"shard {s['index']}/{s['count']}, expected {k}/{m}")
-    if r["n"] != n or r["complete"] is not True:
-        problems.append(f"n {r['n']}, complete {r['complete']}, expected n {n} and complete")
-    if r["finished"] != s["end"] - s["begin"] or not 0 < r["finished"] < n:
-        problems.append(f"finished {r['finished']} runs for the slice [{s['begin']}, {s['end']})")
-    if problems:
-        sys.exit(f"{args[0]}: " + "; ".join(problems))
-elif what == "merged":
-    r, n = load(args[0]), int(args[1])
-    if r["complete"] is not True or r["finished"] != n or r.get("missing_shards"):
-        sys.exit(f"{args[0]}: complete {r['complete']}, finished {r['finished']} of {n}, "
-                 f"missing shards {r.get('missing_shards')}")
-else:
-    sys.exit(f"check.py: unknown check {what}")
-EOF
-check() { "$python" "$work/check.py" "$@" || fail "${FUNCNAME[1]}: check $1 failed (above)"; }
+# The report checks (same, shard, merged) are tests/cli/report_check.py's.
+check() { "$python" "$src/tests/cli/report_check.py" "$@" || fail "${FUNCNAME[1]}: check $1 failed (above)"; }
 
 # The single run both recipes must reproduce: $work/single/single.json.
 single_run() {

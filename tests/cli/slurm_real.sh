@@ -169,52 +169,8 @@ done
 timed "munged, slurmctld, slurmd up, node idle"
 
 # -- checks (as tests/cli/scale_out.sh) -------------------------------------------------------------
-# check.py same A B: A and B are equal apart from timing, provenance and replay commands.
-# check.py merged FILE N: FILE is a complete merged report of all N runs.
-# check.py incomplete FILE N [K]: FILE is marked complete: false with fewer than N runs (and names
-#   shard K as missing, if given).
-# check.py shard FILE: prints "complete" or "partial (F of the slice's S runs)" of a shard report.
-cat >"$work/check.py" <<'EOF'
-import json, sys
-
-def load(p):
-    with open(p) as f:
-        return json.load(f)
-
-def strip(r):
-    r = dict(r)
-    r.pop("timing", None)
-    r.pop("provenance", None)
-    for runs in r.get("worst_runs", {}).values():
-        for w in runs:
-            w.pop("replay", None)
-    return r
-
-what, args = sys.argv[1], sys.argv[2:]
-if what == "same":
-    a, b = (strip(load(p)) for p in args)
-    diff = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
-    if diff:
-        sys.exit(f"{args[1]} differs from {args[0]} in: {', '.join(diff)}")
-elif what == "merged":
-    r, n = load(args[0]), int(args[1])
-    if r["complete"] is not True or r["finished"] != n or r.get("missing_shards"):
-        sys.exit(f"{args[0]}: complete {r['complete']}, finished {r['finished']} of {n}, "
-                 f"missing shards {r.get('missing_shards')}")
-elif what == "incomplete":
-    r, n = load(args[0]), int(args[1])
-    if r["complete"] is not False or not r["finished"] < n:
-        sys.exit(f"{args[0]}: complete {r['complete']}, finished {r['finished']} of {n}, expected incomplete")
-    if len(args) > 2 and (r.get("missing_shards") or {}).get("indices") != [int(args[2])]:
-        sys.exit(f"{args[0]}: missing shards {r.get('missing_shards')}, expected [{args[2]}]")
-elif what == "shard":
-    r = load(args[0])
-    s = r["shard"]
-    print("complete" if r["complete"] else f"partial ({r['finished']} of the slice's {s['end'] - s['begin']} runs)")
-else:
-    sys.exit(f"check.py: unknown check {what}")
-EOF
-check() { "$python" "$work/check.py" "$@" || fail "check $1 failed (above)"; }
+# The report checks (same, merged, incomplete, shard_state) are tests/cli/report_check.py's.
+check() { "$python" "$src/tests/cli/report_check.py" "$@" || fail "check $1 failed (above)"; }
 
 export QUADSIM="$bin"
 qbin="$(printf '%q' "$bin")"
@@ -307,7 +263,7 @@ scancel "${jid}_3" || fail "scancel ${jid}_3 exited $?"
 wait_gone "$jid"
 state="$(scontrol show job "${jid}_3" | grep -o 'JobState=[A-Z]*') $(scontrol show job "${jid}_3" | grep -o ' ExitCode=[0-9:]*')"
 if [ -f shard_3.json ]; then
-  kind="$("$python" "$work/check.py" shard shard_3.json)"
+  kind="$("$python" "$src/tests/cli/report_check.py" shard_state shard_3.json)"
   [ "$kind" != complete ] || fail "task 3 finished before scancel reached it; raise big (now $big)"
 else
   kind="none written"
