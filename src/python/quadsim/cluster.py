@@ -201,7 +201,8 @@ def sweep(client, config=None, vary=(), shards=None, shard_dir=None, output=None
         m = min(points, _default_shards(client, points)) if shards is None else shards
         if not isinstance(m, int) or isinstance(m, bool) or not 1 <= m <= points:
             raise ValueError(f"shards must be an integer in [1, the sweep's {points} points] (got {m!r})")
-        futures = {client.submit(fly_sweep_shard, words, k, m, key=f"quadsim-sweep-shard-{os.getpid()}-{id(words)}-{k + 1}-of-{m}",
+        tag = hashlib.sha256("|".join(words + [str(m)]).encode()).hexdigest()[:16]
+        futures = {client.submit(fly_sweep_shard, words, k, m, key=f"quadsim-sweep-shard-{tag}-{k + 1}-of-{m}",
                                  retries=retries, pure=False): k for k in range(m)}
         texts = {}
         failures = _collect(futures, texts, folder, m, progress)
