@@ -46,9 +46,9 @@ struct Study {
 
 /// A new study from -c CONFIG (or the embedded default), -n, -s, --shard and --set.
 Study new_study(const McArgs& a) {
-  const std::optional<std::uint64_t> n = a.n_given ? std::optional(numeric_option("--n", a.n, 1, kMaxRuns)) : std::nullopt;
-  const std::optional<std::uint64_t> seed =
-      a.seed_given ? std::optional(numeric_option("--seed", a.seed, 0, kMaxSeed)) : std::nullopt;
+  // (-n and -s as plain values beside their *_given flags: GCC 12 sees a std::optional here as maybe unset.)
+  const std::uint64_t n = a.n_given ? numeric_option("--n", a.n, 1, kMaxRuns) : 0;
+  const std::uint64_t seed = a.seed_given ? numeric_option("--seed", a.seed, 0, kMaxSeed) : 0;
   Study s;
   if (a.shard_given) std::tie(s.shard_index, s.shard_count) = parse_shard(a.shard);
   check_report_path(a.output);
@@ -57,21 +57,21 @@ Study new_study(const McArgs& a) {
   apply_overrides(doc);
   // (A `montecarlo` that is not an object is left for parse_montecarlo to refuse, naming it.)
   if (doc.is_object() && (!doc.contains("montecarlo") || doc["montecarlo"].is_object())) {
-    if (n) doc["montecarlo"]["n"] = *n;
-    if (seed) doc["montecarlo"]["seed"] = *seed;  // stored as an unsigned 64-bit integer
+    if (a.n_given) doc["montecarlo"]["n"] = n;
+    if (a.seed_given) doc["montecarlo"]["seed"] = seed;  // stored as an unsigned 64-bit integer
   }
   s.source = a.config.empty() ? "<embedded default>" : a.config;
   io::StudyDocument d = io::parse_study(doc, s.source);
   s.config = std::move(d.config);
   s.mc = d.mc;
   s.resolved = std::move(d.resolved);
-  s.notes = std::move(d.notes);
   if (!a.quiet)
-    for (const std::string& note : s.notes)
+    for (const std::string& note : d.notes)
       std::fprintf(stderr, "note: %s: %s\n", s.source.c_str(),
                    note.rfind("initial_state", 0) == 0
                        ? "initial_state is ignored: a study samples its own initial states (montecarlo.*)"
                        : note.c_str());
+  s.notes = std::move(d.notes);
   for (const auto& o : overrides()) s.overrides.push_back(o);
   return s;
 }

@@ -165,7 +165,7 @@ json importance_study(const FlightStudy& study, const json& resolved, const std:
     const bool record = by_record(model, c);
     const std::string claim_name = claim_names[static_cast<std::size_t>(c)];
     const Evaluator ev = record ? flight_evaluator(study, c) : claim_evaluator(study, c);
-    const Evaluator logged = [&, c](const std::vector<double>& pts, std::size_t count, std::vector<PointOutcome>& out) {
+    const Evaluator logged = [&](const std::vector<double>& pts, std::size_t count, std::vector<PointOutcome>& out) {
       ev(pts, count, out);
       if (progress) {
         std::size_t hits = 0;
