@@ -48,6 +48,16 @@ double corner_margin(const double* u) { return std::max(u[0] / kE0 - 1.0, u[1] /
 // Diagonal event F = {u0 + u1 > 1.98} in 3 dimensions (not a product region): p = 0.02²/2 = 2e-4.
 double diagonal_margin(const double* u) { return 1.98 - u[0] - u[1]; }
 
+// The two analytic events with their probabilities, as the CE tests iterate over them.
+struct AnalyticEvent {
+  const char* name;
+  int dim;
+  double (*margin)(const double*);
+  double p;
+};
+const AnalyticEvent kAnalyticEvents[] = {{"corner 1e-5", 4, corner_margin, kE0 * kE1},
+                                         {"diagonal 2e-4", 3, diagonal_margin, 2e-4}};
+
 // The acceptance test of unbiasedness over repeated seeds: |mean − p| within 4 standard errors of the
 // mean, the standard error from the spread of the estimates (an unbiased estimator fails this with
 // probability ~6e-5). The normal intervals' coverage is printed, not asserted: the estimator claims no
@@ -159,13 +169,7 @@ TEST_CASE("Margins: negative exactly when the verdict fails - +inf when not judg
 
 TEST_CASE("CE on analytic rare events: unbiased within its own intervals - forgotten weights are rejected",
           "[montecarlo][importance][analytic]") {
-  struct Case {
-    const char* name;
-    int dim;
-    double (*margin)(const double*);
-    double p;
-  };
-  for (const Case& c : {Case{"corner 1e-5", 4, corner_margin, kE0 * kE1}, Case{"diagonal 2e-4", 3, diagonal_margin, 2e-4}}) {
+  for (const AnalyticEvent& c : kAnalyticEvents) {
     SECTION(c.name) {
       Replicates good, no_weights;
       std::size_t reached = 0, total_cost = 0;
@@ -357,13 +361,7 @@ TEST_CASE("Importance study on flights: thread-count independent - the default s
 // Negative control: the same test rejects the interval of half the width (nominal 68 %).
 TEST_CASE("CE analytic events: the normal interval covers at least 90 % by replicate seeds",
           "[montecarlo][importance][analytic]") {
-  struct Case {
-    const char* name;
-    int dim;
-    double (*margin)(const double*);
-    double p;
-  };
-  for (const Case& c : {Case{"corner 1e-5", 4, corner_margin, kE0 * kE1}, Case{"diagonal 2e-4", 3, diagonal_margin, 2e-4}}) {
+  for (const AnalyticEvent& c : kAnalyticEvents) {
     SECTION(c.name) {
       const std::uint64_t reps = 200;
       std::uint64_t covered = 0, low = 0, high = 0, covered_68 = 0;
